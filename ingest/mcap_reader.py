@@ -1,0 +1,745 @@
+"""MCAP reading: indexed when the summary is sound, linear otherwise, with salvage after damage.
+
+The reader parses the file's records itself (``mcap_records``) so that every problem can be
+reported with its byte offset, and so that a chunk's messages can be handed on as one byte
+buffer with offset arrays (``RawBatch``) for vectorized decoding. Compression is ``zstd``
+(zstandard), ``lz4`` (lz4 frame) or none.
+
+Time windows are half-open: ``start_ns`` inclusive, ``stop_ns`` exclusive, integer nanoseconds
+of log time.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import lz4.frame
+import numpy as np
+import zstandard
+from numpy.typing import NDArray
+
+from ingest.damage import Damage, Notice
+from ingest.errors import CrcError, FormatError, TruncatedError
+from ingest.mcap_records import (
+    MAGIC,
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Message,
+    MessageIndex,
+    Opcode,
+    Record,
+    RecordError,
+    Schema,
+    Statistics,
+    parse_record,
+)
+from ingest.raw_messages import ChannelInfo, RawBatch, RawMessage
+
+_RECORD_HEAD = struct.Struct('<BQ')
+# Message record: opcode u8, length u64, channel_id u16, sequence u32, log_time u64,
+# publish_time u64, then the data.
+_MESSAGE_DATA_OFFSET = 1 + 8 + 2 + 4 + 8 + 8
+_LOOSE_FLUSH = 20_000
+_FOOTER_SEARCH = 1 << 16
+
+
+@dataclass(frozen=True)
+class McapSummary:
+    """What the summary section says (only what this reader uses)."""
+
+    schemas: dict[int, Schema]
+    channels: dict[int, Channel]
+    chunk_indexes: list[ChunkIndex]
+    statistics: Statistics | None
+    summary_start: int
+
+
+@dataclass
+class _Inventory:
+    """Schemas and channels met so far."""
+
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    infos: dict[int, ChannelInfo] = field(default_factory=dict)
+
+    def add(self, record: Record) -> None:
+        if isinstance(record, Schema):
+            self.schemas.setdefault(record.id, record)
+        elif isinstance(record, Channel):
+            self.channels.setdefault(record.id, record)
+
+    def info(self, channel_id: int) -> ChannelInfo | None:
+        info = self.infos.get(channel_id)
+        if info is not None:
+            return info
+        chan = self.channels.get(channel_id)
+        if chan is None:
+            return None
+        schema = self.schemas.get(chan.schema_id)
+        info = ChannelInfo(
+            id=chan.id,
+            topic=chan.topic,
+            encoding=chan.message_encoding,
+            schema_name=schema.name if schema else '',
+            schema_encoding=schema.encoding if schema else '',
+            schema_data=schema.data if schema else b'',
+            metadata=dict(chan.metadata),
+        )
+        self.infos[channel_id] = info
+        return info
+
+
+def _decompress(compression: str, data: memoryview | bytes, size: int) -> bytes:
+    if compression == '':
+        return bytes(data)
+    if compression == 'zstd':
+        return zstandard.ZstdDecompressor().decompress(bytes(data), max_output_size=size)
+    if compression == 'lz4':
+        return lz4.frame.decompress(bytes(data))
+    msg = f'unsupported chunk compression {compression!r}'
+    raise ValueError(msg)
+
+
+def _gather_u64(buf: NDArray[np.uint8], offsets: NDArray[np.int64]) -> NDArray[np.uint64]:
+    """Read a little-endian u64 at each offset of ``buf``, vectorized."""
+    idx = offsets[:, None] + np.arange(8, dtype=np.int64)
+    return buf[idx].view('<u8').reshape(-1)
+
+
+class McapReader:
+    """Reader of one MCAP file.
+
+    Opening reads the magic and tries the summary; when the summary is absent, its CRC fails or
+    it contradicts the data section, the reader says why in ``warnings`` and reads linearly.
+    Damage met while reading (a file cut short, a chunk whose CRC fails, a record that overruns
+    its container) is salvaged: everything readable is kept and a ``Damage`` is appended to
+    ``warnings``. With ``strict=True`` the first damage raises instead.
+
+    Args:
+        path: The ``.mcap`` file.
+        strict: Raise on the first damage instead of salvaging.
+        use_index: Use the summary when it is sound (``False`` forces linear reading).
+
+    Raises:
+        FormatError: If the file does not start with the MCAP magic.
+    """
+
+    format_name = 'mcap'
+
+    def __init__(self, path: Path | str, *, strict: bool = False, use_index: bool = True) -> None:
+        self.path = Path(path)
+        self.strict = strict
+        self.warnings: list[Damage | Notice] = []
+        self._file = self.path.open('rb')
+        self._size = self.path.stat().st_size
+        head = self._file.read(len(MAGIC))
+        if head != MAGIC:
+            self._file.close()
+            raise FormatError(self.path, 0, 'the MCAP magic 89 4D 43 41 50 30 0D 0A', head.hex(' ') or 'an empty file')
+        self.header: Header | None = None
+        self.summary: McapSummary | None = self._read_summary() if use_index else None
+        self._inventory = _Inventory()
+        self._scanned = False
+        if self.summary is not None:
+            self._inventory.schemas.update(self.summary.schemas)
+            self._inventory.channels.update(self.summary.channels)
+
+    # ----------------------------------------------------------------- life cycle
+    def close(self) -> None:
+        """Close the file."""
+        self._file.close()
+
+    def __enter__(self) -> McapReader:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def indexed(self) -> bool:
+        """True when messages are located through the summary's chunk indexes."""
+        return self.summary is not None
+
+    # ----------------------------------------------------------------- damage
+    def _damage(self, offset: int, what: str, lost: str, exc: Exception | None = None) -> None:
+        if self.strict:
+            if exc is not None:
+                raise exc
+            raise TruncatedError(self.path, offset, 'a complete record', what)
+        self.warnings.append(Damage(self.path, offset, what, lost))
+
+    # ----------------------------------------------------------------- summary
+    def _read_at(self, offset: int, size: int) -> bytes:
+        self._file.seek(offset)
+        return self._file.read(size)
+
+    def _find_footer(self) -> tuple[int, Footer] | None:
+        """Locate the footer record just before the closing magic (it may carry padding)."""
+        if self._size < 2 * len(MAGIC) + 29:
+            return None
+        tail_len = min(self._size - len(MAGIC), _FOOTER_SEARCH)
+        tail_start = self._size - tail_len
+        tail = self._read_at(tail_start, tail_len)
+        if tail[-len(MAGIC) :] != MAGIC:
+            return None
+        end = len(tail) - len(MAGIC)
+        for rel in range(end - 29, -1, -1):
+            if tail[rel] != Opcode.FOOTER:
+                continue
+            (length,) = struct.unpack_from('<Q', tail, rel + 1)
+            if rel + 9 + length == end and length >= 20:
+                rec = parse_record(Opcode.FOOTER, tail[rel + 9 : rel + 9 + length])
+                assert isinstance(rec, Footer)
+                return tail_start + rel, rec
+        return None
+
+    def _read_summary(self) -> McapSummary | None:
+        found = self._find_footer()
+        if found is None:
+            self.warnings.append(Notice(self.path, 'no footer at the end of the file (cut short?); reading linearly'))
+            return None
+        footer_offset, footer = found
+        if footer.summary_start == 0:
+            return None
+        if not 8 <= footer.summary_start <= footer_offset:
+            self.warnings.append(
+                Notice(self.path, f'footer gives summary start {footer.summary_start}, outside the file; reading linearly')
+            )
+            return None
+        body = self._read_at(footer.summary_start, footer_offset - footer.summary_start)
+        if footer.summary_crc:
+            crc_bytes = body + self._read_at(footer_offset, 1 + 8 + 8 + 8)
+            computed = zlib.crc32(crc_bytes)
+            if computed != footer.summary_crc:
+                self.warnings.append(
+                    Notice(
+                        self.path,
+                        f'byte {footer.summary_start}: summary CRC expected {footer.summary_crc:#010x}, '
+                        f'computed {computed:#010x}; reading linearly',
+                    )
+                )
+                return None
+        schemas: dict[int, Schema] = {}
+        channels: dict[int, Channel] = {}
+        chunk_indexes: list[ChunkIndex] = []
+        statistics: Statistics | None = None
+        try:
+            for _, _, rec in _iter_records(memoryview(body)):
+                if isinstance(rec, Schema):
+                    schemas.setdefault(rec.id, rec)
+                elif isinstance(rec, Channel):
+                    channels.setdefault(rec.id, rec)
+                elif isinstance(rec, ChunkIndex):
+                    chunk_indexes.append(rec)
+                elif isinstance(rec, Statistics):
+                    statistics = rec
+        except (RecordError, _Overrun) as err:
+            self.warnings.append(Notice(self.path, f'summary section unreadable ({err}); reading linearly'))
+            return None
+        if not chunk_indexes and (statistics is None or statistics.message_count > 0):
+            # Nothing to locate messages with: the data section must be read in full.
+            return None
+        if statistics is not None and statistics.chunk_count != len(chunk_indexes):
+            self.warnings.append(
+                Notice(
+                    self.path,
+                    f'summary lists {len(chunk_indexes)} chunk indexes for {statistics.chunk_count} chunks; reading linearly',
+                )
+            )
+            return None
+        for ci in chunk_indexes:
+            ok = ci.chunk_start_offset + ci.chunk_length <= footer.summary_start and ci.chunk_start_offset >= 8
+            if ok:
+                ok = self._read_at(ci.chunk_start_offset, 1) == bytes([Opcode.CHUNK])
+            if not ok:
+                self.warnings.append(
+                    Notice(
+                        self.path,
+                        f'chunk index points at byte {ci.chunk_start_offset}, where no chunk starts; reading linearly',
+                    )
+                )
+                return None
+        return McapSummary(schemas, channels, chunk_indexes, statistics, footer.summary_start)
+
+    # ----------------------------------------------------------------- public API
+    @property
+    def schemas(self) -> dict[int, Schema]:
+        """Schemas by id (a linear file is scanned once to find them)."""
+        self._ensure_inventory()
+        return dict(self._inventory.schemas)
+
+    @property
+    def channels(self) -> dict[int, ChannelInfo]:
+        """Channels by id (a linear file is scanned once to find them)."""
+        self._ensure_inventory()
+        out = {}
+        for cid in sorted(self._inventory.channels):
+            info = self._inventory.info(cid)
+            if info is not None:
+                out[cid] = info
+        return out
+
+    @property
+    def statistics(self) -> Statistics | None:
+        """The summary's Statistics record, if the file has a sound summary with one."""
+        return self.summary.statistics if self.summary else None
+
+    def _ensure_inventory(self) -> None:
+        if self._scanned:
+            return
+        self._scanned = True
+        if self.summary is not None and self.summary.channels:
+            known = self.summary.schemas
+            if all(ch.schema_id == 0 or ch.schema_id in known for ch in self.summary.channels.values()):
+                return
+        # Channels live in the data section (possibly inside chunks): one pass finds them.
+        saved = list(self.warnings)
+        for _ in self._iter_linear(None, None, None, discover_only=True):
+            pass
+        self.warnings = saved
+
+    def iter_batches(
+        self,
+        topics: Iterable[str] | None = None,
+        start_ns: int | None = None,
+        stop_ns: int | None = None,
+    ) -> Iterator[RawBatch]:
+        """Yield undecoded messages chunk by chunk, one batch per channel and chunk.
+
+        Args:
+            topics: Topics to keep (all when ``None``).
+            start_ns: Keep log times at or after this, integer ns (inclusive).
+            stop_ns: Keep log times before this, integer ns (exclusive).
+
+        Yields:
+            Batches in chunk order; rows within a batch in log-time order.
+        """
+        wanted = None if topics is None else set(topics)
+        self._ensure_inventory()
+        if self.summary is not None:
+            yield from self._iter_indexed(wanted, start_ns, stop_ns)
+        else:
+            yield from self._iter_linear(wanted, start_ns, stop_ns)
+
+    def iter_messages(
+        self,
+        topics: Iterable[str] | None = None,
+        start_ns: int | None = None,
+        stop_ns: int | None = None,
+        *,
+        log_time_order: bool = True,
+    ) -> Iterator[RawMessage]:
+        """Yield undecoded messages one at a time.
+
+        Args:
+            topics: Topics to keep (all when ``None``).
+            start_ns: Inclusive start of the log-time window, integer ns.
+            stop_ns: Exclusive end of the log-time window, integer ns.
+            log_time_order: Sort by log time across chunks (stable); otherwise file order.
+
+        Yields:
+            Messages.
+        """
+        if not log_time_order:
+            for batch in self.iter_batches(topics, start_ns, stop_ns):
+                yield from batch.iter_messages()
+            return
+        # Chunks may overlap in time: merge each run of overlapping chunks before yielding.
+        pending: list[RawMessage] = []
+        horizon = -1
+        for batch, chunk_start, chunk_end in self._iter_with_spans(topics, start_ns, stop_ns):
+            if pending and chunk_start > horizon:
+                pending.sort(key=lambda m: m.log_time_ns)
+                yield from pending
+                pending = []
+            pending.extend(batch.iter_messages())
+            horizon = max(horizon, chunk_end)
+        pending.sort(key=lambda m: m.log_time_ns)
+        yield from pending
+
+    def _iter_with_spans(
+        self, topics: Iterable[str] | None, start_ns: int | None, stop_ns: int | None
+    ) -> Iterator[tuple[RawBatch, int, int]]:
+        self._ensure_inventory()
+        if self.summary is not None:
+            # Sorting by start time makes the overlap merge in iter_messages exact.
+            for batch in self._iter_indexed(
+                None if topics is None else set(topics), start_ns, stop_ns, by_start_time=True
+            ):
+                yield batch, int(batch.log_time_ns[0]), int(batch.log_time_ns[-1])
+        else:
+            # Linear order carries no promise: merge everything.
+            for batch in self._iter_linear(None if topics is None else set(topics), start_ns, stop_ns):
+                yield batch, -1, 2**63 - 1
+
+    # ----------------------------------------------------------------- indexed
+    def _iter_indexed(
+        self,
+        wanted: set[str] | None,
+        start_ns: int | None,
+        stop_ns: int | None,
+        *,
+        by_start_time: bool = False,
+    ) -> Iterator[RawBatch]:
+        assert self.summary is not None
+        inv = self._inventory
+        indexes = list(self.summary.chunk_indexes)
+        if by_start_time:
+            indexes.sort(key=lambda ci: ci.message_start_time)
+        wanted_ids: set[int] | None = None
+        if wanted is not None and self.summary.channels:
+            wanted_ids = {cid for cid, ch in self.summary.channels.items() if ch.topic in wanted}
+        for ci in indexes:
+            if start_ns is not None and ci.message_end_time < start_ns:
+                continue
+            if stop_ns is not None and ci.message_start_time >= stop_ns:
+                continue
+            if wanted_ids is not None and ci.message_index_offsets and not (wanted_ids & ci.message_index_offsets.keys()):
+                continue
+            data = self._read_chunk_at(ci.chunk_start_offset, ci.chunk_length)
+            if data is None:
+                continue
+            offsets_by_channel: dict[int, NDArray[np.int64]] | None = None
+            if ci.message_index_offsets and ci.message_index_length:
+                offsets_by_channel = self._read_message_indexes(ci, wanted_ids)
+            if offsets_by_channel is None:
+                yield from self._batches_from_walk(data, ci.chunk_start_offset, wanted, start_ns, stop_ns)
+            else:
+                # Schemas and channels inside the chunk may be missing from the summary.
+                if not self.summary.channels:
+                    self._walk_for_inventory(data, ci.chunk_start_offset)
+                for cid, offs in offsets_by_channel.items():
+                    info = inv.info(cid)
+                    if info is None or (wanted is not None and info.topic not in wanted):
+                        continue
+                    batch = self._batch_from_offsets(info, data, offs)
+                    yield from _window(batch, start_ns, stop_ns)
+
+    def _read_message_indexes(
+        self, ci: ChunkIndex, wanted_ids: set[int] | None
+    ) -> dict[int, NDArray[np.int64]] | None:
+        first = min(ci.message_index_offsets.values())
+        region = self._read_at(first, ci.message_index_length)
+        if len(region) != ci.message_index_length:
+            return None
+        out: dict[int, NDArray[np.int64]] = {}
+        for cid, off in ci.message_index_offsets.items():
+            if wanted_ids is not None and cid not in wanted_ids:
+                continue
+            rel = off - first
+            if rel < 0 or rel + 15 > len(region) or region[rel] != Opcode.MESSAGE_INDEX:
+                return None
+            (length,) = struct.unpack_from('<Q', region, rel + 1)
+            (cid2,) = struct.unpack_from('<H', region, rel + 9)
+            (nbytes,) = struct.unpack_from('<I', region, rel + 11)
+            if cid2 != cid or nbytes % 16 or rel + 15 + nbytes > len(region) or nbytes + 6 > length:
+                return None
+            pairs = np.frombuffer(region, dtype='<u8', count=nbytes // 8, offset=rel + 15)
+            out[cid] = pairs[1::2].astype(np.int64)
+        return out
+
+    def _read_chunk_at(self, offset: int, length: int) -> bytes | None:
+        raw = self._read_at(offset, length)
+        if len(raw) < 9:
+            self._damage(offset, 'file ends inside a Chunk record', 'the chunk')
+            return None
+        opcode, rec_len = _RECORD_HEAD.unpack_from(raw, 0)
+        content = memoryview(raw)[9 : 9 + rec_len]
+        if opcode != Opcode.CHUNK or len(content) != rec_len:
+            self._damage(offset, 'chunk index points at bytes that are not a whole Chunk record', 'the chunk')
+            return None
+        try:
+            chunk = parse_record(Opcode.CHUNK, content)
+        except RecordError as err:
+            self._damage(offset, f'malformed Chunk record ({err})', 'the chunk')
+            return None
+        assert isinstance(chunk, Chunk)
+        return self._decompress_chunk(chunk, offset)
+
+    def _decompress_chunk(self, chunk: Chunk, offset: int) -> bytes | None:
+        try:
+            data = _decompress(chunk.compression, chunk.records, chunk.uncompressed_size)
+        except (zstandard.ZstdError, RuntimeError, ValueError) as err:
+            self._damage(
+                offset,
+                f'chunk ({chunk.compression or "uncompressed"}) cannot be decompressed: {err}',
+                'every message of this chunk',
+                FormatError(self.path, offset, 'a decompressible chunk', str(err)),
+            )
+            return None
+        if len(data) != chunk.uncompressed_size:
+            self._damage(
+                offset,
+                f'chunk decompresses to {len(data)} bytes, its header says {chunk.uncompressed_size}',
+                'every message of this chunk',
+                FormatError(self.path, offset, f'{chunk.uncompressed_size} uncompressed bytes', str(len(data))),
+            )
+            return None
+        if chunk.uncompressed_crc:
+            computed = zlib.crc32(data)
+            if computed != chunk.uncompressed_crc:
+                n = _count_messages(data)
+                self._damage(
+                    offset,
+                    f'chunk CRC expected {chunk.uncompressed_crc:#010x}, computed {computed:#010x}',
+                    f'the chunk\'s {n} messages (not used: their bytes cannot be trusted)',
+                    CrcError(self.path, offset, 'chunk', chunk.uncompressed_crc, computed),
+                )
+                return None
+        return data
+
+    def _batch_from_offsets(self, info: ChannelInfo, data: bytes, record_offsets: NDArray[np.int64]) -> RawBatch:
+        buf = np.frombuffer(data, dtype=np.uint8)
+        offs = record_offsets
+        lengths = _gather_u64(buf, offs + 1).astype(np.int64)
+        seq = np.zeros(offs.shape[0], dtype=np.int64)
+        if offs.shape[0]:
+            seq_idx = offs[:, None] + 11 + np.arange(4, dtype=np.int64)
+            seq = buf[seq_idx].view('<u4').reshape(-1).astype(np.int64)
+        log_t = _gather_u64(buf, offs + 15).astype(np.int64)
+        pub_t = _gather_u64(buf, offs + 23).astype(np.int64)
+        batch = RawBatch(info, log_t, pub_t, seq, buf, offs + _MESSAGE_DATA_OFFSET, lengths - 22)
+        return batch.sorted_by_log_time()
+
+    # ----------------------------------------------------------------- walking chunks
+    def _walk_for_inventory(self, data: bytes, chunk_offset: int) -> None:
+        try:
+            for _, _, rec in _iter_records(memoryview(data), only=(Opcode.SCHEMA, Opcode.CHANNEL)):
+                self._inventory.add(rec)
+        except (RecordError, _Overrun):
+            pass
+
+    def _batches_from_walk(
+        self,
+        data: bytes,
+        chunk_offset: int,
+        wanted: set[str] | None,
+        start_ns: int | None,
+        stop_ns: int | None,
+        discover_only: bool = False,
+    ) -> Iterator[RawBatch]:
+        """Walk a decompressed chunk's records: register schemas/channels, batch the messages."""
+        inv = self._inventory
+        view = memoryview(data)
+        by_channel: dict[int, list[int]] = {}
+        pos = 0
+        end = len(data)
+        head = _RECORD_HEAD
+        while pos < end:
+            if pos + 9 > end:
+                self._damage(chunk_offset, f'chunk records end mid-record at chunk byte {pos}', 'the rest of the chunk')
+                break
+            opcode, length = head.unpack_from(view, pos)
+            if pos + 9 + length > end:
+                self._damage(
+                    chunk_offset,
+                    f'record at chunk byte {pos} overruns the chunk ({length} bytes claimed)',
+                    'the rest of the chunk',
+                )
+                break
+            if opcode == Opcode.MESSAGE:
+                if not discover_only and length >= 22:
+                    (cid,) = struct.unpack_from('<H', view, pos + 9)
+                    by_channel.setdefault(cid, []).append(pos)
+            elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+                try:
+                    rec = parse_record(opcode, view[pos + 9 : pos + 9 + length])
+                except RecordError as err:
+                    self._damage(chunk_offset, f'malformed record in chunk at byte {pos} ({err})', 'that record')
+                else:
+                    assert rec is not None
+                    inv.add(rec)
+            pos += 9 + length
+        for cid, offs in by_channel.items():
+            info = inv.info(cid)
+            if info is None:
+                self._damage(chunk_offset, f'messages on channel {cid}, which no Channel record defines', f'{len(offs)} messages')
+                continue
+            if wanted is not None and info.topic not in wanted:
+                continue
+            batch = self._batch_from_offsets(info, data, np.asarray(offs, dtype=np.int64))
+            yield from _window(batch, start_ns, stop_ns)
+
+    # ----------------------------------------------------------------- linear
+    def _iter_linear(
+        self,
+        wanted: set[str] | None,
+        start_ns: int | None,
+        stop_ns: int | None,
+        *,
+        discover_only: bool = False,
+    ) -> Iterator[RawBatch]:
+        f = self._file
+        f.seek(len(MAGIC))
+        pos = len(MAGIC)
+        size = self._size
+        inv = self._inventory
+        loose: dict[int, list[Message]] = {}
+
+        def flush(cid: int) -> Iterator[RawBatch]:
+            msgs = loose.pop(cid, [])
+            info = inv.info(cid)
+            if not msgs or info is None:
+                return
+            if wanted is not None and info.topic not in wanted:
+                return
+            batch = RawBatch.from_messages(
+                info,
+                [m.log_time for m in msgs],
+                [m.publish_time for m in msgs],
+                [m.sequence for m in msgs],
+                [m.data for m in msgs],
+            )
+            yield from _window(batch, start_ns, stop_ns)
+
+        while pos < size:
+            head = f.read(9)
+            if len(head) < 9:
+                if head == MAGIC[: len(head)] and pos + len(head) == size and len(head) == 8:
+                    break
+                self._damage(pos, f'file ends {size - pos} bytes into a record header', 'the rest of the file')
+                break
+            opcode, length = _RECORD_HEAD.unpack(head)
+            if pos + 9 + length > size:
+                name = _name(opcode)
+                self._damage(
+                    pos,
+                    f'file ends inside a {name} record ({size - pos - 9} of {length} content bytes present)',
+                    'this record and everything after it' + (' (the chunk\'s messages)' if opcode == Opcode.CHUNK else ''),
+                )
+                break
+            if opcode == Opcode.FOOTER:
+                break
+            if opcode in (Opcode.CHUNK, Opcode.MESSAGE, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.HEADER):
+                content = f.read(length)
+                try:
+                    rec = parse_record(opcode, content)
+                except RecordError as err:
+                    self._damage(pos, f'malformed {_name(opcode)} record ({err})', 'that record')
+                    rec = None
+                if isinstance(rec, Chunk):
+                    if not (start_ns is not None and rec.message_end_time < start_ns) and not (
+                        stop_ns is not None and rec.message_start_time >= stop_ns and not discover_only
+                    ):
+                        data = self._decompress_chunk(rec, pos)
+                        if data is not None:
+                            yield from self._batches_from_walk(data, pos, wanted, start_ns, stop_ns, discover_only)
+                elif isinstance(rec, Message):
+                    if not discover_only:
+                        bucket = loose.setdefault(rec.channel_id, [])
+                        bucket.append(rec)
+                        if len(bucket) >= _LOOSE_FLUSH:
+                            yield from flush(rec.channel_id)
+                elif isinstance(rec, Header):
+                    self.header = rec
+                elif rec is not None:
+                    inv.add(rec)
+            else:
+                f.seek(length, 1)
+                if opcode == Opcode.DATA_END:
+                    pos += 9 + length
+                    break
+            pos += 9 + length
+        for cid in list(loose):
+            yield from flush(cid)
+
+
+class _Overrun(ValueError):
+    """A record claims more bytes than its container holds."""
+
+
+def _iter_records(
+    view: memoryview, only: tuple[int, ...] | None = None
+) -> Iterator[tuple[int, int, Record]]:
+    pos = 0
+    end = len(view)
+    while pos < end:
+        if pos + 9 > end:
+            msg = f'record header at byte {pos} cut short'
+            raise _Overrun(msg)
+        opcode, length = _RECORD_HEAD.unpack_from(view, pos)
+        if pos + 9 + length > end:
+            msg = f'record at byte {pos} claims {length} bytes'
+            raise _Overrun(msg)
+        if only is None or opcode in only:
+            rec = parse_record(opcode, view[pos + 9 : pos + 9 + length])
+            if rec is not None:
+                yield opcode, pos, rec
+        pos += 9 + length
+
+
+def _count_messages(data: bytes) -> int:
+    count = 0
+    try:
+        for _ in _iter_records(memoryview(data), only=(Opcode.MESSAGE,)):
+            count += 1
+    except (RecordError, _Overrun):
+        pass
+    return count
+
+
+def _name(opcode: int) -> str:
+    try:
+        return Opcode(opcode).name.title().replace('_', '')
+    except ValueError:
+        return f'unknown (opcode {opcode:#04x})'
+
+
+def _window(batch: RawBatch, start_ns: int | None, stop_ns: int | None) -> Iterator[RawBatch]:
+    if start_ns is not None or stop_ns is not None:
+        t = batch.log_time_ns
+        keep = np.ones(t.shape[0], dtype=bool)
+        if start_ns is not None:
+            keep &= t >= start_ns
+        if stop_ns is not None:
+            keep &= t < stop_ns
+        if not keep.all():
+            batch = batch.select(keep)
+    if len(batch):
+        yield batch
+
+
+def iter_all_records(path: Path | str) -> Iterator[tuple[int, Record]]:
+    """Yield every record of a file in file order with chunk contents inline (no MessageIndex).
+
+    This is the streamed view the MCAP conformance suite checks; it raises on damage.
+
+    Args:
+        path: The ``.mcap`` file.
+
+    Yields:
+        (byte offset, record) pairs; records inside a chunk carry the chunk's offset.
+
+    Raises:
+        FormatError: On a bad magic or a malformed record.
+    """
+    path = Path(path)
+    raw = path.read_bytes()
+    if raw[: len(MAGIC)] != MAGIC:
+        raise FormatError(path, 0, 'the MCAP magic', raw[:8].hex(' '))
+    view = memoryview(raw)[len(MAGIC) :]
+    try:
+        for _, pos, rec in _iter_records(view):
+            off = pos + len(MAGIC)
+            if isinstance(rec, Chunk):
+                data = _decompress(rec.compression, rec.records, rec.uncompressed_size)
+                for _, _, inner in _iter_records(memoryview(data)):
+                    if not isinstance(inner, MessageIndex):
+                        yield off, inner
+            elif not isinstance(rec, MessageIndex):
+                yield off, rec
+            if isinstance(rec, Footer):
+                return
+    except (RecordError, _Overrun) as err:
+        raise FormatError(path, None, 'well-formed records', str(err)) from err
+
+
+__all__ = ['DataEnd', 'McapReader', 'McapSummary', 'iter_all_records']
