@@ -292,6 +292,19 @@ class McapReader:
         """The summary's Statistics record, if the file has a sound summary with one."""
         return self.summary.statistics if self.summary else None
 
+    @property
+    def expected_counts(self) -> dict[str, int]:
+        """Message count per topic from the Statistics record (empty without one)."""
+        stats = self.statistics
+        if stats is None:
+            return {}
+        out: dict[str, int] = {}
+        chans = self.channels
+        for cid, n in stats.channel_message_counts.items():
+            if cid in chans:
+                out[chans[cid].topic] = out.get(chans[cid].topic, 0) + n
+        return out
+
     def _ensure_inventory(self) -> None:
         if self._scanned:
             return
@@ -320,7 +333,7 @@ class McapReader:
             stop_ns: Keep log times before this, integer ns (exclusive).
 
         Yields:
-            Batches in chunk order; rows within a batch in log-time order.
+            Batches in chunk order; rows within a batch in file order.
         """
         wanted = None if topics is None else set(topics)
         self._ensure_inventory()
@@ -443,7 +456,8 @@ class McapReader:
             if cid2 != cid or nbytes % 16 or rel + 15 + nbytes > len(region) or nbytes + 6 > length:
                 return None
             pairs = np.frombuffer(region, dtype='<u8', count=nbytes // 8, offset=rel + 15)
-            out[cid] = pairs[1::2].astype(np.int64)
+            # File order (offset order) is the recording order; streams sort by time later.
+            out[cid] = np.sort(pairs[1::2].astype(np.int64))
         return out
 
     def _read_chunk_at(self, offset: int, length: int) -> bytes | None:
@@ -506,8 +520,7 @@ class McapReader:
             seq = buf[seq_idx].view('<u4').reshape(-1).astype(np.int64)
         log_t = _gather_u64(buf, offs + 15).astype(np.int64)
         pub_t = _gather_u64(buf, offs + 23).astype(np.int64)
-        batch = RawBatch(info, log_t, pub_t, seq, buf, offs + _MESSAGE_DATA_OFFSET, lengths - 22)
-        return batch.sorted_by_log_time()
+        return RawBatch(info, log_t, pub_t, seq, buf, offs + _MESSAGE_DATA_OFFSET, lengths - 22)
 
     # ----------------------------------------------------------------- walking chunks
     def _walk_for_inventory(self, data: bytes, chunk_offset: int) -> None:

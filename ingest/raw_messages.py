@@ -46,8 +46,8 @@ class RawMessage:
 class RawBatch:
     """Undecoded messages of one channel that share one byte buffer (typically one chunk).
 
-    Message ``i`` is ``buffer[offsets[i] : offsets[i] + sizes[i]]``. Rows are in log-time order
-    (stable: equal times keep their file order).
+    Message ``i`` is ``buffer[offsets[i] : offsets[i] + sizes[i]]``. Rows are in file order
+    (recording order), which may differ from log-time order; streams sort them.
 
     Attributes:
         channel: The channel every message belongs to.
@@ -139,4 +139,4 @@ class RawBatch:
             offsets,
             sizes,
         )
-        return batch.sorted_by_log_time()
+        return batch

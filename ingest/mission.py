@@ -1,0 +1,206 @@
+"""Mission files (TOML): which topic and field become which measurement stream.
+
+Example::
+
+    [mission]
+    name = "leo-demo"
+    time_basis = "header"          # default for every stream: log | publish | header
+
+    [streams.gyro]
+    topic = "/imu/data"
+    field = "angular_velocity"     # a member (all its leaves) or a leaf; or a list of them
+    unit = "rad/s"
+    frame = "imu_link"
+
+    [streams.mag]
+    topic = "/mag"
+    field = ["magnetic_field.x", "magnetic_field.y", "magnetic_field.z"]
+    unit = "uT"                    # converted to tesla on read
+    time_basis = "log"
+
+Values are converted to SI on read: the stream's ``units`` then name the SI unit. Known
+non-SI units: ``deg``, ``deg/s``, ``uT``, ``nT``, ``mG``, ``G``, ``km``, ``km/s``, ``mm``,
+``g`` (standard gravity, to m/s^2).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ingest.errors import FieldError, MissionConfigError
+from ingest.read import read_pass
+from ingest.stream import Pass, TimeBasis
+
+#: Non-SI unit → (SI unit, factor to multiply by).
+UNIT_TO_SI: dict[str, tuple[str, float]] = {
+    'deg': ('rad', math.pi / 180.0),
+    'deg/s': ('rad/s', math.pi / 180.0),
+    'uT': ('T', 1e-6),
+    'nT': ('T', 1e-9),
+    'mG': ('T', 1e-7),
+    'G': ('T', 1e-4),
+    'km': ('m', 1e3),
+    'km/s': ('m/s', 1e3),
+    'mm': ('m', 1e-3),
+    'g': ('m/s^2', 9.80665),
+}
+SI_UNITS = {'rad', 'rad/s', 'T', 'm', 'm/s', 'm/s^2', 's', '1', 'K', 'N.m', 'W', 'A', 'V'}
+
+_STREAM_KEYS = {'topic', 'field', 'unit', 'frame', 'time_basis'}
+_MISSION_KEYS = {'name', 'time_basis', 'description'}
+
+
+@dataclass(frozen=True)
+class StreamSpec:
+    """How one measurement stream is read.
+
+    Attributes:
+        name: The measurement's name (the TOML table name).
+        topic: The topic it comes from.
+        fields: Field paths or members.
+        unit: The unit the values are recorded in (converted to SI on read).
+        frame: The frame the values are expressed in (``None``: header.frame_id).
+        time_basis: Which recorded time indexes the stream.
+    """
+
+    name: str
+    topic: str
+    fields: tuple[str, ...]
+    unit: str | None
+    frame: str | None
+    time_basis: TimeBasis
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A parsed mission file.
+
+    Attributes:
+        path: The file.
+        name: The mission's name.
+        streams: Measurement streams by name.
+        raw: The whole TOML document (later stages read their own tables from it).
+    """
+
+    path: Path
+    name: str
+    streams: dict[str, StreamSpec]
+    raw: dict
+
+
+def _suggest(word: str, options: set[str]) -> str:
+    close = difflib.get_close_matches(word, sorted(options), n=1)
+    return f' (did you mean {close[0]!r}?)' if close else ''
+
+
+def _basis(path: Path, key: str, value: object) -> TimeBasis:
+    try:
+        return TimeBasis(value)
+    except ValueError:
+        raise MissionConfigError(path, key, 'one of "log", "publish", "header"', repr(value)) from None
+
+
+def load_mission(path: Path | str) -> Mission:
+    """Parse and validate a mission file.
+
+    Args:
+        path: The TOML file.
+
+    Returns:
+        The mission.
+
+    Raises:
+        MissionConfigError: On a TOML syntax error (with its line), a missing or misspelled key,
+            or a value of the wrong type; the message names the key.
+    """
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text(encoding='utf-8'))
+    except tomllib.TOMLDecodeError as err:
+        raise MissionConfigError(path, 'TOML', 'valid TOML', str(err)) from err
+    mission = doc.get('mission', {})
+    if not isinstance(mission, dict):
+        raise MissionConfigError(path, 'mission', 'a table', type(mission).__name__)
+    for key in mission:
+        if key not in _MISSION_KEYS:
+            raise MissionConfigError(path, f'[mission] {key}', f'one of {sorted(_MISSION_KEYS)}', repr(key) + _suggest(key, _MISSION_KEYS))
+    default_basis = _basis(path, '[mission] time_basis', mission.get('time_basis', 'log'))
+    tables = doc.get('streams', {})
+    if not isinstance(tables, dict):
+        raise MissionConfigError(path, 'streams', 'a table of stream tables', type(tables).__name__)
+    streams: dict[str, StreamSpec] = {}
+    for name, table in tables.items():
+        where = f'[streams.{name}]'
+        if not isinstance(table, dict):
+            raise MissionConfigError(path, where, 'a table', type(table).__name__)
+        for key in table:
+            if key not in _STREAM_KEYS:
+                raise MissionConfigError(path, f'{where} {key}', f'one of {sorted(_STREAM_KEYS)}', repr(key) + _suggest(key, _STREAM_KEYS))
+        topic = table.get('topic')
+        if not isinstance(topic, str) or not topic:
+            raise MissionConfigError(path, f'{where} topic', 'a topic name (string)', repr(topic))
+        field = table.get('field')
+        if isinstance(field, str):
+            fields: tuple[str, ...] = (field,)
+        elif isinstance(field, list) and field and all(isinstance(f, str) for f in field):
+            fields = tuple(field)
+        else:
+            raise MissionConfigError(path, f'{where} field', 'a field path or a list of them', repr(field))
+        unit = table.get('unit')
+        if unit is not None and (not isinstance(unit, str) or (unit not in UNIT_TO_SI and unit not in SI_UNITS)):
+            known = set(UNIT_TO_SI) | SI_UNITS
+            raise MissionConfigError(path, f'{where} unit', f'one of {sorted(known)}', repr(unit) + (_suggest(unit, known) if isinstance(unit, str) else ''))
+        frame = table.get('frame')
+        if frame is not None and not isinstance(frame, str):
+            raise MissionConfigError(path, f'{where} frame', 'a frame name (string)', repr(frame))
+        basis = _basis(path, f'{where} time_basis', table['time_basis']) if 'time_basis' in table else default_basis
+        streams[name] = StreamSpec(name, topic, fields, unit, frame, basis)
+    return Mission(path, str(mission.get('name', path.stem)), streams, doc)
+
+
+def read_mission_pass(log: Path | str, mission: Mission, *, types: tuple[Path | str, ...] = ()) -> Pass:
+    """Read the measurement streams a mission names from a log, in SI units.
+
+    Args:
+        log: The recorded pass.
+        mission: The mission.
+        types: User-supplied message definitions.
+
+    Returns:
+        A pass whose streams are named by measurement.
+
+    Raises:
+        MissionConfigError: If a stream's field is not in its topic's type, or its topic is
+            absent from the log.
+    """
+    topics = sorted({s.topic for s in mission.streams.values()})
+    fields = {t: [f for s in mission.streams.values() if s.topic == t for f in s.fields] for t in topics}
+    try:
+        raw = read_pass(log, topics, fields, types=types)
+    except FieldError as err:
+        spec = next(s for s in mission.streams.values() if err.field in s.fields)
+        raise MissionConfigError(mission.path, f'[streams.{spec.name}] field', f'a field of {err.msgtype}', f'{err.field!r} ({err})') from err
+    streams = {}
+    for spec in mission.streams.values():
+        if spec.topic not in raw.streams:
+            raise MissionConfigError(mission.path, f'[streams.{spec.name}] topic', f'a topic present in {Path(log).name}', repr(spec.topic))
+        src = raw.streams[spec.topic]
+        keep = [p for p in src.columns if any(p == f or p.startswith(f + '.') for f in spec.fields)]
+        columns = {p: src.columns[p] for p in keep}
+        unit = spec.unit
+        if unit in UNIT_TO_SI:
+            unit, factor = UNIT_TO_SI[unit]
+            columns = {p: np.asarray(v, dtype=np.float64) * factor for p, v in columns.items()}
+        frame = spec.frame or (src.frame_ids[0] if len(src.frame_ids) == 1 else None)
+        stream = replace(src, name=spec.name, columns=columns, units=dict.fromkeys(columns, unit) if unit else {}, frame=frame)
+        streams[spec.name] = stream.with_time_basis(spec.time_basis)
+    return Pass(raw.path, raw.format, streams, raw.warnings)
+
+
+__all__ = ['UNIT_TO_SI', 'Mission', 'StreamSpec', 'load_mission', 'read_mission_pass']

@@ -1,0 +1,68 @@
+"""Identify a log's format from its magic bytes or directory layout, and open the right reader."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ingest.errors import FormatError
+from ingest.mcap_reader import McapReader
+from ingest.rosbag1_reader import MAGIC as ROSBAG1_MAGIC
+from ingest.rosbag1_reader import Rosbag1Reader
+from ingest.rosbag2_reader import SQLITE_MAGIC, Rosbag2Reader
+
+MCAP_MAGIC = b'\x89MCAP0\r\n'
+
+LogReader = McapReader | Rosbag1Reader | Rosbag2Reader
+
+
+def sniff_format(path: Path | str) -> str:
+    """Return ``mcap``, ``rosbag1`` or ``rosbag2`` for a file or bag directory.
+
+    Raises:
+        FileNotFoundError: If the path does not exist.
+        FormatError: If the file is empty or in none of the three formats.
+    """
+    path = Path(path)
+    if path.is_dir():
+        if (path / 'metadata.yaml').exists() or any(path.glob('*.db3')) or any(path.glob('*.mcap')):
+            return 'rosbag2'
+        raise FormatError(path, None, 'a ROS 2 bag directory (metadata.yaml, .db3 or .mcap files)', 'none of them')
+    if not path.exists():
+        msg = f'{path}: no such file or directory'
+        raise FileNotFoundError(msg)
+    with path.open('rb') as f:
+        head = f.read(16)
+    if not head:
+        raise FormatError(path, 0, 'an MCAP file, a ROS 1 bag or a ROS 2 storage file', 'an empty file')
+    if head.startswith(MCAP_MAGIC):
+        return 'mcap'
+    if head.startswith(ROSBAG1_MAGIC):
+        return 'rosbag1'
+    if head.startswith(SQLITE_MAGIC):
+        return 'rosbag2'
+    if ROSBAG1_MAGIC.startswith(head) or MCAP_MAGIC.startswith(head):
+        raise FormatError(path, 0, 'a complete file header', f'only {len(head)} bytes')
+    raise FormatError(path, 0, 'the magic of MCAP, ROS 1 bag or SQLite', head.hex(' '))
+
+
+def open_log(path: Path | str, *, strict: bool = False) -> LogReader:
+    """Open a log with the reader its format needs.
+
+    A bare ``.mcap`` file is read as MCAP; a directory or ``.db3`` file as a ROS 2 bag.
+
+    Args:
+        path: A file or a ROS 2 bag directory.
+        strict: Raise on the first damage instead of salvaging.
+
+    Returns:
+        The reader (a context manager).
+
+    Raises:
+        FormatError: If the format is not recognised.
+    """
+    fmt = sniff_format(path)
+    if fmt == 'mcap':
+        return McapReader(path, strict=strict)
+    if fmt == 'rosbag1':
+        return Rosbag1Reader(path, strict=strict)
+    return Rosbag2Reader(path, strict=strict)

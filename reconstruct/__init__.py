@@ -1,0 +1,1 @@
+"""Reconstruct: measured sensor values to attitude (three-setpoint resolution, Wahba, filters)."""

@@ -1,0 +1,1 @@
+"""Replay: prediction, comparison, events, reports, the console, and the ``marmotte`` command."""

@@ -1,0 +1,125 @@
+"""The ``marmotte`` command line.
+
+Exit codes: 0 success; 1 the input is damaged or invalid (the message names the file and
+where); 2 the command line is wrong; 3 a requested topic or field does not exist.
+Heavy modules are imported inside each command so that ``marmotte --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 1
+EXIT_USAGE = 2
+EXIT_NOT_FOUND = 3
+
+
+def _fmt_ns(t_ns: int) -> str:
+    from datetime import UTC, datetime
+
+    if t_ns == 0:
+        return '-'
+    sec, ns = divmod(t_ns, 1_000_000_000)
+    return datetime.fromtimestamp(sec, UTC).strftime('%Y-%m-%dT%H:%M:%S') + f'.{ns:09d}Z'
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    """Print what a log holds."""
+    from ingest.inspection import inspect_log
+
+    report = inspect_log(args.file)
+    if args.json:
+        json.dump(report.as_dict(), sys.stdout, indent=2)
+        sys.stdout.write('\n')
+        return EXIT_OK
+    out = sys.stdout
+    out.write(f'file:      {report.path}\n')
+    out.write(f'format:    {report.format}' + ('' if report.indexed is None else (' (indexed)' if report.indexed else ' (linear scan)')) + '\n')
+    out.write(f'messages:  {report.message_count}\n')
+    out.write(f'start:     {_fmt_ns(report.start_ns)} ({report.start_ns} ns)\n')
+    out.write(f'end:       {_fmt_ns(report.end_ns)} ({report.end_ns} ns)\n')
+    out.write(f'duration:  {report.duration_s:.9f} s\n')
+    out.write('channels:\n')
+    width = max((len(c.topic) for c in report.channels), default=5)
+    for c in report.channels:
+        out.write(
+            f'  {c.topic:<{width}}  {c.schema:<40} {c.encoding:<8} {c.count:>9} msgs  {c.rate_hz:10.3f} Hz'
+            f'  gaps {c.gaps}  dup {c.duplicate_stamps}  back {c.backwards_in_file}\n'
+        )
+    if report.warnings:
+        out.write('warnings:\n')
+        for w in report.warnings:
+            out.write(f'  - {w}\n')
+    return EXIT_OK
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """Write decoded columns of the chosen topics."""
+    from ingest.atomic import refuse_overwrite_input
+    from ingest.export import export_streams
+    from ingest.read import read_pass
+    from ingest.stream import TimeBasis
+
+    refuse_overwrite_input(args.output, [args.file])
+    fields = args.field or None
+    p = read_pass(args.file, args.topic, fields, time_basis=TimeBasis(args.time_basis), types=args.types or ())
+    missing = [t for t in args.topic if t not in p.streams]
+    if missing:
+        sys.stderr.write(f'marmotte: {Path(args.file).name}: topic {missing[0]!r} not found; topics: {", ".join(p.streams) or "none"}\n')
+        return EXIT_NOT_FOUND
+    written = export_streams([p.streams[t] for t in args.topic], args.output, args.format)
+    for w in p.warnings:
+        sys.stderr.write(f'warning: {w}\n')
+    for path in written:
+        sys.stdout.write(f'{path}\n')
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every command."""
+    parser = argparse.ArgumentParser(
+        prog='marmotte',
+        description='Replay recorded spacecraft telemetry (MCAP, ROS 1 and ROS 2 bags) and reconstruct attitude.',
+    )
+    sub = parser.add_subparsers(dest='command', required=True)
+
+    p = sub.add_parser('inspect', help='format, span, channels, rates, gaps and warnings of a log')
+    p.add_argument('file', help='MCAP file, ROS 1 bag, or ROS 2 bag (directory or .db3/.mcap)')
+    p.add_argument('--json', action='store_true', help='print a JSON object')
+    p.set_defaults(func=cmd_inspect)
+
+    p = sub.add_parser('export', help='decoded columns of topics to Parquet, CSV or NPZ')
+    p.add_argument('file')
+    p.add_argument('--topic', action='append', required=True, help='topic to export (repeatable)')
+    p.add_argument('--field', action='append', help='dotted field path or member (repeatable; default all)')
+    p.add_argument('--format', choices=('parquet', 'csv', 'npz'), default='parquet')
+    p.add_argument('--time-basis', choices=('log', 'publish', 'header'), default='log')
+    p.add_argument('--types', action='append', help='.msg/.idl file or directory of definitions')
+    p.add_argument('-o', '--output', required=True, help='output file (one topic) or directory')
+    p.set_defaults(func=cmd_export)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from ingest.errors import FieldError, IngestError, MissingTypeError
+
+    try:
+        return int(args.func(args))
+    except (FieldError, MissingTypeError) as err:
+        sys.stderr.write(f'marmotte: {err}\n')
+        return EXIT_NOT_FOUND
+    except (IngestError, FileNotFoundError, ValueError) as err:
+        sys.stderr.write(f'marmotte: {err}\n')
+        return EXIT_BAD_INPUT
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Sensors: the MARMOTTES sensor catalogue, its targets, environment and frames."""
