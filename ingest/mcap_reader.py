@@ -613,6 +613,7 @@ class McapReader:
             )
             yield from _window(batch, start_ns, stop_ns)
 
+        ended = False
         while pos < size:
             head = f.read(9)
             if len(head) < 9:
@@ -630,6 +631,7 @@ class McapReader:
                 )
                 break
             if opcode == Opcode.FOOTER:
+                ended = True
                 break
             if opcode in (Opcode.CHUNK, Opcode.MESSAGE, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.HEADER):
                 content = f.read(length)
@@ -658,9 +660,12 @@ class McapReader:
             else:
                 f.seek(length, 1)
                 if opcode == Opcode.DATA_END:
+                    ended = True
                     pos += 9 + length
                     break
             pos += 9 + length
+        if not ended and pos >= size:
+            self._damage(pos, 'file ends without DataEnd or Footer records (cut short?)', 'whatever followed byte ' + str(pos))
         for cid in list(loose):
             yield from flush(cid)
 
