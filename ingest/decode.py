@@ -156,20 +156,23 @@ class ChannelDecoder:
         leaves: list[Leaf] = [by_path[p] for p in paths if p in by_path]
         has_stamp = all(s in by_path for s in _STAMP)
         extra = [by_path[s] for s in _STAMP if has_stamp and s not in paths]
-        cols, strings = decode_fixed(
-            batch, layout, leaves + extra, with_frame_ids=bool(layout.string_path)
-        )
+        frame_ids: tuple[str, ...] = ()
+        if want_string:
+            cols, strings = decode_fixed(batch, layout, leaves + extra, strings='all')
+            assert isinstance(strings, np.ndarray)
+            cols[layout.string_path] = strings  # type: ignore[index]
+            if layout.string_path == 'header.frame_id':
+                frame_ids = tuple(dict.fromkeys(strings.tolist()))
+        else:
+            mode = 'distinct' if layout.string_path == 'header.frame_id' else 'none'
+            cols, distinct = decode_fixed(batch, layout, leaves + extra, strings=mode)
+            if isinstance(distinct, tuple):
+                frame_ids = distinct
         stamp = None
         if has_stamp:
             stamp = cols[_STAMP[0]].astype(np.int64) * 1_000_000_000 + cols[_STAMP[1]].astype(np.int64)
             for leaf in extra:
                 cols.pop(leaf.path)
-        frame_ids: tuple[str, ...] = ()
-        if strings is not None:
-            if layout.string_path == 'header.frame_id':
-                frame_ids = tuple(dict.fromkeys(strings.tolist()))
-            if want_string:
-                cols[layout.string_path] = strings
         ordered = {p: cols[p] for p in paths if p in cols}
         return DecodedBatch(ordered, stamp, frame_ids)
 

@@ -42,19 +42,19 @@ def _column(
 
 
 def decode_fixed(
-    batch: RawBatch, layout: FixedLayout, leaves: Iterable[Leaf], *, with_frame_ids: bool = False
-) -> tuple[dict[str, NDArray], NDArray[np.object_] | None]:
+    batch: RawBatch, layout: FixedLayout, leaves: Iterable[Leaf], *, strings: str = 'none'
+) -> tuple[dict[str, NDArray], NDArray[np.object_] | tuple[str, ...] | None]:
     """Decode the chosen leaves of every message in a batch.
 
     Args:
         batch: Messages of one channel sharing one buffer.
         layout: The plan of the channel's message type.
         leaves: The leaves to decode (from ``layout.leaves``).
-        with_frame_ids: Also return the string field's value per message.
+        strings: What to return of the string field: ``'none'``, ``'distinct'`` (a tuple of
+            the distinct values, in order of appearance) or ``'all'`` (one per message).
 
     Returns:
-        Columns by leaf path (shape (N,) or (N, count)), and the strings (object array) or
-        ``None``.
+        Columns by leaf path (shape (N,) or (N, count)), and the strings as asked.
 
     Raises:
         LayoutMismatch: If a message is shorter than the plan, or the batch mixes byte orders.
@@ -135,9 +135,21 @@ def decode_fixed(
                 table = dict((lf.path, off) for lf, off in layout.suffix[int(r)])
                 out[rows] = _column(buf, (origin + base + table[leaf.path])[rows], leaf, order, None)
             cols[leaf.path] = out
-    if with_frame_ids:
-        strings = _strings(buf, len_pos + 4, slen, cdr)
-    return cols, strings
+    text: NDArray[np.object_] | tuple[str, ...] | None = None
+    if strings != 'none':
+        if stride is not None and n:
+            # One stride and one length: if every row's bytes equal the first, one string.
+            first = int(len_pos[0]) + 4
+            width = int(slen[0])
+            rows = np.lib.stride_tricks.as_strided(buf[first:], shape=(n, width), strides=(stride, 1), writeable=False)
+            if bool((rows == rows[0]).all()):
+                raw = rows[0].tobytes()
+                value = (raw[:-1] if cdr and raw.endswith(b'\x00') else raw).decode('utf-8', errors='replace')
+                text = (value,) if strings == 'distinct' else np.full(n, value, dtype=object)
+        if text is None:
+            every = _strings(buf, len_pos + 4, slen, cdr)
+            text = tuple(dict.fromkeys(every.tolist())) if strings == 'distinct' else every
+    return cols, text
 
 
 def _check_end(extra: NDArray[np.int64], slack: int) -> None:

@@ -11,8 +11,11 @@ of log time.
 
 from __future__ import annotations
 
+import os
 import struct
 import zlib
+from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -178,8 +181,8 @@ class McapReader:
 
     # ----------------------------------------------------------------- summary
     def _read_at(self, offset: int, size: int) -> bytes:
-        self._file.seek(offset)
-        return self._file.read(size)
+        # pread keeps no shared file position, so the prefetch thread can read concurrently.
+        return os.pread(self._file.fileno(), size, offset)
 
     def _find_footer(self) -> tuple[int, Footer] | None:
         """Locate the footer record just before the closing magic (it may carry padding)."""
@@ -403,38 +406,68 @@ class McapReader:
         by_start_time: bool = False,
     ) -> Iterator[RawBatch]:
         assert self.summary is not None
-        inv = self._inventory
         indexes = list(self.summary.chunk_indexes)
         if by_start_time:
             indexes.sort(key=lambda ci: ci.message_start_time)
         wanted_ids: set[int] | None = None
         if wanted is not None and self.summary.channels:
             wanted_ids = {cid for cid, ch in self.summary.channels.items() if ch.topic in wanted}
-        for ci in indexes:
-            if start_ns is not None and ci.message_end_time < start_ns:
+        selected = [
+            ci
+            for ci in indexes
+            if not (start_ns is not None and ci.message_end_time < start_ns)
+            and not (stop_ns is not None and ci.message_start_time >= stop_ns)
+            and not (
+                wanted_ids is not None
+                and ci.message_index_offsets
+                and not (wanted_ids & ci.message_index_offsets.keys())
+            )
+        ]
+        # Read and decompress the next chunks in a thread (zstd, lz4 and crc32 release the GIL)
+        # while this one is decoded: on two cores that hides most of the decompression.
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            ahead: deque[tuple[ChunkIndex, Future[bytes | None]]] = deque()
+            todo = iter(selected)
+            for ci in todo:
+                ahead.append((ci, pool.submit(self._read_chunk_at, ci.chunk_start_offset, ci.chunk_length)))
+                if len(ahead) >= 2:
+                    break
+            while ahead:
+                ci, future = ahead.popleft()
+                nxt = next(todo, None)
+                if nxt is not None:
+                    ahead.append((nxt, pool.submit(self._read_chunk_at, nxt.chunk_start_offset, nxt.chunk_length)))
+                data = future.result()
+                if data is None:
+                    continue
+                yield from self._chunk_batches(ci, data, wanted, wanted_ids, start_ns, stop_ns)
+
+    def _chunk_batches(
+        self,
+        ci: ChunkIndex,
+        data: bytes,
+        wanted: set[str] | None,
+        wanted_ids: set[int] | None,
+        start_ns: int | None,
+        stop_ns: int | None,
+    ) -> Iterator[RawBatch]:
+        assert self.summary is not None
+        inv = self._inventory
+        offsets_by_channel: dict[int, NDArray[np.int64]] | None = None
+        if ci.message_index_offsets and ci.message_index_length:
+            offsets_by_channel = self._read_message_indexes(ci, wanted_ids)
+        if offsets_by_channel is None:
+            yield from self._batches_from_walk(data, ci.chunk_start_offset, wanted, start_ns, stop_ns)
+            return
+        # Schemas and channels inside the chunk may be missing from the summary.
+        if not self.summary.channels:
+            self._walk_for_inventory(data, ci.chunk_start_offset)
+        for cid, offs in offsets_by_channel.items():
+            info = inv.info(cid)
+            if info is None or (wanted is not None and info.topic not in wanted):
                 continue
-            if stop_ns is not None and ci.message_start_time >= stop_ns:
-                continue
-            if wanted_ids is not None and ci.message_index_offsets and not (wanted_ids & ci.message_index_offsets.keys()):
-                continue
-            data = self._read_chunk_at(ci.chunk_start_offset, ci.chunk_length)
-            if data is None:
-                continue
-            offsets_by_channel: dict[int, NDArray[np.int64]] | None = None
-            if ci.message_index_offsets and ci.message_index_length:
-                offsets_by_channel = self._read_message_indexes(ci, wanted_ids)
-            if offsets_by_channel is None:
-                yield from self._batches_from_walk(data, ci.chunk_start_offset, wanted, start_ns, stop_ns)
-            else:
-                # Schemas and channels inside the chunk may be missing from the summary.
-                if not self.summary.channels:
-                    self._walk_for_inventory(data, ci.chunk_start_offset)
-                for cid, offs in offsets_by_channel.items():
-                    info = inv.info(cid)
-                    if info is None or (wanted is not None and info.topic not in wanted):
-                        continue
-                    batch = self._batch_from_offsets(info, data, offs)
-                    yield from _window(batch, start_ns, stop_ns)
+            batch = self._batch_from_offsets(info, data, offs)
+            yield from _window(batch, start_ns, stop_ns)
 
     def _read_message_indexes(
         self, ci: ChunkIndex, wanted_ids: set[int] | None
@@ -513,13 +546,24 @@ class McapReader:
     def _batch_from_offsets(self, info: ChannelInfo, data: bytes, record_offsets: NDArray[np.int64]) -> RawBatch:
         buf = np.frombuffer(data, dtype=np.uint8)
         offs = record_offsets
-        lengths = _gather_u64(buf, offs + 1).astype(np.int64)
-        seq = np.zeros(offs.shape[0], dtype=np.int64)
-        if offs.shape[0]:
-            seq_idx = offs[:, None] + 11 + np.arange(4, dtype=np.int64)
-            seq = buf[seq_idx].view('<u4').reshape(-1).astype(np.int64)
-        log_t = _gather_u64(buf, offs + 15).astype(np.int64)
-        pub_t = _gather_u64(buf, offs + 23).astype(np.int64)
+        n = offs.shape[0]
+        stride = _uniform_stride(offs)
+        if stride is not None and n and int(offs[0]) + stride * (n - 1) + _MESSAGE_DATA_OFFSET <= buf.shape[0]:
+            # Records back to back at one size: view the fixed header fields as strided columns.
+            rows = np.lib.stride_tricks.as_strided(buf[int(offs[0]) :], shape=(n, _MESSAGE_DATA_OFFSET), strides=(stride, 1), writeable=False)
+            head = np.ascontiguousarray(rows)
+            lengths = head[:, 1:9].copy().view('<u8').reshape(-1).astype(np.int64)
+            seq = head[:, 11:15].copy().view('<u4').reshape(-1).astype(np.int64)
+            log_t = head[:, 15:23].copy().view('<u8').reshape(-1).astype(np.int64)
+            pub_t = head[:, 23:31].copy().view('<u8').reshape(-1).astype(np.int64)
+        else:
+            lengths = _gather_u64(buf, offs + 1).astype(np.int64)
+            seq = np.zeros(n, dtype=np.int64)
+            if n:
+                seq_idx = offs[:, None] + 11 + np.arange(4, dtype=np.int64)
+                seq = buf[seq_idx].view('<u4').reshape(-1).astype(np.int64)
+            log_t = _gather_u64(buf, offs + 15).astype(np.int64)
+            pub_t = _gather_u64(buf, offs + 23).astype(np.int64)
         return RawBatch(info, log_t, pub_t, seq, buf, offs + _MESSAGE_DATA_OFFSET, lengths - 22)
 
     # ----------------------------------------------------------------- walking chunks
@@ -692,6 +736,15 @@ def _iter_records(
             if rec is not None:
                 yield opcode, pos, rec
         pos += 9 + length
+
+
+def _uniform_stride(offsets: NDArray[np.int64]) -> int | None:
+    """The constant step between offsets, or ``None`` (fewer than two, or uneven)."""
+    if offsets.shape[0] < 2:
+        return None
+    d = np.diff(offsets)
+    step = int(d[0])
+    return step if step > 0 and bool((d == step).all()) else None
 
 
 def _count_messages(data: bytes) -> int:
