@@ -31,7 +31,9 @@ def write_rosbag1(path: Path | str, records: Iterable[Record], *, store: object 
     """
     ts = store or get_typestore(Stores.LATEST)
     path = Path(path)
-    tmpdir = Path(tempfile.mkdtemp(prefix='.bag-', dir=path.parent if path.parent.exists() else None))
+    tmpdir = Path(
+        tempfile.mkdtemp(prefix='.bag-', dir=path.parent if path.parent.exists() else None)
+    )
     tmp = tmpdir / path.name
     try:
         writer = Rosbag1Writer(tmp)
@@ -49,7 +51,9 @@ def write_rosbag1(path: Path | str, records: Iterable[Record], *, store: object 
     return path
 
 
-def write_rosbag2(path: Path | str, records: Iterable[Record], *, store: object = None, storage: str = 'sqlite3') -> Path:
+def write_rosbag2(
+    path: Path | str, records: Iterable[Record], *, store: object = None, storage: str = 'sqlite3'
+) -> Path:
     """Write a ROS 2 bag directory (sqlite3 or mcap storage) atomically.
 
     Args:

@@ -42,7 +42,9 @@ class DecodedBatch:
     frame_ids: tuple[str, ...]
 
 
-def select_paths(available: Sequence[str], requested: Iterable[str] | None, msgtype: str) -> list[str]:
+def select_paths(
+    available: Sequence[str], requested: Iterable[str] | None, msgtype: str
+) -> list[str]:
     """Resolve requested field paths against a type's leaves.
 
     A request is a leaf (``angular_velocity.x``) or a member (``angular_velocity``), which
@@ -88,7 +90,9 @@ class ChannelDecoder:
             self.msgtype = registry.msgtype(channel)
             self.serialization = Serialization.CDR if enc == 'cdr' else Serialization.ROS1
             try:
-                self.layout = plan_layout(registry.store.fielddefs, self.msgtype, self.serialization)
+                self.layout = plan_layout(
+                    registry.store.fielddefs, self.msgtype, self.serialization
+                )
             except NotFixed:
                 self.layout = None
         elif enc == 'json':
@@ -115,7 +119,9 @@ class ChannelDecoder:
         elif self.serialization is not None:
             paths = _type_paths(self.registry.store.fielddefs, self.msgtype)
         elif sample is not None and len(sample):
-            paths = list(self._decode_generic(sample.select(np.arange(min(len(sample), 16)))).columns)
+            paths = list(
+                self._decode_generic(sample.select(np.arange(min(len(sample), 16)))).columns
+            )
         else:
             return []
         self._paths = paths
@@ -170,7 +176,9 @@ class ChannelDecoder:
                 frame_ids = distinct
         stamp = None
         if has_stamp:
-            stamp = cols[_STAMP[0]].astype(np.int64) * 1_000_000_000 + cols[_STAMP[1]].astype(np.int64)
+            stamp = cols[_STAMP[0]].astype(np.int64) * 1_000_000_000 + cols[_STAMP[1]].astype(
+                np.int64
+            )
             for leaf in extra:
                 cols.pop(leaf.path)
         ordered = {p: cols[p] for p in paths if p in cols}
@@ -194,7 +202,7 @@ class ChannelDecoder:
                     rows.append(_flatten_dict(json.loads(raw)))
                 else:
                     rows.append(_flatten_dict(_proto_to_dict(self._proto(raw))))
-            except Exception as err:  # noqa: BLE001 - any decoder failure is reported the same way
+            except Exception as err:
                 raise FormatError(
                     self.path,
                     None,
@@ -204,7 +212,9 @@ class ChannelDecoder:
         cols = _rows_to_columns(rows)
         stamp = None
         if all(s in cols for s in _STAMP):
-            stamp = cols[_STAMP[0]].astype(np.int64) * 1_000_000_000 + cols[_STAMP[1]].astype(np.int64)
+            stamp = cols[_STAMP[0]].astype(np.int64) * 1_000_000_000 + cols[_STAMP[1]].astype(
+                np.int64
+            )
         frame_ids: tuple[str, ...] = ()
         if 'header.frame_id' in cols:
             frame_ids = tuple(dict.fromkeys(cols['header.frame_id'].tolist()))
@@ -222,7 +232,9 @@ def _type_paths(fielddefs: dict, msgtype: str, prefix: str = '') -> list[str]:
     return out
 
 
-def _flatten_obj(obj: Any, fielddefs: dict, msgtype: str, prefix: str = '', out: dict | None = None) -> dict:
+def _flatten_obj(
+    obj: Any, fielddefs: dict, msgtype: str, prefix: str = '', out: dict | None = None
+) -> dict:
     out = {} if out is None else out
     for name, (kind, detail) in fielddefs[msgtype][1]:
         path = f'{prefix}{name}'
@@ -275,7 +287,9 @@ def _rows_to_columns(rows: list[dict[str, Any]]) -> dict[str, NDArray]:
 
 
 def _as_column(values: list[Any]) -> NDArray:
-    if values and all(isinstance(v, bool | int | float | np.generic) and not isinstance(v, str) for v in values):
+    if values and all(
+        isinstance(v, bool | int | float | np.generic) and not isinstance(v, str) for v in values
+    ):
         return np.asarray(values)
     if values and all(isinstance(v, np.ndarray) for v in values):
         shapes = {v.shape for v in values}
@@ -291,20 +305,44 @@ def _protobuf_decoder(path: Path, channel: ChannelInfo) -> Any:
     from mcap.records import Schema as McapSchema
     from mcap_protobuf.decoder import DecoderFactory
 
-    schema = McapSchema(id=0, name=channel.schema_name, encoding=channel.schema_encoding, data=channel.schema_data)
+    schema = McapSchema(
+        id=0, name=channel.schema_name, encoding=channel.schema_encoding, data=channel.schema_data
+    )
     try:
         decoder = DecoderFactory().decoder_for('protobuf', schema)
-    except Exception as err:  # noqa: BLE001
-        raise FormatError(path, None, f'a protobuf FileDescriptorSet for {channel.schema_name}', str(err)) from err
+    except Exception as err:
+        raise FormatError(
+            path, None, f'a protobuf FileDescriptorSet for {channel.schema_name}', str(err)
+        ) from err
     if decoder is None:
         raise UnsupportedEncodingError(path, channel.topic, f'protobuf/{channel.schema_encoding}')
     return decoder
 
 
 def _proto_to_dict(message: Any) -> dict:
-    from google.protobuf.json_format import MessageToDict
+    """Protobuf message → nested dict by field name (every field, defaults included).
 
-    return MessageToDict(message, preserving_proto_field_name=True)
+    Well-known types stay structured (a Timestamp gives ``seconds`` and ``nanos``), unlike
+    protobuf's JSON mapping, which turns them into strings.
+    """
+    out: dict[str, Any] = {}
+    for fd in message.DESCRIPTOR.fields:
+        value = getattr(message, fd.name)
+        is_message = fd.message_type is not None
+        if _is_repeated(fd):
+            out[fd.name] = [_proto_to_dict(v) for v in value] if is_message else list(value)
+        elif is_message:
+            out[fd.name] = _proto_to_dict(value)
+        else:
+            out[fd.name] = value
+    return out
+
+
+def _is_repeated(fd: Any) -> bool:
+    flag = getattr(fd, 'is_repeated', None)
+    if flag is not None:
+        return bool(flag() if callable(flag) else flag)
+    return fd.label == fd.LABEL_REPEATED
 
 
 __all__ = ['ChannelDecoder', 'DecodedBatch', 'select_paths']

@@ -77,9 +77,14 @@ def export_streams(streams: Sequence[Stream], out: Path | str, fmt: str) -> list
     for stream, target in targets:
         cols = _flat_columns(stream)
         if fmt == 'parquet':
-            table = pa.table({k: pa.array(v.tolist() if v.dtype == object else v) for k, v in cols.items()})
-            meta = {b'marmotte.topic': stream.source.topic.encode(), b'marmotte.msgtype': stream.source.msgtype.encode(),
-                    b'marmotte.time_basis': stream.time_basis.value.encode()}
+            table = pa.table(
+                {k: pa.array(v.tolist() if v.dtype == object else v) for k, v in cols.items()}
+            )
+            meta = {
+                b'marmotte.topic': stream.source.topic.encode(),
+                b'marmotte.msgtype': stream.source.msgtype.encode(),
+                b'marmotte.time_basis': stream.time_basis.value.encode(),
+            }
             table = table.replace_schema_metadata(meta)
             with atomic_output(target) as handle:
                 pq.write_table(table, handle)
@@ -89,10 +94,15 @@ def export_streams(streams: Sequence[Stream], out: Path | str, fmt: str) -> list
                 writer.writerow(list(cols))
                 arrays = list(cols.values())
                 for i in range(len(stream)):
-                    writer.writerow([a[i].item() if hasattr(a[i], 'item') else a[i] for a in arrays])
+                    writer.writerow(
+                        [a[i].item() if hasattr(a[i], 'item') else a[i] for a in arrays]
+                    )
         else:
             with atomic_output(target) as handle:
-                np.savez(handle, **{k: (v if v.dtype != object else v.astype(str)) for k, v in cols.items()})
+                np.savez(
+                    handle,
+                    **{k: (v if v.dtype != object else v.astype(str)) for k, v in cols.items()},
+                )
         written.append(target)
     return written
 

@@ -102,7 +102,10 @@ def decode_fixed(
         msg = 'message ends before its string length'
         raise LayoutMismatch(msg)
     slen = (
-        buf[len_pos[:, None] + np.arange(4, dtype=np.int64)].view(order + 'u4').reshape(-1).astype(np.int64)
+        buf[len_pos[:, None] + np.arange(4, dtype=np.int64)]
+        .view(order + 'u4')
+        .reshape(-1)
+        .astype(np.int64)
         if n
         else np.zeros(0, np.int64)
     )
@@ -133,7 +136,9 @@ def decode_fixed(
             for r in np.unique(residue):
                 rows = np.flatnonzero(residue == r)
                 table = dict((lf.path, off) for lf, off in layout.suffix[int(r)])
-                out[rows] = _column(buf, (origin + base + table[leaf.path])[rows], leaf, order, None)
+                out[rows] = _column(
+                    buf, (origin + base + table[leaf.path])[rows], leaf, order, None
+                )
             cols[leaf.path] = out
     text: NDArray[np.object_] | tuple[str, ...] | None = None
     if strings != 'none':
@@ -141,10 +146,14 @@ def decode_fixed(
             # One stride and one length: if every row's bytes equal the first, one string.
             first = int(len_pos[0]) + 4
             width = int(slen[0])
-            rows = np.lib.stride_tricks.as_strided(buf[first:], shape=(n, width), strides=(stride, 1), writeable=False)
+            rows = np.lib.stride_tricks.as_strided(
+                buf[first:], shape=(n, width), strides=(stride, 1), writeable=False
+            )
             if bool((rows == rows[0]).all()):
                 raw = rows[0].tobytes()
-                value = (raw[:-1] if cdr and raw.endswith(b'\x00') else raw).decode('utf-8', errors='replace')
+                value = (raw[:-1] if cdr and raw.endswith(b'\x00') else raw).decode(
+                    'utf-8', errors='replace'
+                )
                 text = (value,) if strings == 'distinct' else np.full(n, value, dtype=object)
         if text is None:
             every = _strings(buf, len_pos + 4, slen, cdr)
@@ -159,7 +168,9 @@ def _check_end(extra: NDArray[np.int64], slack: int) -> None:
         raise LayoutMismatch(msg)
 
 
-def _strings(buf: NDArray[np.uint8], starts: NDArray[np.int64], lengths: NDArray[np.int64], cdr: bool) -> NDArray[np.object_]:
+def _strings(
+    buf: NDArray[np.uint8], starts: NDArray[np.int64], lengths: NDArray[np.int64], cdr: bool
+) -> NDArray[np.object_]:
     """Decode one string per message, grouping messages by string length (few groups)."""
     out = np.empty(starts.shape[0], dtype=object)
     text_len = lengths - 1 if cdr else lengths

@@ -10,7 +10,9 @@ from numpy.typing import ArrayLike
 from ingest.fixed_layout import FixedLayout, Serialization
 
 
-def encode_fixed(layout: FixedLayout, columns: Mapping[str, ArrayLike], n: int, string: str = '') -> np.ndarray:
+def encode_fixed(
+    layout: FixedLayout, columns: Mapping[str, ArrayLike], n: int, string: str = ''
+) -> np.ndarray:
     """Serialize ``n`` messages of a fixed layout into one (n, size) byte array, little-endian.
 
     Leaves absent from ``columns`` are written as zeros. The string field (``header.frame_id``

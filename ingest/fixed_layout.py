@@ -186,7 +186,14 @@ def plan_layout(fielddefs: dict, msgtype: str, serialization: Serialization) -> 
         leaves = [i for i in items if isinstance(i, Leaf)]
         placed, end = _place(leaves, 0, align)
         return FixedLayout(
-            msgtype, serialization, tuple(placed), None, 0, ((),) * (8 if align else 1), (0,) * 8, end
+            msgtype,
+            serialization,
+            tuple(placed),
+            None,
+            0,
+            ((),) * (8 if align else 1),
+            (0,) * 8,
+            end,
         )
     cut = strings[0]
     head = [i for i in items[:cut] if isinstance(i, Leaf)]
@@ -200,7 +207,13 @@ def plan_layout(fielddefs: dict, msgtype: str, serialization: Serialization) -> 
         suffix.append(tuple(table))
         sizes.append(tail_end - residue)
     return FixedLayout(
-        msgtype, serialization, tuple(placed), str(items[cut]), string_offset, tuple(suffix), tuple(sizes)
+        msgtype,
+        serialization,
+        tuple(placed),
+        str(items[cut]),
+        string_offset,
+        tuple(suffix),
+        tuple(sizes),
     )
 
 

@@ -102,7 +102,9 @@ def inspect_log(path: Path | str) -> LogReport:
             if rep.gaps:
                 warnings.append(f'{rep.topic}: {rep.gaps} gaps (longest {rep.longest_gap_s:.3f} s)')
             if rep.backwards_in_file:
-                warnings.append(f'{rep.topic}: {rep.backwards_in_file} log times going backwards in file order')
+                warnings.append(
+                    f'{rep.topic}: {rep.backwards_in_file} log times going backwards in file order'
+                )
             if rep.duplicate_stamps:
                 warnings.append(f'{rep.topic}: {rep.duplicate_stamps} duplicate log times')
         nonempty = [r for r in reports if r.count]

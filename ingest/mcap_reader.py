@@ -15,8 +15,8 @@ import os
 import struct
 import zlib
 from collections import deque
-from concurrent.futures import Future, ThreadPoolExecutor
 from collections.abc import Iterable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -146,7 +146,12 @@ class McapReader:
         head = self._file.read(len(MAGIC))
         if head != MAGIC:
             self._file.close()
-            raise FormatError(self.path, 0, 'the MCAP magic 89 4D 43 41 50 30 0D 0A', head.hex(' ') or 'an empty file')
+            raise FormatError(
+                self.path,
+                0,
+                'the MCAP magic 89 4D 43 41 50 30 0D 0A',
+                head.hex(' ') or 'an empty file',
+            )
         self.header: Header | None = None
         self.summary: McapSummary | None = self._read_summary() if use_index else None
         self._inventory = _Inventory()
@@ -207,14 +212,19 @@ class McapReader:
     def _read_summary(self) -> McapSummary | None:
         found = self._find_footer()
         if found is None:
-            self.warnings.append(Notice(self.path, 'no footer at the end of the file (cut short?); reading linearly'))
+            self.warnings.append(
+                Notice(self.path, 'no footer at the end of the file (cut short?); reading linearly')
+            )
             return None
         footer_offset, footer = found
         if footer.summary_start == 0:
             return None
         if not 8 <= footer.summary_start <= footer_offset:
             self.warnings.append(
-                Notice(self.path, f'footer gives summary start {footer.summary_start}, outside the file; reading linearly')
+                Notice(
+                    self.path,
+                    f'footer gives summary start {footer.summary_start}, outside the file; reading linearly',
+                )
             )
             return None
         body = self._read_at(footer.summary_start, footer_offset - footer.summary_start)
@@ -245,7 +255,9 @@ class McapReader:
                 elif isinstance(rec, Statistics):
                     statistics = rec
         except (RecordError, _Overrun) as err:
-            self.warnings.append(Notice(self.path, f'summary section unreadable ({err}); reading linearly'))
+            self.warnings.append(
+                Notice(self.path, f'summary section unreadable ({err}); reading linearly')
+            )
             return None
         if not chunk_indexes and (statistics is None or statistics.message_count > 0):
             # Nothing to locate messages with: the data section must be read in full.
@@ -259,7 +271,10 @@ class McapReader:
             )
             return None
         for ci in chunk_indexes:
-            ok = ci.chunk_start_offset + ci.chunk_length <= footer.summary_start and ci.chunk_start_offset >= 8
+            ok = (
+                ci.chunk_start_offset + ci.chunk_length <= footer.summary_start
+                and ci.chunk_start_offset >= 8
+            )
             if ok:
                 ok = self._read_at(ci.chunk_start_offset, 1) == bytes([Opcode.CHUNK])
             if not ok:
@@ -314,7 +329,9 @@ class McapReader:
         self._scanned = True
         if self.summary is not None and self.summary.channels:
             known = self.summary.schemas
-            if all(ch.schema_id == 0 or ch.schema_id in known for ch in self.summary.channels.values()):
+            if all(
+                ch.schema_id == 0 or ch.schema_id in known for ch in self.summary.channels.values()
+            ):
                 return
         # Channels live in the data section (possibly inside chunks): one pass finds them.
         saved = list(self.warnings)
@@ -393,7 +410,9 @@ class McapReader:
                 yield batch, int(batch.log_time_ns[0]), int(batch.log_time_ns[-1])
         else:
             # Linear order carries no promise: merge everything.
-            for batch in self._iter_linear(None if topics is None else set(topics), start_ns, stop_ns):
+            for batch in self._iter_linear(
+                None if topics is None else set(topics), start_ns, stop_ns
+            ):
                 yield batch, -1, 2**63 - 1
 
     # ----------------------------------------------------------------- indexed
@@ -429,14 +448,23 @@ class McapReader:
             ahead: deque[tuple[ChunkIndex, Future[bytes | None]]] = deque()
             todo = iter(selected)
             for ci in todo:
-                ahead.append((ci, pool.submit(self._read_chunk_at, ci.chunk_start_offset, ci.chunk_length)))
+                ahead.append(
+                    (ci, pool.submit(self._read_chunk_at, ci.chunk_start_offset, ci.chunk_length))
+                )
                 if len(ahead) >= 2:
                     break
             while ahead:
                 ci, future = ahead.popleft()
                 nxt = next(todo, None)
                 if nxt is not None:
-                    ahead.append((nxt, pool.submit(self._read_chunk_at, nxt.chunk_start_offset, nxt.chunk_length)))
+                    ahead.append(
+                        (
+                            nxt,
+                            pool.submit(
+                                self._read_chunk_at, nxt.chunk_start_offset, nxt.chunk_length
+                            ),
+                        )
+                    )
                 data = future.result()
                 if data is None:
                     continue
@@ -457,7 +485,9 @@ class McapReader:
         if ci.message_index_offsets and ci.message_index_length:
             offsets_by_channel = self._read_message_indexes(ci, wanted_ids)
         if offsets_by_channel is None:
-            yield from self._batches_from_walk(data, ci.chunk_start_offset, wanted, start_ns, stop_ns)
+            yield from self._batches_from_walk(
+                data, ci.chunk_start_offset, wanted, start_ns, stop_ns
+            )
             return
         # Schemas and channels inside the chunk may be missing from the summary.
         if not self.summary.channels:
@@ -501,7 +531,9 @@ class McapReader:
         opcode, rec_len = _RECORD_HEAD.unpack_from(raw, 0)
         content = memoryview(raw)[9 : 9 + rec_len]
         if opcode != Opcode.CHUNK or len(content) != rec_len:
-            self._damage(offset, 'chunk index points at bytes that are not a whole Chunk record', 'the chunk')
+            self._damage(
+                offset, 'chunk index points at bytes that are not a whole Chunk record', 'the chunk'
+            )
             return None
         try:
             chunk = parse_record(Opcode.CHUNK, content)
@@ -527,7 +559,12 @@ class McapReader:
                 offset,
                 f'chunk decompresses to {len(data)} bytes, its header says {chunk.uncompressed_size}',
                 'every message of this chunk',
-                FormatError(self.path, offset, f'{chunk.uncompressed_size} uncompressed bytes', str(len(data))),
+                FormatError(
+                    self.path,
+                    offset,
+                    f'{chunk.uncompressed_size} uncompressed bytes',
+                    str(len(data)),
+                ),
             )
             return None
         if chunk.uncompressed_crc:
@@ -537,20 +574,31 @@ class McapReader:
                 self._damage(
                     offset,
                     f'chunk CRC expected {chunk.uncompressed_crc:#010x}, computed {computed:#010x}',
-                    f'the chunk\'s {n} messages (not used: their bytes cannot be trusted)',
+                    f"the chunk's {n} messages (not used: their bytes cannot be trusted)",
                     CrcError(self.path, offset, 'chunk', chunk.uncompressed_crc, computed),
                 )
                 return None
         return data
 
-    def _batch_from_offsets(self, info: ChannelInfo, data: bytes, record_offsets: NDArray[np.int64]) -> RawBatch:
+    def _batch_from_offsets(
+        self, info: ChannelInfo, data: bytes, record_offsets: NDArray[np.int64]
+    ) -> RawBatch:
         buf = np.frombuffer(data, dtype=np.uint8)
         offs = record_offsets
         n = offs.shape[0]
         stride = _uniform_stride(offs)
-        if stride is not None and n and int(offs[0]) + stride * (n - 1) + _MESSAGE_DATA_OFFSET <= buf.shape[0]:
+        if (
+            stride is not None
+            and n
+            and int(offs[0]) + stride * (n - 1) + _MESSAGE_DATA_OFFSET <= buf.shape[0]
+        ):
             # Records back to back at one size: view the fixed header fields as strided columns.
-            rows = np.lib.stride_tricks.as_strided(buf[int(offs[0]) :], shape=(n, _MESSAGE_DATA_OFFSET), strides=(stride, 1), writeable=False)
+            rows = np.lib.stride_tricks.as_strided(
+                buf[int(offs[0]) :],
+                shape=(n, _MESSAGE_DATA_OFFSET),
+                strides=(stride, 1),
+                writeable=False,
+            )
             head = np.ascontiguousarray(rows)
             lengths = head[:, 1:9].copy().view('<u8').reshape(-1).astype(np.int64)
             seq = head[:, 11:15].copy().view('<u4').reshape(-1).astype(np.int64)
@@ -592,7 +640,11 @@ class McapReader:
         head = _RECORD_HEAD
         while pos < end:
             if pos + 9 > end:
-                self._damage(chunk_offset, f'chunk records end mid-record at chunk byte {pos}', 'the rest of the chunk')
+                self._damage(
+                    chunk_offset,
+                    f'chunk records end mid-record at chunk byte {pos}',
+                    'the rest of the chunk',
+                )
                 break
             opcode, length = head.unpack_from(view, pos)
             if pos + 9 + length > end:
@@ -610,7 +662,11 @@ class McapReader:
                 try:
                     rec = parse_record(opcode, view[pos + 9 : pos + 9 + length])
                 except RecordError as err:
-                    self._damage(chunk_offset, f'malformed record in chunk at byte {pos} ({err})', 'that record')
+                    self._damage(
+                        chunk_offset,
+                        f'malformed record in chunk at byte {pos} ({err})',
+                        'that record',
+                    )
                 else:
                     assert rec is not None
                     inv.add(rec)
@@ -618,7 +674,11 @@ class McapReader:
         for cid, offs in by_channel.items():
             info = inv.info(cid)
             if info is None:
-                self._damage(chunk_offset, f'messages on channel {cid}, which no Channel record defines', f'{len(offs)} messages')
+                self._damage(
+                    chunk_offset,
+                    f'messages on channel {cid}, which no Channel record defines',
+                    f'{len(offs)} messages',
+                )
                 continue
             if wanted is not None and info.topic not in wanted:
                 continue
@@ -663,7 +723,11 @@ class McapReader:
             if len(head) < 9:
                 if head == MAGIC[: len(head)] and pos + len(head) == size and len(head) == 8:
                     break
-                self._damage(pos, f'file ends {size - pos} bytes into a record header', 'the rest of the file')
+                self._damage(
+                    pos,
+                    f'file ends {size - pos} bytes into a record header',
+                    'the rest of the file',
+                )
                 break
             opcode, length = _RECORD_HEAD.unpack(head)
             if pos + 9 + length > size:
@@ -671,13 +735,20 @@ class McapReader:
                 self._damage(
                     pos,
                     f'file ends inside a {name} record ({size - pos - 9} of {length} content bytes present)',
-                    'this record and everything after it' + (' (the chunk\'s messages)' if opcode == Opcode.CHUNK else ''),
+                    'this record and everything after it'
+                    + (" (the chunk's messages)" if opcode == Opcode.CHUNK else ''),
                 )
                 break
             if opcode == Opcode.FOOTER:
                 ended = True
                 break
-            if opcode in (Opcode.CHUNK, Opcode.MESSAGE, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.HEADER):
+            if opcode in (
+                Opcode.CHUNK,
+                Opcode.MESSAGE,
+                Opcode.SCHEMA,
+                Opcode.CHANNEL,
+                Opcode.HEADER,
+            ):
                 content = f.read(length)
                 try:
                     rec = parse_record(opcode, content)
@@ -686,11 +757,15 @@ class McapReader:
                     rec = None
                 if isinstance(rec, Chunk):
                     if not (start_ns is not None and rec.message_end_time < start_ns) and not (
-                        stop_ns is not None and rec.message_start_time >= stop_ns and not discover_only
+                        stop_ns is not None
+                        and rec.message_start_time >= stop_ns
+                        and not discover_only
                     ):
                         data = self._decompress_chunk(rec, pos)
                         if data is not None:
-                            yield from self._batches_from_walk(data, pos, wanted, start_ns, stop_ns, discover_only)
+                            yield from self._batches_from_walk(
+                                data, pos, wanted, start_ns, stop_ns, discover_only
+                            )
                 elif isinstance(rec, Message):
                     if not discover_only:
                         bucket = loose.setdefault(rec.channel_id, [])
@@ -709,7 +784,11 @@ class McapReader:
                     break
             pos += 9 + length
         if not ended and pos >= size:
-            self._damage(pos, 'file ends without DataEnd or Footer records (cut short?)', 'whatever followed byte ' + str(pos))
+            self._damage(
+                pos,
+                'file ends without DataEnd or Footer records (cut short?)',
+                'whatever followed byte ' + str(pos),
+            )
         for cid in list(loose):
             yield from flush(cid)
 

@@ -47,7 +47,7 @@ class RecordError(ValueError):
 class _Cursor:
     """Little-endian field reader over one record's content."""
 
-    __slots__ = ('buf', 'pos', 'end', 'kind')
+    __slots__ = ('buf', 'end', 'kind', 'pos')
 
     def __init__(self, buf: memoryview | bytes, kind: str) -> None:
         self.buf = buf
@@ -57,7 +57,8 @@ class _Cursor:
 
     def _need(self, n: int) -> None:
         if self.pos + n > self.end:
-            raise RecordError(f'{self.kind} record too short for its fields', self.pos)
+            what = f'{self.kind} record too short for its fields'
+            raise RecordError(what, self.pos)
 
     def u8(self) -> int:
         self._need(1)
@@ -100,7 +101,8 @@ class _Cursor:
         try:
             return self.raw(n).decode('utf-8')
         except UnicodeDecodeError as err:
-            raise RecordError(f'{self.kind} string is not UTF-8', self.pos - n) from err
+            what = f'{self.kind} string is not UTF-8'
+            raise RecordError(what, self.pos - n) from err
 
     def str_map(self) -> dict[str, str]:
         n = self.u32()
@@ -111,7 +113,8 @@ class _Cursor:
             key = self.string()
             out[key] = self.string()
         if self.pos != stop:
-            raise RecordError(f'{self.kind} map overruns its length', self.pos)
+            what = f'{self.kind} map overruns its length'
+            raise RecordError(what, self.pos)
         return out
 
 
@@ -347,7 +350,8 @@ def _message_index(c: _Cursor) -> MessageIndex:
     cid = c.u16()
     n = c.u32()
     if n % 16:
-        raise RecordError('MessageIndex array length is not a multiple of 16', c.pos - 4)
+        what = 'MessageIndex array length is not a multiple of 16'
+        raise RecordError(what, c.pos - 4)
     body = c.view(n)
     pairs = list(struct.iter_unpack('<QQ', body))
     return MessageIndex(cid, pairs)
@@ -358,7 +362,8 @@ def _chunk_index(c: _Cursor) -> ChunkIndex:
     n = c.u32()
     c._need(n)
     if n % 10:
-        raise RecordError('ChunkIndex offsets map length is not a multiple of 10', c.pos - 4)
+        what = 'ChunkIndex offsets map length is not a multiple of 10'
+        raise RecordError(what, c.pos - 4)
     offsets = {cid: o for cid, o in struct.iter_unpack('<HQ', c.view(n))}
     return ChunkIndex(start, end, off, length, offsets, c.u64(), c.string(), c.u64(), c.u64())
 
@@ -378,7 +383,8 @@ def _statistics(c: _Cursor) -> Statistics:
     n = c.u32()
     c._need(n)
     if n % 10:
-        raise RecordError('Statistics counts map length is not a multiple of 10', c.pos - 4)
+        what = 'Statistics counts map length is not a multiple of 10'
+        raise RecordError(what, c.pos - 4)
     counts = {cid: k for cid, k in struct.iter_unpack('<HQ', c.view(n))}
     return Statistics(*head, channel_message_counts=counts)
 

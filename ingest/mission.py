@@ -103,7 +103,9 @@ def _basis(path: Path, key: str, value: object) -> TimeBasis:
     try:
         return TimeBasis(value)
     except ValueError:
-        raise MissionConfigError(path, key, 'one of "log", "publish", "header"', repr(value)) from None
+        raise MissionConfigError(
+            path, key, 'one of "log", "publish", "header"', repr(value)
+        ) from None
 
 
 def load_mission(path: Path | str) -> Mission:
@@ -129,7 +131,12 @@ def load_mission(path: Path | str) -> Mission:
         raise MissionConfigError(path, 'mission', 'a table', type(mission).__name__)
     for key in mission:
         if key not in _MISSION_KEYS:
-            raise MissionConfigError(path, f'[mission] {key}', f'one of {sorted(_MISSION_KEYS)}', repr(key) + _suggest(key, _MISSION_KEYS))
+            raise MissionConfigError(
+                path,
+                f'[mission] {key}',
+                f'one of {sorted(_MISSION_KEYS)}',
+                repr(key) + _suggest(key, _MISSION_KEYS),
+            )
     default_basis = _basis(path, '[mission] time_basis', mission.get('time_basis', 'log'))
     tables = doc.get('streams', {})
     if not isinstance(tables, dict):
@@ -141,7 +148,12 @@ def load_mission(path: Path | str) -> Mission:
             raise MissionConfigError(path, where, 'a table', type(table).__name__)
         for key in table:
             if key not in _STREAM_KEYS:
-                raise MissionConfigError(path, f'{where} {key}', f'one of {sorted(_STREAM_KEYS)}', repr(key) + _suggest(key, _STREAM_KEYS))
+                raise MissionConfigError(
+                    path,
+                    f'{where} {key}',
+                    f'one of {sorted(_STREAM_KEYS)}',
+                    repr(key) + _suggest(key, _STREAM_KEYS),
+                )
         topic = table.get('topic')
         if not isinstance(topic, str) or not topic:
             raise MissionConfigError(path, f'{where} topic', 'a topic name (string)', repr(topic))
@@ -151,20 +163,35 @@ def load_mission(path: Path | str) -> Mission:
         elif isinstance(field, list) and field and all(isinstance(f, str) for f in field):
             fields = tuple(field)
         else:
-            raise MissionConfigError(path, f'{where} field', 'a field path or a list of them', repr(field))
+            raise MissionConfigError(
+                path, f'{where} field', 'a field path or a list of them', repr(field)
+            )
         unit = table.get('unit')
-        if unit is not None and (not isinstance(unit, str) or (unit not in UNIT_TO_SI and unit not in SI_UNITS)):
+        if unit is not None and (
+            not isinstance(unit, str) or (unit not in UNIT_TO_SI and unit not in SI_UNITS)
+        ):
             known = set(UNIT_TO_SI) | SI_UNITS
-            raise MissionConfigError(path, f'{where} unit', f'one of {sorted(known)}', repr(unit) + (_suggest(unit, known) if isinstance(unit, str) else ''))
+            raise MissionConfigError(
+                path,
+                f'{where} unit',
+                f'one of {sorted(known)}',
+                repr(unit) + (_suggest(unit, known) if isinstance(unit, str) else ''),
+            )
         frame = table.get('frame')
         if frame is not None and not isinstance(frame, str):
             raise MissionConfigError(path, f'{where} frame', 'a frame name (string)', repr(frame))
-        basis = _basis(path, f'{where} time_basis', table['time_basis']) if 'time_basis' in table else default_basis
+        basis = (
+            _basis(path, f'{where} time_basis', table['time_basis'])
+            if 'time_basis' in table
+            else default_basis
+        )
         streams[name] = StreamSpec(name, topic, fields, unit, frame, basis)
     return Mission(path, str(mission.get('name', path.stem)), streams, doc)
 
 
-def read_mission_pass(log: Path | str, mission: Mission, *, types: tuple[Path | str, ...] = ()) -> Pass:
+def read_mission_pass(
+    log: Path | str, mission: Mission, *, types: tuple[Path | str, ...] = ()
+) -> Pass:
     """Read the measurement streams a mission names from a log, in SI units.
 
     Args:
@@ -180,16 +207,28 @@ def read_mission_pass(log: Path | str, mission: Mission, *, types: tuple[Path | 
             absent from the log.
     """
     topics = sorted({s.topic for s in mission.streams.values()})
-    fields = {t: [f for s in mission.streams.values() if s.topic == t for f in s.fields] for t in topics}
+    fields = {
+        t: [f for s in mission.streams.values() if s.topic == t for f in s.fields] for t in topics
+    }
     try:
         raw = read_pass(log, topics, fields, types=types)
     except FieldError as err:
         spec = next(s for s in mission.streams.values() if err.field in s.fields)
-        raise MissionConfigError(mission.path, f'[streams.{spec.name}] field', f'a field of {err.msgtype}', f'{err.field!r} ({err})') from err
+        raise MissionConfigError(
+            mission.path,
+            f'[streams.{spec.name}] field',
+            f'a field of {err.msgtype}',
+            f'{err.field!r} ({err})',
+        ) from err
     streams = {}
     for spec in mission.streams.values():
         if spec.topic not in raw.streams:
-            raise MissionConfigError(mission.path, f'[streams.{spec.name}] topic', f'a topic present in {Path(log).name}', repr(spec.topic))
+            raise MissionConfigError(
+                mission.path,
+                f'[streams.{spec.name}] topic',
+                f'a topic present in {Path(log).name}',
+                repr(spec.topic),
+            )
         src = raw.streams[spec.topic]
         keep = [p for p in src.columns if any(p == f or p.startswith(f + '.') for f in spec.fields)]
         columns = {p: src.columns[p] for p in keep}
@@ -198,7 +237,13 @@ def read_mission_pass(log: Path | str, mission: Mission, *, types: tuple[Path | 
             unit, factor = UNIT_TO_SI[unit]
             columns = {p: np.asarray(v, dtype=np.float64) * factor for p, v in columns.items()}
         frame = spec.frame or (src.frame_ids[0] if len(src.frame_ids) == 1 else None)
-        stream = replace(src, name=spec.name, columns=columns, units=dict.fromkeys(columns, unit) if unit else {}, frame=frame)
+        stream = replace(
+            src,
+            name=spec.name,
+            columns=columns,
+            units=dict.fromkeys(columns, unit) if unit else {},
+            frame=frame,
+        )
         streams[spec.name] = stream.with_time_basis(spec.time_basis)
     return Pass(raw.path, raw.format, streams, raw.warnings)
 

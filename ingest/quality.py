@@ -62,7 +62,9 @@ class StreamQuality:
         if self.duplicate_stamps:
             out.append(f'{self.duplicate_stamps} duplicate stamps')
         if self.backwards:
-            out.append(f'{self.backwards} times going backwards (first at {self.first_backwards_ns} ns)')
+            out.append(
+                f'{self.backwards} times going backwards (first at {self.first_backwards_ns} ns)'
+            )
         return out
 
 

@@ -82,9 +82,13 @@ def iter_stream_pieces(
             if not skip_undecodable:
                 raise
             failed.add(channel.id)
-            reader.warnings.append(Notice(reader.path, f'topic {channel.topic!r} not decoded: {err}'))
+            reader.warnings.append(
+                Notice(reader.path, f'topic {channel.topic!r} not decoded: {err}')
+            )
             continue
-        source = StreamSource(reader.path, reader.format_name, channel.topic, decoder.msgtype, channel.encoding)
+        source = StreamSource(
+            reader.path, reader.format_name, channel.topic, decoder.msgtype, channel.encoding
+        )
         yield Stream.from_columns(
             channel.topic,
             batch.log_time_ns,
@@ -131,7 +135,12 @@ def read_pass(
     with open_log(path, strict=strict) as reader:
         pieces: dict[str, list[Stream]] = {}
         for piece in iter_stream_pieces(
-            reader, topics, fields, start_ns=start_ns, stop_ns=stop_ns, types=types,
+            reader,
+            topics,
+            fields,
+            start_ns=start_ns,
+            stop_ns=stop_ns,
+            types=types,
             skip_undecodable=topics is None,
         ):
             pieces.setdefault(piece.name, []).append(piece)

@@ -81,7 +81,9 @@ class Rosbag1Reader:
             self._bag = None
             if strict:
                 raise TruncatedError(self.path, None, 'a readable bag index', str(err)) from err
-            self.warnings.append(Notice(self.path, f'bag index unreadable ({err}); scanning the bag linearly'))
+            self.warnings.append(
+                Notice(self.path, f'bag index unreadable ({err}); scanning the bag linearly')
+            )
         if self._bag is not None:
             for conn in self._bag.connections:
                 self._channels[conn.id] = ChannelInfo(
@@ -142,7 +144,9 @@ class Rosbag1Reader:
             if not items:
                 return None
             times = [t for t, _ in items]
-            return RawBatch.from_messages(self._channels[cid], times, times, [0] * len(items), [d for _, d in items])
+            return RawBatch.from_messages(
+                self._channels[cid], times, times, [0] * len(items), [d for _, d in items]
+            )
 
         for cid, t_ns, data in self._iter_raw(wanted, start_ns, stop_ns):
             bucket = pending.setdefault(cid, [])
@@ -185,12 +189,21 @@ class Rosbag1Reader:
             if not conns:
                 return
             try:
-                for conn, t_ns, data in self._bag.messages(connections=conns, start=start_ns, stop=stop_ns):
+                for conn, t_ns, data in self._bag.messages(
+                    connections=conns, start=start_ns, stop=stop_ns
+                ):
                     yield conn.id, int(t_ns), bytes(data)
             except (Rosbags1Error, struct.error, ValueError, OSError, EOFError) as err:
                 if self.strict:
                     raise FormatError(self.path, None, 'readable chunks', str(err)) from err
-                self.warnings.append(Damage(self.path, 0, f'reading through the index failed ({err})', 'the messages after that point'))
+                self.warnings.append(
+                    Damage(
+                        self.path,
+                        0,
+                        f'reading through the index failed ({err})',
+                        'the messages after that point',
+                    )
+                )
             return
         for cid, t_ns, data in self._scan():
             info = self._channels.get(cid)
@@ -223,7 +236,9 @@ class Rosbag1Reader:
                 try:
                     inner = _decompress(comp, data)
                 except (OSError, ValueError, RuntimeError, EOFError) as err:
-                    self._damage(pos, f'{comp} chunk cannot be decompressed ({err})', 'the chunk\'s messages')
+                    self._damage(
+                        pos, f'{comp} chunk cannot be decompressed ({err})', "the chunk's messages"
+                    )
                 else:
                     yield from self._scan_records(inner, pos, discover_only)
             elif op == _OP_CONNECTION:
@@ -232,7 +247,9 @@ class Rosbag1Reader:
                 yield from self._message(fields, data)
             pos = nxt
 
-    def _scan_records(self, buf: bytes, chunk_pos: int, discover_only: bool) -> Iterator[tuple[int, int, bytes]]:
+    def _scan_records(
+        self, buf: bytes, chunk_pos: int, discover_only: bool
+    ) -> Iterator[tuple[int, int, bytes]]:
         pos = 0
         while pos < len(buf):
             rec = self._record(buf, pos, len(buf), f'chunk at byte {chunk_pos}')
@@ -245,18 +262,30 @@ class Rosbag1Reader:
             elif op == _OP_MSG_DATA and not discover_only:
                 yield from self._message(fields, data)
 
-    def _record(self, buf: bytes, pos: int, end: int, where: str) -> tuple[dict[str, bytes], bytes, int] | None:
+    def _record(
+        self, buf: bytes, pos: int, end: int, where: str
+    ) -> tuple[dict[str, bytes], bytes, int] | None:
         if pos + 4 > end:
-            self._damage(pos, f'{where} ends inside a record header length', 'the rest of the ' + where.split()[0])
+            self._damage(
+                pos,
+                f'{where} ends inside a record header length',
+                'the rest of the ' + where.split()[0],
+            )
             return None
         (hlen,) = struct.unpack_from('<I', buf, pos)
         if pos + 4 + hlen + 4 > end:
-            self._damage(pos, f'{where} ends inside a record header ({hlen} bytes claimed)', 'this record and everything after it')
+            self._damage(
+                pos,
+                f'{where} ends inside a record header ({hlen} bytes claimed)',
+                'this record and everything after it',
+            )
             return None
         try:
             fields = _parse_header(buf[pos + 4 : pos + 4 + hlen])
         except ValueError as err:
-            self._damage(pos, f'malformed record header ({err})', 'this record and everything after it')
+            self._damage(
+                pos, f'malformed record header ({err})', 'this record and everything after it'
+            )
             return None
         (dlen,) = struct.unpack_from('<I', buf, pos + 4 + hlen)
         dstart = pos + 8 + hlen
@@ -264,7 +293,8 @@ class Rosbag1Reader:
             self._damage(
                 pos,
                 f'{where} ends inside a record ({end - dstart} of {dlen} data bytes present)',
-                'this record and everything after it' + (' (a chunk: its messages)' if fields.get('op') == b'\x05' else ''),
+                'this record and everything after it'
+                + (' (a chunk: its messages)' if fields.get('op') == b'\x05' else ''),
             )
             return None
         return fields, buf[dstart : dstart + dlen], dstart + dlen

@@ -65,14 +65,23 @@ class Rosbag2Reader:
                     [*self.path.glob('*.db3'), *self.path.glob('*.mcap')],
                     key=lambda p: (_split_index(p), p.name),
                 )
-                self.warnings.append(Notice(self.path, 'no metadata.yaml; reading the storage files found in the directory'))
+                self.warnings.append(
+                    Notice(
+                        self.path,
+                        'no metadata.yaml; reading the storage files found in the directory',
+                    )
+                )
             if not files:
-                raise FormatError(self.path, None, 'a metadata.yaml or .db3/.mcap storage files', 'neither')
+                raise FormatError(
+                    self.path, None, 'a metadata.yaml or .db3/.mcap storage files', 'neither'
+                )
         else:
             files = [self.path]
         missing = [f for f in files if not f.exists()]
         if missing:
-            raise FormatError(missing[0], None, 'a storage file listed in metadata.yaml', 'no such file')
+            raise FormatError(
+                missing[0], None, 'a storage file listed in metadata.yaml', 'no such file'
+            )
         self.files = files
         self._channels: dict[int, ChannelInfo] = {}
         self._by_key: dict[tuple[str, str], int] = {}
@@ -92,7 +101,9 @@ class Rosbag2Reader:
             raise FormatError(meta, None, f'{where}YAML', str(err)) from err
         info = doc.get('rosbag2_bagfile_information') if isinstance(doc, dict) else None
         if not isinstance(info, dict):
-            raise FormatError(meta, None, 'a rosbag2_bagfile_information mapping', type(doc).__name__)
+            raise FormatError(
+                meta, None, 'a rosbag2_bagfile_information mapping', type(doc).__name__
+            )
         version = info.get('version')
         if not isinstance(version, int) or not 1 <= version <= 9:
             raise FormatError(meta, None, 'version 1 to 9', repr(version))
@@ -105,7 +116,9 @@ class Rosbag2Reader:
         if mode != 'FILE':
             return files
         if fmt != 'zstd':
-            raise FormatError(self.path / 'metadata.yaml', None, 'compression_format zstd', repr(fmt))
+            raise FormatError(
+                self.path / 'metadata.yaml', None, 'compression_format zstd', repr(fmt)
+            )
         self._tmp = Path(tempfile.mkdtemp(prefix='marmotte-rosbag2-'))
         out = []
         for file in files:
@@ -115,17 +128,29 @@ class Rosbag2Reader:
             out.append(target)
         return out
 
-    def _channel_id(self, topic: str, msgtype: str, encoding: str, schema_encoding: str, schema: bytes, meta: dict) -> int:
+    def _channel_id(
+        self,
+        topic: str,
+        msgtype: str,
+        encoding: str,
+        schema_encoding: str,
+        schema: bytes,
+        meta: dict,
+    ) -> int:
         key = (topic, msgtype)
         if key in self._by_key:
             cid = self._by_key[key]
             old = self._channels[cid]
             if not old.schema_data and schema:
-                self._channels[cid] = ChannelInfo(cid, topic, encoding, msgtype, schema_encoding, schema, meta)
+                self._channels[cid] = ChannelInfo(
+                    cid, topic, encoding, msgtype, schema_encoding, schema, meta
+                )
             return cid
         cid = len(self._by_key) + 1
         self._by_key[key] = cid
-        self._channels[cid] = ChannelInfo(cid, topic, encoding, msgtype, schema_encoding, schema, meta)
+        self._channels[cid] = ChannelInfo(
+            cid, topic, encoding, msgtype, schema_encoding, schema, meta
+        )
         return cid
 
     def _open_storage(self, file: Path) -> None:
@@ -137,7 +162,14 @@ class Rosbag2Reader:
             reader = McapReader(file, strict=self.strict)
             self._mcaps[file] = reader
             for chan in reader.channels.values():
-                self._channel_id(chan.topic, chan.schema_name, chan.encoding, chan.schema_encoding, chan.schema_data, chan.metadata)
+                self._channel_id(
+                    chan.topic,
+                    chan.schema_name,
+                    chan.encoding,
+                    chan.schema_encoding,
+                    chan.schema_data,
+                    chan.metadata,
+                )
             stats = reader.statistics
             if stats is not None:
                 for cid, n in stats.channel_message_counts.items():
@@ -153,19 +185,36 @@ class Rosbag2Reader:
     def _open_sqlite(self, file: Path) -> None:
         try:
             with self._connect(file) as db:
-                tables = {r[0] for r in db.execute("select name from sqlite_master where type='table'")}
+                tables = {
+                    r[0] for r in db.execute("select name from sqlite_master where type='table'")
+                }
                 if not {'topics', 'messages'} <= tables:
-                    raise FormatError(file, None, 'rosbag2 tables topics and messages', ', '.join(sorted(tables)) or 'no tables')
+                    raise FormatError(
+                        file,
+                        None,
+                        'rosbag2 tables topics and messages',
+                        ', '.join(sorted(tables)) or 'no tables',
+                    )
                 defs: dict[str, tuple[str, bytes]] = {}
                 if 'message_definitions' in tables:
-                    for typ, enc, text in db.execute('select topic_type, encoding, encoded_message_definition from message_definitions'):
+                    for typ, enc, text in db.execute(
+                        'select topic_type, encoding, encoded_message_definition from message_definitions'
+                    ):
                         if text:
                             defs[typ] = (enc, text.encode('utf-8'))
-                counts = dict(db.execute('select topic_id, count(*) from messages group by topic_id').fetchall())
-                for tid, name, typ, ser in db.execute('select id, name, type, serialization_format from topics'):
+                counts = dict(
+                    db.execute(
+                        'select topic_id, count(*) from messages group by topic_id'
+                    ).fetchall()
+                )
+                for tid, name, typ, ser in db.execute(
+                    'select id, name, type, serialization_format from topics'
+                ):
                     enc, schema = defs.get(typ, ('', b''))
                     self._channel_id(name, typ, ser, enc, schema, {})
-                    self._storage_counts[name] = self._storage_counts.get(name, 0) + int(counts.get(tid, 0))
+                    self._storage_counts[name] = self._storage_counts.get(name, 0) + int(
+                        counts.get(tid, 0)
+                    )
         except sqlite3.DatabaseError as err:
             raise FormatError(file, None, 'an sqlite3 rosbag2 storage file', str(err)) from err
 
@@ -174,7 +223,11 @@ class Rosbag2Reader:
         if self.metadata is not None:
             for entry in self.metadata.get('topics_with_message_count', []) or []:
                 tm = entry.get('topic_metadata', {})
-                topics.append(_Topic(tm.get('name', ''), tm.get('type', ''), tm.get('serialization_format', '')))
+                topics.append(
+                    _Topic(
+                        tm.get('name', ''), tm.get('type', ''), tm.get('serialization_format', '')
+                    )
+                )
         for chan in self._channels.values():
             topics.append(_Topic(chan.topic, chan.schema_name, chan.encoding))
         for topic in topics:
@@ -247,8 +300,13 @@ class Rosbag2Reader:
                 for batch in reader.iter_batches(wanted, start_ns, stop_ns):
                     cid = self._by_key[(batch.channel.topic, batch.channel.schema_name)]
                     yield RawBatch(
-                        self._channels[cid], batch.log_time_ns, batch.publish_time_ns, batch.sequence,
-                        batch.buffer, batch.offsets, batch.sizes,
+                        self._channels[cid],
+                        batch.log_time_ns,
+                        batch.publish_time_ns,
+                        batch.sequence,
+                        batch.buffer,
+                        batch.offsets,
+                        batch.sizes,
                     )
             else:
                 yield from self._sqlite_batches(file, wanted, start_ns, stop_ns)
@@ -272,7 +330,9 @@ class Rosbag2Reader:
 
         def flush(cid: int) -> RawBatch:
             times, datas = pending.pop(cid)
-            return RawBatch.from_messages(self._channels[cid], times, times, [0] * len(times), datas)
+            return RawBatch.from_messages(
+                self._channels[cid], times, times, [0] * len(times), datas
+            )
 
         try:
             with self._connect(file) as db:
@@ -288,7 +348,9 @@ class Rosbag2Reader:
         except sqlite3.DatabaseError as err:
             if self.strict:
                 raise FormatError(file, None, 'readable sqlite3 messages', str(err)) from err
-            self.warnings.append(Damage(file, 0, f'sqlite3 read failed ({err})', 'the messages after that point'))
+            self.warnings.append(
+                Damage(file, 0, f'sqlite3 read failed ({err})', 'the messages after that point')
+            )
         for cid in list(pending):
             yield flush(cid)
 
@@ -312,7 +374,12 @@ class Rosbag2Reader:
         for topic, expected in self.expected_counts.items():
             got = read_counts.get(topic, 0)
             if got != expected:
-                notes.append(Notice(self.path, f'topic {topic!r}: metadata declares {expected} messages, read {got}'))
+                notes.append(
+                    Notice(
+                        self.path,
+                        f'topic {topic!r}: metadata declares {expected} messages, read {got}',
+                    )
+                )
         self.warnings.extend(notes)
         return notes
 

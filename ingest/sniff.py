@@ -26,14 +26,18 @@ def sniff_format(path: Path | str) -> str:
     if path.is_dir():
         if (path / 'metadata.yaml').exists() or any(path.glob('*.db3')) or any(path.glob('*.mcap')):
             return 'rosbag2'
-        raise FormatError(path, None, 'a ROS 2 bag directory (metadata.yaml, .db3 or .mcap files)', 'none of them')
+        raise FormatError(
+            path, None, 'a ROS 2 bag directory (metadata.yaml, .db3 or .mcap files)', 'none of them'
+        )
     if not path.exists():
         msg = f'{path}: no such file or directory'
         raise FileNotFoundError(msg)
     with path.open('rb') as f:
         head = f.read(16)
     if not head:
-        raise FormatError(path, 0, 'an MCAP file, a ROS 1 bag or a ROS 2 storage file', 'an empty file')
+        raise FormatError(
+            path, 0, 'an MCAP file, a ROS 1 bag or a ROS 2 storage file', 'an empty file'
+        )
     if head.startswith(MCAP_MAGIC):
         return 'mcap'
     if head.startswith(ROSBAG1_MAGIC):

@@ -125,7 +125,9 @@ class Stream:
             time_basis=TimeBasis.LOG,
             log_time_ns=log_t,
             publish_time_ns=pub,
-            header_stamp_ns=None if header_stamp_ns is None else np.asarray(header_stamp_ns, np.int64),
+            header_stamp_ns=None
+            if header_stamp_ns is None
+            else np.asarray(header_stamp_ns, np.int64),
             units=dict(units or {}),
             frame=frame,
             frame_ids=frame_ids,

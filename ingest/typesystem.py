@@ -15,10 +15,9 @@ import re
 from collections.abc import Iterable
 from pathlib import Path
 
-from rosbags.typesys import Stores, get_typestore, get_types_from_idl, get_types_from_msg
-from rosbags.typesys.base import TypesysError
-
 from rosbags.interfaces import Nodetype
+from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
+from rosbags.typesys.base import TypesysError
 
 from ingest.errors import FormatError, MissingTypeError
 from ingest.raw_messages import ChannelInfo
@@ -63,15 +62,13 @@ def split_concatenated(text: str, main_name: str) -> list[tuple[str, str]]:
         if not body.strip():
             continue
         first, _, rest = body.partition('\n')
-        if first.startswith('MSG:'):
-            out.append((normalize_msgtype(first[4:].strip()), rest))
-        elif first.startswith('IDL:'):
+        if first.startswith('MSG:') or first.startswith('IDL:'):
             out.append((normalize_msgtype(first[4:].strip()), rest))
     return out
 
 
 @functools.cache
-def _bundled_store():  # noqa: ANN202 - rosbags' Typestore
+def _bundled_store():
     return get_typestore(Stores.LATEST)
 
 
@@ -95,7 +92,9 @@ class TypeRegistry:
             self._load_user(Path(item))
 
     def _load_user(self, item: Path) -> None:
-        files = sorted(item.rglob('*.msg')) + sorted(item.rglob('*.idl')) if item.is_dir() else [item]
+        files = (
+            sorted(item.rglob('*.msg')) + sorted(item.rglob('*.idl')) if item.is_dir() else [item]
+        )
         for file in files:
             text = file.read_text(encoding='utf-8')
             try:
@@ -128,7 +127,11 @@ class TypeRegistry:
         """
         name = normalize_msgtype(channel.schema_name)
         # rosbags files service types under pkg/srv/msg/Name; follow its spelling.
-        alias = name.replace('/srv/', '/srv/msg/') if '/srv/' in name and '/srv/msg/' not in name else name
+        alias = (
+            name.replace('/srv/', '/srv/msg/')
+            if '/srv/' in name and '/srv/msg/' not in name
+            else name
+        )
         if alias in self.store.fielddefs:
             return alias
         if name in self.store.fielddefs:
@@ -191,7 +194,9 @@ class TypeRegistry:
         types.update(get_types_from_msg(request, f'{pkg}/srv/{name}_Request'))
         types.update(get_types_from_msg(response.lstrip('-\n'), f'{pkg}/srv/{name}_Response'))
         if 'service_msgs/msg/ServiceEventInfo' not in self.store.fielddefs:
-            types.update(get_types_from_msg(_SERVICE_EVENT_INFO, 'service_msgs/msg/ServiceEventInfo'))
+            types.update(
+                get_types_from_msg(_SERVICE_EVENT_INFO, 'service_msgs/msg/ServiceEventInfo')
+            )
         event = (
             'service_msgs/ServiceEventInfo info\n'
             f'{pkg}/srv/{name}_Request[<=1] request\n'

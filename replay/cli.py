@@ -39,7 +39,11 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         return EXIT_OK
     out = sys.stdout
     out.write(f'file:      {report.path}\n')
-    out.write(f'format:    {report.format}' + ('' if report.indexed is None else (' (indexed)' if report.indexed else ' (linear scan)')) + '\n')
+    out.write(
+        f'format:    {report.format}'
+        + ('' if report.indexed is None else (' (indexed)' if report.indexed else ' (linear scan)'))
+        + '\n'
+    )
     out.write(f'messages:  {report.message_count}\n')
     out.write(f'start:     {_fmt_ns(report.start_ns)} ({report.start_ns} ns)\n')
     out.write(f'end:       {_fmt_ns(report.end_ns)} ({report.end_ns} ns)\n')
@@ -67,16 +71,29 @@ def cmd_export(args: argparse.Namespace) -> int:
 
     refuse_overwrite_input(args.output, [args.file])
     fields = args.field or None
-    p = read_pass(args.file, args.topic, fields, time_basis=TimeBasis(args.time_basis), types=args.types or ())
+    p = read_pass(
+        args.file, args.topic, fields, time_basis=TimeBasis(args.time_basis), types=args.types or ()
+    )
     missing = [t for t in args.topic if t not in p.streams]
     if missing:
-        sys.stderr.write(f'marmotte: {Path(args.file).name}: topic {missing[0]!r} not found; topics: {", ".join(p.streams) or "none"}\n')
+        sys.stderr.write(
+            f'marmotte: {Path(args.file).name}: topic {missing[0]!r} not found; topics: {", ".join(p.streams) or "none"}\n'
+        )
         return EXIT_NOT_FOUND
     written = export_streams([p.streams[t] for t in args.topic], args.output, args.format)
     for w in p.warnings:
         sys.stderr.write(f'warning: {w}\n')
     for path in written:
         sys.stdout.write(f'{path}\n')
+    return EXIT_OK
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Write a realistic pass, read it back, and report what ingest found."""
+    from replay.demo import run_demo
+
+    for line in run_demo(Path(args.out)):
+        sys.stdout.write(line + '\n')
     return EXIT_OK
 
 
@@ -96,12 +113,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser('export', help='decoded columns of topics to Parquet, CSV or NPZ')
     p.add_argument('file')
     p.add_argument('--topic', action='append', required=True, help='topic to export (repeatable)')
-    p.add_argument('--field', action='append', help='dotted field path or member (repeatable; default all)')
+    p.add_argument(
+        '--field', action='append', help='dotted field path or member (repeatable; default all)'
+    )
     p.add_argument('--format', choices=('parquet', 'csv', 'npz'), default='parquet')
     p.add_argument('--time-basis', choices=('log', 'publish', 'header'), default='log')
     p.add_argument('--types', action='append', help='.msg/.idl file or directory of definitions')
     p.add_argument('-o', '--output', required=True, help='output file (one topic) or directory')
     p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser('demo', help='write a realistic recorded pass, read it back, report')
+    p.add_argument(
+        '--out', default='marmotte-demo', help='output directory (default: marmotte-demo)'
+    )
+    p.set_defaults(func=cmd_demo)
     return parser
 
 

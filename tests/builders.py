@@ -16,7 +16,9 @@ IMU = 'sensor_msgs/msg/Imu'
 MAG = 'sensor_msgs/msg/MagneticField'
 
 
-def imu_columns(n: int, t0_ns: int = 1_700_000_000_000_000_000, rate_hz: float = 100.0, seed: int = 1) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def imu_columns(
+    n: int, t0_ns: int = 1_700_000_000_000_000_000, rate_hz: float = 100.0, seed: int = 1
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """A slowly tumbling body: gyro, accelerometer and attitude quaternion columns."""
     rng = np.random.default_rng(seed)
     t_ns = t0_ns + np.round(np.arange(n) * 1e9 / rate_hz).astype(np.int64)
@@ -53,12 +55,21 @@ def add_imu_channel(writer: McapWriter, topic: str = '/imu/data') -> int:
     return writer.add_channel(topic, IMU, text)
 
 
-def write_imu_mcap(path: Path, n: int, *, chunk_size: int = 1 << 20, compression: str = 'zstd', block: int = 100_000) -> Path:
+def write_imu_mcap(
+    path: Path,
+    n: int,
+    *,
+    chunk_size: int = 1 << 20,
+    compression: str = 'zstd',
+    block: int = 100_000,
+) -> Path:
     """Write ``n`` Imu messages at 100 Hz to an indexed, chunked MCAP (memory stays bounded)."""
     with open_mcap_writer(path, chunk_size=chunk_size, compression=compression) as writer:
         cid = add_imu_channel(writer)
         for start in range(0, n, block):
             m = min(block, n - start)
-            t_ns, payloads, _ = imu_payloads(m, t0_ns=1_700_000_000_000_000_000 + start * 10_000_000, seed=start)
+            t_ns, payloads, _ = imu_payloads(
+                m, t0_ns=1_700_000_000_000_000_000 + start * 10_000_000, seed=start
+            )
             writer.add_messages(cid, t_ns, payloads)
     return path

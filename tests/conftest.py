@@ -11,7 +11,10 @@ from hypothesis import HealthCheck, settings
 DATA = Path(__file__).parent / 'data'
 
 settings.register_profile(
-    'ci', derandomize=True, max_examples=60, deadline=None,
+    'ci',
+    derandomize=True,
+    max_examples=60,
+    deadline=None,
     suppress_health_check=[HealthCheck.too_slow],
 )
 settings.register_profile('dev', max_examples=30, deadline=None)

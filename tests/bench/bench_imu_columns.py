@@ -49,9 +49,18 @@ def peer_mcap_ros2(path: Path, sample: int) -> float:
         t0 = time.perf_counter()
         n = 0
         for _, _, _, msg in reader.iter_decoded_messages(topics=['/imu/data']):
-            _ = (msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z,
-                 msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z,
-                 msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w)
+            _ = (
+                msg.angular_velocity.x,
+                msg.angular_velocity.y,
+                msg.angular_velocity.z,
+                msg.linear_acceleration.x,
+                msg.linear_acceleration.y,
+                msg.linear_acceleration.z,
+                msg.orientation.x,
+                msg.orientation.y,
+                msg.orientation.z,
+                msg.orientation.w,
+            )
             n += 1
             if n >= sample:
                 break
@@ -69,16 +78,25 @@ def peer_rosbags(path: Path, sample: int) -> float:
         n = 0
         for _, _, message in reader.iter_messages(topics=['/imu/data']):
             msg = ts.deserialize_cdr(message.data, 'sensor_msgs/msg/Imu')
-            _ = (msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z,
-                 msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z,
-                 msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w)
+            _ = (
+                msg.angular_velocity.x,
+                msg.angular_velocity.y,
+                msg.angular_velocity.z,
+                msg.linear_acceleration.x,
+                msg.linear_acceleration.y,
+                msg.linear_acceleration.z,
+                msg.orientation.x,
+                msg.orientation.y,
+                msg.orientation.z,
+                msg.orientation.w,
+            )
             n += 1
             if n >= sample:
                 break
         return n / (time.perf_counter() - t0)
 
 
-MEMORY_PROBE = r'''
+MEMORY_PROBE = r"""
 import resource, sys
 sys.path.insert(0, sys.argv[2])
 from ingest.mcap_reader import McapReader
@@ -91,19 +109,26 @@ with McapReader(sys.argv[1]) as reader:
         total += np.array([piece['angular_velocity.' + a].sum() for a in 'xyz'])
         n += len(piece)
 print(n, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
-'''
+"""
 
 
 def peak_rss_mb(path: Path) -> tuple[int, float]:
     root = str(Path(__file__).resolve().parents[2])
-    out = subprocess.run([sys.executable, '-c', MEMORY_PROBE, str(path), root], check=True, capture_output=True, text=True).stdout.split()
+    out = subprocess.run(
+        [sys.executable, '-c', MEMORY_PROBE, str(path), root],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.split()
     return int(out[0]), int(out[1]) / 1024.0
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument('--runs', type=int, default=5)
-    parser.add_argument('--sample', type=int, default=30_000, help='messages each peer decodes per run')
+    parser.add_argument(
+        '--sample', type=int, default=30_000, help='messages each peer decodes per run'
+    )
     parser.add_argument('--skip-memory', action='store_true')
     args = parser.parse_args()
     from tests.builders import write_imu_mcap
@@ -112,7 +137,9 @@ def main() -> None:
         path = Path(tmp) / 'imu_1m.mcap'
         t0 = time.perf_counter()
         write_imu_mcap(path, 1_000_000)
-        print(f'wrote {path.stat().st_size / 1e6:.1f} MB with 1,000,000 sensor_msgs/Imu in {time.perf_counter() - t0:.1f} s')
+        print(
+            f'wrote {path.stat().st_size / 1e6:.1f} MB with 1,000,000 sensor_msgs/Imu in {time.perf_counter() - t0:.1f} s'
+        )
         path.read_bytes()
         ours_rates, ros2_rates, rb_rates = [], [], []
         for _ in range(args.runs):
@@ -122,8 +149,12 @@ def main() -> None:
             ros2_rates.append(peer_mcap_ros2(path, args.sample))
             rb_rates.append(peer_rosbags(path, args.sample))
         o, a, b = (statistics.median(x) for x in (ours_rates, ros2_rates, rb_rates))
-        print(f'imu columns: ours {o:,.0f} msg/s, mcap_ros2 {a:,.0f} msg/s, ratio {o / a:.1f}x (median of {args.runs} runs)')
-        print(f'imu columns: ours {o:,.0f} msg/s, rosbags deserialize_cdr {b:,.0f} msg/s, ratio {o / b:.1f}x (median of {args.runs} runs)')
+        print(
+            f'imu columns: ours {o:,.0f} msg/s, mcap_ros2 {a:,.0f} msg/s, ratio {o / a:.1f}x (median of {args.runs} runs)'
+        )
+        print(
+            f'imu columns: ours {o:,.0f} msg/s, rosbags deserialize_cdr {b:,.0f} msg/s, ratio {o / b:.1f}x (median of {args.runs} runs)'
+        )
         print(f'ours: 1M messages in {1e6 / o:.3f} s')
         if args.skip_memory:
             return
@@ -131,9 +162,13 @@ def main() -> None:
         big = Path(tmp) / 'imu_10m.mcap'
         t0 = time.perf_counter()
         write_imu_mcap(big, 10_000_000)
-        print(f'wrote {big.stat().st_size / 1e6:.1f} MB with 10,000,000 messages in {time.perf_counter() - t0:.1f} s')
+        print(
+            f'wrote {big.stat().st_size / 1e6:.1f} MB with 10,000,000 messages in {time.perf_counter() - t0:.1f} s'
+        )
         n10, rss10 = peak_rss_mb(big)
-        print(f'peak RSS reading chunk by chunk: {n1:,} msgs {rss1:.1f} MB, {n10:,} msgs {rss10:.1f} MB, difference {rss10 - rss1:.1f} MB')
+        print(
+            f'peak RSS reading chunk by chunk: {n1:,} msgs {rss1:.1f} MB, {n10:,} msgs {rss10:.1f} MB, difference {rss10 - rss1:.1f} MB'
+        )
 
 
 if __name__ == '__main__':

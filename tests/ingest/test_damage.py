@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import numpy as np
@@ -111,7 +112,9 @@ def test_rosbag1_cut_at_100_offsets_keeps_every_complete_chunk(tmp_path: Path):
 
 @pytest.mark.parametrize('compression', ['none', 'zstd'])
 def test_flipped_byte_in_a_chunk_is_reported_with_its_offset(tmp_path: Path, compression: str):
-    path = write_imu_mcap(tmp_path / f'imu-{compression}.mcap', 2000, chunk_size=16_000, compression=compression)
+    path = write_imu_mcap(
+        tmp_path / f'imu-{compression}.mcap', 2000, chunk_size=16_000, compression=compression
+    )
     with McapReader(path) as reader:
         ci = sorted(reader.summary.chunk_indexes, key=lambda c: c.chunk_start_offset)[3]
     data = bytearray(path.read_bytes())
@@ -138,19 +141,24 @@ def test_strict_mode_raises_the_crc_error(tmp_path: Path):
     data[ci.chunk_start_offset + ci.chunk_length - 50] ^= 1
     bad = tmp_path / 'bad.mcap'
     bad.write_bytes(bytes(data))
-    with pytest.raises(IngestError, match=rf'bad.mcap: byte {ci.chunk_start_offset}: chunk CRC expected'), McapReader(bad, strict=True) as reader:
+    with (
+        pytest.raises(
+            IngestError, match=rf'bad.mcap: byte {ci.chunk_start_offset}: chunk CRC expected'
+        ),
+        McapReader(bad, strict=True) as reader,
+    ):
         list(reader.iter_messages())
 
 
 def _read_everything(path: Path) -> None:
-    try:
+    with contextlib.suppress(IngestError):
         read_pass(path)
-    except IngestError:
-        pass
 
 
 @given(st.binary(max_size=600))
-def test_random_bytes_never_escape_as_foreign_exceptions(tmp_path_factory: pytest.TempPathFactory, blob: bytes):
+def test_random_bytes_never_escape_as_foreign_exceptions(
+    tmp_path_factory: pytest.TempPathFactory, blob: bytes
+):
     tmp = tmp_path_factory.mktemp('rand')
     for prefix in (b'', b'\x89MCAP0\r\n', b'#ROSBAG V2.0\n'):
         path = tmp / 'x.bin'
@@ -160,13 +168,20 @@ def test_random_bytes_never_escape_as_foreign_exceptions(tmp_path_factory: pytes
 
 @pytest.fixture(scope='module')
 def small_mcap(tmp_path_factory: pytest.TempPathFactory) -> bytes:
-    return write_imu_mcap(tmp_path_factory.mktemp('small') / 's.mcap', 60, chunk_size=2_000).read_bytes()
+    return write_imu_mcap(
+        tmp_path_factory.mktemp('small') / 's.mcap', 60, chunk_size=2_000
+    ).read_bytes()
 
 
 @given(data=st.data())
-def test_mutated_files_never_escape_as_foreign_exceptions(tmp_path_factory: pytest.TempPathFactory, small_mcap: bytes, data: st.DataObject):
+def test_mutated_files_never_escape_as_foreign_exceptions(
+    tmp_path_factory: pytest.TempPathFactory, small_mcap: bytes, data: st.DataObject
+):
     tmp = tmp_path_factory.mktemp('mut')
-    for name, original in (('s.mcap', small_mcap), ('b.bag', data_path('rosbag1', 'inorbit', 'fake_sensors_sample.bag').read_bytes())):
+    for name, original in (
+        ('s.mcap', small_mcap),
+        ('b.bag', data_path('rosbag1', 'inorbit', 'fake_sensors_sample.bag').read_bytes()),
+    ):
         buf = bytearray(original)
         for _ in range(data.draw(st.integers(1, 8))):
             pos = data.draw(st.integers(0, len(buf) - 1))

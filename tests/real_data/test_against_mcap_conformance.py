@@ -66,7 +66,9 @@ def _indexed_expectation(records: list[dict]) -> dict:
     }
 
 
-WITH_MESSAGES = [p for p in FILES if p.parent.name in {'OneMessage', 'OneSchemalessMessage', 'TenMessages'}]
+WITH_MESSAGES = [
+    p for p in FILES if p.parent.name in {'OneMessage', 'OneSchemalessMessage', 'TenMessages'}
+]
 
 
 @pytest.mark.parametrize('path', WITH_MESSAGES, ids=lambda p: p.stem)
@@ -97,8 +99,12 @@ def _schema_id(reader: McapReader, channel_id: int) -> int:
 
 
 def test_indexed_path_is_taken_for_fully_indexed_variants():
-    indexed = [p for p in WITH_MESSAGES if {'ch', 'chx'} <= set(p.stem.split('-')[1:]) and 'sum' in p.stem or
-               {'ch', 'chx'} <= set(p.stem.split('-')[1:])]
+    indexed = [
+        p
+        for p in WITH_MESSAGES
+        if ({'ch', 'chx'} <= set(p.stem.split('-')[1:]) and 'sum' in p.stem)
+        or {'ch', 'chx'} <= set(p.stem.split('-')[1:])
+    ]
     assert indexed
     for path in indexed:
         with McapReader(path) as reader:

@@ -37,14 +37,20 @@ def test_payloads_are_identical_across_compressions():
 def test_inclusive_windows_hold_upstream_counts(name: str):
     with Rosbag1Reader(JS / name) as reader:
         # Upstream's windows include their end; ours are half-open, so stop = end + 1.
-        one = list(reader.iter_messages(start_ns=1396293887846735850, stop_ns=1396293887846735850 + 1))
-        many = list(reader.iter_messages(start_ns=1396293886846735850, stop_ns=1396293888846735850 + 1))
+        one = list(
+            reader.iter_messages(start_ns=1396293887846735850, stop_ns=1396293887846735850 + 1)
+        )
+        many = list(
+            reader.iter_messages(start_ns=1396293886846735850, stop_ns=1396293888846735850 + 1)
+        )
     assert len(one) == 1
     assert len(many) == 319
 
 
 def test_empty_file_gives_a_clear_error():
-    with pytest.raises(FormatError, match=r'empty-file.bag: byte 0: expected .*found an empty file'):
+    with pytest.raises(
+        FormatError, match=r'empty-file.bag: byte 0: expected .*found an empty file'
+    ):
         open_log(JS / 'empty-file.bag')
 
 
@@ -70,17 +76,26 @@ def test_robot_localization_imu_decodes_into_columns_like_rosbags():
     # Independent check: rosbags' own ROS 1 deserializer, message by message.
     ts = get_typestore(Stores.ROS1_NOETIC)
     with Rosbag1Reader(path) as reader:
-        msgs = [ts.deserialize_ros1(m.data, 'sensor_msgs/msg/Imu') for m in reader.iter_messages(['/imu/data'])]
+        msgs = [
+            ts.deserialize_ros1(m.data, 'sensor_msgs/msg/Imu')
+            for m in reader.iter_messages(['/imu/data'])
+        ]
     ref = np.array([[m.angular_velocity.x, m.linear_acceleration.z, m.orientation.w] for m in msgs])
-    got = np.column_stack([imu['angular_velocity.x'], imu['linear_acceleration.z'], imu['orientation.w']])
+    got = np.column_stack(
+        [imu['angular_velocity.x'], imu['linear_acceleration.z'], imu['orientation.w']]
+    )
     np.testing.assert_array_equal(got, ref)
     stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in msgs])
     np.testing.assert_array_equal(imu.header_stamp_ns, stamps)
-    np.testing.assert_array_equal(imu['orientation_covariance'], np.array([m.orientation_covariance for m in msgs]))
+    np.testing.assert_array_equal(
+        imu['orientation_covariance'], np.array([m.orientation_covariance for m in msgs])
+    )
 
 
 def test_inorbit_magnetic_field_reads_its_values():
-    mag = read_pass(data_path('rosbag1', 'inorbit', 'fake_sensors_sample.bag'), ['/my_magnetic_field'])['/my_magnetic_field']
+    mag = read_pass(
+        data_path('rosbag1', 'inorbit', 'fake_sensors_sample.bag'), ['/my_magnetic_field']
+    )['/my_magnetic_field']
     assert len(mag) == 10
     vec = np.column_stack([mag[f'magnetic_field.{a}'] for a in 'xyz'])
     np.testing.assert_array_equal(vec, np.tile([1.4, 0.2, 0.6], (10, 1)))

@@ -15,7 +15,8 @@ from tests.conftest import data_path
 
 ROOT = data_path('rosbag2-official')
 BAG_DIRS = sorted(
-    {p.parent for p in ROOT.rglob('metadata.yaml')} | {p for p in ROOT.rglob('multiple_files') if p.is_dir()}
+    {p.parent for p in ROOT.rglob('metadata.yaml')}
+    | {p for p in ROOT.rglob('multiple_files') if p.is_dir()}
 )
 GOOD_DIRS = [d for d in BAG_DIRS if d.name != 'wrong_rmw_test']
 BARE = sorted((ROOT / 'rosbag2_cpp/test/rosbag2_cpp/bags').iterdir())
@@ -26,7 +27,7 @@ def _id(p: Path) -> str:
 
 
 def test_every_bag_directory_is_here():
-    assert len([d for d in BAG_DIRS if (d / "metadata.yaml").exists()]) == 21
+    assert len([d for d in BAG_DIRS if (d / 'metadata.yaml').exists()]) == 21
     assert len(BAG_DIRS) == 23  # and the two reindex cases without metadata
     assert len(BARE) == 4
 
@@ -42,14 +43,29 @@ def test_counts_equal_the_metadata(bag: Path):
 
 def test_the_eight_bags_rosbags_reads_empty_are_read_in_full():
     # rosbags 0.11.9 yields 0 messages from these (QoS text differs between metadata and storage).
-    names = ['mcap/talker', 'sqlite3/talker', 'mcap/convert_a', 'sqlite3/convert_a', 'sqlite3/convert_b',
-             'transport/test/resources/mcap/rewriter_a', 'transport/test/resources/sqlite3/rewriter_a',
-             'transport/test/resources/sqlite3/rewriter_b']
-    found = [d for d in GOOD_DIRS if any(_id(d).endswith(n.split('/', 1)[-1]) and n.split('/')[0] in _id(d) for n in names)]
+    names = [
+        'mcap/talker',
+        'sqlite3/talker',
+        'mcap/convert_a',
+        'sqlite3/convert_a',
+        'sqlite3/convert_b',
+        'transport/test/resources/mcap/rewriter_a',
+        'transport/test/resources/sqlite3/rewriter_a',
+        'transport/test/resources/sqlite3/rewriter_b',
+    ]
+    found = [
+        d
+        for d in GOOD_DIRS
+        if any(_id(d).endswith(n.split('/', 1)[-1]) and n.split('/')[0] in _id(d) for n in names)
+    ]
     assert len(found) >= 8
     for bag in found:
         with Rosbag2Reader(bag) as reader:
-            assert sum(count_by_topic(reader.iter_batches()).values()) == sum(reader.expected_counts.values()) > 0
+            assert (
+                sum(count_by_topic(reader.iter_batches()).values())
+                == sum(reader.expected_counts.values())
+                > 0
+            )
 
 
 @pytest.mark.parametrize('bare', BARE, ids=lambda p: p.name)
@@ -57,8 +73,15 @@ def test_bare_storage_files_read_with_the_storage_counts(bare: Path):
     with open_log(bare) as reader:
         counts = count_by_topic(reader.iter_batches())
         assert counts == {k: v for k, v in reader.expected_counts.items() if v}
-        assert sum(counts.values()) == {'only_services.mcap': 12, 'only_topics.mcap': 7,
-                                        'topics_and_services.mcap': 13, 'topics_and_services.db3': 13}[bare.name]
+        assert (
+            sum(counts.values())
+            == {
+                'only_services.mcap': 12,
+                'only_topics.mcap': 7,
+                'topics_and_services.mcap': 13,
+                'topics_and_services.db3': 13,
+            }[bare.name]
+        )
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
@@ -68,7 +91,10 @@ def test_cdr_test_span_and_counts_match_ros2_bag_info(storage: str):
     assert report.end_ns == 1586406456914169506
     assert report.end_ns - report.start_ns == 151137181  # 0.151137181 s
     counts = {c.topic: (c.schema, c.count) for c in report.channels}
-    assert counts == {'/test_topic': ('test_msgs/msg/BasicTypes', 3), '/array_topic': ('test_msgs/msg/Arrays', 4)}
+    assert counts == {
+        '/test_topic': ('test_msgs/msg/BasicTypes', 3),
+        '/array_topic': ('test_msgs/msg/Arrays', 4),
+    }
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
@@ -79,7 +105,10 @@ def test_talker_says_hello_world(storage: str):
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_wrong_format_bag_gives_a_clear_error(storage: str):
-    with pytest.raises(FormatError, match=r"metadata.yaml: expected serialization format cdr for topic '.*', found 'wrong_format'"):
+    with pytest.raises(
+        FormatError,
+        match=r"metadata.yaml: expected serialization format cdr for topic '.*', found 'wrong_format'",
+    ):
         Rosbag2Reader(ROOT / 'rosbag2_tests/resources' / storage / 'wrong_rmw_test')
 
 
@@ -102,7 +131,10 @@ def test_service_events_decode_from_the_srv_definition():
 
 def test_missing_type_names_the_type():
     # The sqlite3 convert_a bag embeds no definitions and test_msgs is not a standard package.
-    with pytest.raises(MissingTypeError, match=r"topic 'b_basictypes': expected a definition of message type 'test_msgs/msg/BasicTypes'"):
+    with pytest.raises(
+        MissingTypeError,
+        match=r"topic 'b_basictypes': expected a definition of message type 'test_msgs/msg/BasicTypes'",
+    ):
         read_pass(ROOT / 'rosbag2_py/test/resources/sqlite3/convert_a', ['b_basictypes'])
 
 
@@ -115,7 +147,9 @@ def test_user_supplied_definitions_fill_the_gap(tmp_path: Path):
     with open_log(ROOT / 'rosbag2_py/test/resources/mcap/convert_a') as reader:
         chan = next(c for c in reader.channels.values() if c.topic == 'b_basictypes')
     (msg / 'BasicTypes.msg').write_bytes(chan.schema_data)
-    p = read_pass(ROOT / 'rosbag2_py/test/resources/sqlite3/convert_a', ['b_basictypes'], types=[tmp_path])
+    p = read_pass(
+        ROOT / 'rosbag2_py/test/resources/sqlite3/convert_a', ['b_basictypes'], types=[tmp_path]
+    )
     a, b = p['b_basictypes'], mcap_twin['b_basictypes']
     assert len(a) == len(b) > 0
     for key in b.columns:

@@ -1,0 +1,180 @@
+"""The marmotte commands, run as subprocesses."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from tests.builders import write_imu_mcap
+from tests.conftest import data_path
+
+ROOT = data_path()
+EVERY_LOG = (
+    [p for p in (ROOT / 'rosbag1').rglob('*.bag') if p.name != 'empty-file.bag']
+    + sorted(
+        {p.parent for p in (ROOT / 'rosbag2-official').rglob('metadata.yaml')}
+        - {p.parent for p in (ROOT / 'rosbag2-official').rglob('wrong_rmw_test/metadata.yaml')}
+    )
+    + sorted((ROOT / 'rosbag2-official/rosbag2_cpp/test/rosbag2_cpp/bags').iterdir())
+    + sorted(p for p in (ROOT / 'rosbag2-official').rglob('multiple_files'))
+    + sorted((ROOT / 'mcap-conformance/data').glob('*/*.mcap'))[::8]
+)
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, '-m', 'replay.cli', *args], capture_output=True, text=True, check=False
+    )
+
+
+def test_help_lists_the_commands():
+    out = run('--help')
+    assert out.returncode == 0
+    for cmd in ('inspect', 'export', 'demo'):
+        assert cmd in out.stdout
+
+
+@pytest.mark.parametrize('log', EVERY_LOG, ids=lambda p: str(p.relative_to(ROOT)))
+def test_inspect_json_on_every_log(log: Path):
+    from ingest.inspection import inspect_log
+
+    report = inspect_log(log).as_dict()
+    for key in ('format', 'message_count', 'start_ns', 'end_ns', 'channels', 'warnings'):
+        assert key in report
+    for chan in report['channels']:
+        assert {'topic', 'schema', 'encoding', 'count', 'first_ns', 'last_ns'} <= set(chan)
+    assert report['message_count'] == sum(c['count'] for c in report['channels'])
+
+
+def test_inspect_json_subprocess():
+    out = run('inspect', '--json', str(ROOT / 'rosbag1/rosbag.js/example-bz2.bag'))
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert doc['format'] == 'rosbag1'
+    assert doc['message_count'] == 8647
+    assert {c['topic'] for c in doc['channels']} >= {'/turtle1/pose', '/tf'}
+
+
+def test_inspect_reports_damage_on_a_truncated_file(tmp_path: Path):
+    path = write_imu_mcap(tmp_path / 'imu.mcap', 2000, chunk_size=16_000)
+    cut = tmp_path / 'cut.mcap'
+    cut.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    out = run('inspect', '--json', str(cut))
+    assert out.returncode == 0
+    doc = json.loads(out.stdout)
+    assert 0 < doc['message_count'] < 2000
+    assert any('file ends inside a Chunk record' in w for w in doc['warnings'])
+
+
+def test_inspect_empty_file_fails_with_a_clear_message():
+    out = run('inspect', str(ROOT / 'rosbag1/rosbag.js/empty-file.bag'))
+    assert out.returncode == 1
+    assert 'empty-file.bag: byte 0: expected' in out.stderr
+
+
+@pytest.mark.parametrize('fmt', ['parquet', 'csv', 'npz'])
+def test_export_fields_with_the_time_column(tmp_path: Path, fmt: str):
+    bag = ROOT / 'rosbag1/robot_localization/test1.bag'
+    out = tmp_path / f'imu.{fmt}'
+    res = run(
+        'export',
+        str(bag),
+        '--topic',
+        '/imu/data',
+        '--field',
+        'angular_velocity',
+        '--field',
+        'orientation.w',
+        '--format',
+        fmt,
+        '-o',
+        str(out),
+    )
+    assert res.returncode == 0, res.stderr
+    if fmt == 'parquet':
+        table = pq.read_table(out)
+        cols = table.column_names
+        n = table.num_rows
+        wz = table.column('angular_velocity.z').to_numpy()
+    elif fmt == 'npz':
+        data = np.load(out)
+        cols = list(data.files)
+        n = len(data['t_ns'])
+        wz = data['angular_velocity.z']
+    else:
+        lines = out.read_text().splitlines()
+        cols = lines[0].split(',')
+        n = len(lines) - 1
+        wz = np.array(
+            [float(line.split(',')[cols.index('angular_velocity.z')]) for line in lines[1:]]
+        )
+    assert n == 11865
+    assert cols[0] == 't_ns'
+    assert {
+        'angular_velocity.x',
+        'angular_velocity.y',
+        'angular_velocity.z',
+        'orientation.w',
+    } <= set(cols)
+    assert 'orientation.x' not in cols
+    assert np.isfinite(wz).all() and np.abs(wz).max() > 0
+
+
+def test_export_several_topics_into_a_directory(tmp_path: Path):
+    res = run(
+        'export',
+        str(ROOT / 'rosbag1/inorbit/fake_sensors_sample.bag'),
+        '--topic',
+        '/my_magnetic_field',
+        '--topic',
+        '/my_temperature',
+        '--format',
+        'csv',
+        '-o',
+        str(tmp_path / 'out'),
+    )
+    assert res.returncode == 0, res.stderr
+    assert sorted(p.name for p in (tmp_path / 'out').iterdir()) == [
+        'my_magnetic_field.csv',
+        'my_temperature.csv',
+    ]
+
+
+def test_export_unknown_field_names_the_alternatives(tmp_path: Path):
+    res = run(
+        'export',
+        str(ROOT / 'rosbag1/robot_localization/test1.bag'),
+        '--topic',
+        '/imu/data',
+        '--field',
+        'angular_velocty.x',
+        '-o',
+        str(tmp_path / 'x.csv'),
+        '--format',
+        'csv',
+    )
+    assert res.returncode == 3
+    assert "found 'angular_velocty.x'" in res.stderr
+    assert not (tmp_path / 'x.csv').exists()
+
+
+def test_export_refuses_to_overwrite_its_input(tmp_path: Path):
+    path = write_imu_mcap(tmp_path / 'in.mcap', 10)
+    before = path.read_bytes()
+    res = run('export', str(path), '--topic', '/imu/data', '-o', str(path), '--format', 'parquet')
+    assert res.returncode == 1
+    assert path.read_bytes() == before
+
+
+def test_demo_finds_what_it_planted(tmp_path: Path):
+    res = run('demo', '--out', str(tmp_path))
+    assert res.returncode == 0, res.stderr
+    assert 'gyro dropout planted at 199.9 s: found, 12.1 s gap' in res.stdout
+    assert 'magnetometer clock jump planted at 400.0 s: found' in res.stdout
+    assert (tmp_path / 'demo_pass.mcap').exists()
