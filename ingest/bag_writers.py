@@ -30,6 +30,9 @@ def write_rosbag1(path: Path | str, records: Iterable[Record], *, store: object 
         The path written.
     """
     ts = store or get_typestore(Stores.LATEST)
+    # Connection definitions come from the ROS 1 store, whose std_msgs/Header has ``seq``, as
+    # the converted bytes do (rosbags' CDR → ROS 1 conversion inserts seq = 0).
+    ros1 = get_typestore(Stores.ROS1_NOETIC)
     path = Path(path)
     tmpdir = Path(
         tempfile.mkdtemp(prefix='.bag-', dir=path.parent if path.parent.exists() else None)
@@ -41,7 +44,9 @@ def write_rosbag1(path: Path | str, records: Iterable[Record], *, store: object 
         conns: dict[str, object] = {}
         for topic, msgtype, t_ns, data in records:
             if topic not in conns:
-                conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
+                conns[topic] = writer.add_connection(
+                    topic, msgtype, typestore=ros1 if msgtype in ros1.fielddefs else ts
+                )
             writer.write(conns[topic], t_ns, ts.cdr_to_ros1(data, msgtype))
         writer.close()
         path.parent.mkdir(parents=True, exist_ok=True)

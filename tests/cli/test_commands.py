@@ -23,7 +23,7 @@ EVERY_LOG = (
     )
     + sorted((ROOT / 'rosbag2-official/rosbag2_cpp/test/rosbag2_cpp/bags').iterdir())
     + sorted(p for p in (ROOT / 'rosbag2-official').rglob('multiple_files'))
-    + sorted((ROOT / 'mcap-conformance/data').glob('*/*.mcap'))[::8]
+    + sorted((ROOT / 'mcap-conformance/data').glob('*/*.mcap'))
 )
 
 
