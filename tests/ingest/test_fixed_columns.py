@@ -21,6 +21,8 @@ TYPES = [
     'geometry_msgs/msg/Vector3',
     'std_msgs/msg/Header',
 ]
+# ROS strings are NUL-terminated C strings: they cannot hold a NUL character.
+ROS_STRINGS = st.text(alphabet=st.characters(blacklist_characters='\x00', blacklist_categories=('Cs',)), max_size=11)
 CHAN = ChannelInfo(1, '/t', 'cdr', '', '', b'')
 
 
@@ -62,7 +64,7 @@ def _ref_leaf(obj, path: str):
 @pytest.mark.parametrize('msgtype', TYPES)
 @given(
     seed=st.integers(0, 2**32 - 1),
-    frames=st.lists(st.text(max_size=11), min_size=1, max_size=4),
+    frames=st.lists(ROS_STRINGS, min_size=1, max_size=4),
     gap=st.integers(0, 5),
 )
 def test_vectorized_equals_rosbags_per_message(
