@@ -22,7 +22,9 @@ TYPES = [
     'std_msgs/msg/Header',
 ]
 # ROS strings are NUL-terminated C strings: they cannot hold a NUL character.
-ROS_STRINGS = st.text(alphabet=st.characters(blacklist_characters='\x00', blacklist_categories=('Cs',)), max_size=11)
+ROS_STRINGS = st.text(
+    alphabet=st.characters(blacklist_characters='\x00', blacklist_categories=('Cs',)), max_size=11
+)
 CHAN = ChannelInfo(1, '/t', 'cdr', '', '', b'')
 
 
