@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from ingest.damage import Damage, Notice
 from ingest.errors import CrcError, FormatError, TruncatedError
+from ingest.log_reader import LogReader
 from ingest.mcap_records import (
     MAGIC,
     Channel,
@@ -117,7 +118,7 @@ def _gather_u64(buf: NDArray[np.uint8], offsets: NDArray[np.int64]) -> NDArray[n
     return buf[idx].view('<u8').reshape(-1)
 
 
-class McapReader:
+class McapReader(LogReader):
     """Reader of one MCAP file.
 
     Opening reads the magic and tries the summary; when the summary is absent, its CRC fails or
@@ -164,12 +165,6 @@ class McapReader:
     def close(self) -> None:
         """Close the file."""
         self._file.close()
-
-    def __enter__(self) -> McapReader:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     @property
     def indexed(self) -> bool:

@@ -20,7 +20,8 @@ from rosbags.rosbag1 import ReaderError as Rosbags1Error
 
 from ingest.damage import Damage, Notice
 from ingest.errors import FormatError, TruncatedError
-from ingest.raw_messages import ChannelInfo, RawBatch, RawMessage
+from ingest.log_reader import LogReader
+from ingest.raw_messages import ChannelInfo, RawBatch
 from ingest.typesystem import normalize_msgtype
 
 MAGIC = b'#ROSBAG V2.0\n'
@@ -49,7 +50,7 @@ def _parse_header(raw: bytes) -> dict[str, bytes]:
     return fields
 
 
-class Rosbag1Reader:
+class Rosbag1Reader(LogReader):
     """Reader of one ROS 1 bag.
 
     Args:
@@ -104,12 +105,6 @@ class Rosbag1Reader:
         if self._bag is not None:
             self._bag.close()
 
-    def __enter__(self) -> Rosbag1Reader:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
     @property
     def indexed(self) -> bool:
         """True when the bag's own index is used."""
@@ -159,24 +154,6 @@ class Rosbag1Reader:
             batch = flush(cid)
             if batch is not None:
                 yield batch
-
-    def iter_messages(
-        self,
-        topics: Iterable[str] | None = None,
-        start_ns: int | None = None,
-        stop_ns: int | None = None,
-        *,
-        log_time_order: bool = True,
-    ) -> Iterator[RawMessage]:
-        """Yield undecoded messages one at a time, in log-time order (window half-open)."""
-        wanted = None if topics is None else set(topics)
-        msgs = [
-            RawMessage(self._channels[cid], t, t, 0, data)
-            for cid, t, data in self._iter_raw(wanted, start_ns, stop_ns)
-        ]
-        if log_time_order:
-            msgs.sort(key=lambda m: m.log_time_ns)
-        yield from msgs
 
     def _iter_raw(
         self, wanted: set[str] | None, start_ns: int | None, stop_ns: int | None

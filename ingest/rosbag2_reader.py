@@ -20,8 +20,9 @@ import zstandard
 
 from ingest.damage import Damage, Notice
 from ingest.errors import FormatError
+from ingest.log_reader import LogReader
 from ingest.mcap_reader import McapReader
-from ingest.raw_messages import ChannelInfo, RawBatch, RawMessage
+from ingest.raw_messages import ChannelInfo, RawBatch
 
 SQLITE_MAGIC = b'SQLite format 3\x00'
 _BATCH = 20_000
@@ -34,7 +35,7 @@ class _Topic:
     serialization_format: str
 
 
-class Rosbag2Reader:
+class Rosbag2Reader(LogReader):
     """Reader of one ROS 2 bag (a directory) or one bare storage file (``.db3``/``.mcap``).
 
     Args:
@@ -248,12 +249,6 @@ class Rosbag2Reader:
         if self._tmp is not None:
             shutil.rmtree(self._tmp, ignore_errors=True)
 
-    def __enter__(self) -> Rosbag2Reader:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
     @property
     def channels(self) -> dict[int, ChannelInfo]:
         """Topics by our id (one per topic and type across all files)."""
@@ -353,20 +348,6 @@ class Rosbag2Reader:
             )
         for cid in list(pending):
             yield flush(cid)
-
-    def iter_messages(
-        self,
-        topics: Iterable[str] | None = None,
-        start_ns: int | None = None,
-        stop_ns: int | None = None,
-        *,
-        log_time_order: bool = True,
-    ) -> Iterator[RawMessage]:
-        """Yield undecoded messages one at a time (window half-open)."""
-        msgs = [m for b in self.iter_batches(topics, start_ns, stop_ns) for m in b.iter_messages()]
-        if log_time_order:
-            msgs.sort(key=lambda m: m.log_time_ns)
-        yield from msgs
 
     def check_counts(self, read_counts: dict[str, int]) -> list[Notice]:
         """Compare counts read per topic with the declared ones; return (and keep) the differences."""

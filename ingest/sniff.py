@@ -5,14 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from ingest.errors import FormatError
+from ingest.log_reader import LogReader
 from ingest.mcap_reader import McapReader
 from ingest.rosbag1_reader import MAGIC as ROSBAG1_MAGIC
 from ingest.rosbag1_reader import Rosbag1Reader
 from ingest.rosbag2_reader import SQLITE_MAGIC, Rosbag2Reader
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
-
-LogReader = McapReader | Rosbag1Reader | Rosbag2Reader
 
 
 def sniff_format(path: Path | str) -> str:
