@@ -74,7 +74,9 @@ def _first_angle(letter: str, r1: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.arctan2(r1[:, i, j], r1[:, i, i])
 
 
-def cardan_angles(m: NDArray[np.float64], order: CardanOrder, *, warn_gimbal_lock: bool = True) -> NDArray[np.float64]:
+def cardan_angles(
+    m: NDArray[np.float64], order: CardanOrder, *, warn_gimbal_lock: bool = True
+) -> NDArray[np.float64]:
     """(a1, a2, a3) of each sensor-from-base matrix (N, 3, 3), in order of application, radians.
 
     Transcribes annex I.1–I.6 (1-based ``Mij`` there is ``m[:, i-1, j-1]`` here). At gimbal

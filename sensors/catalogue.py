@@ -83,7 +83,18 @@ from sensors.targets import (
 )
 from sensors.vector import CartesianSensor, ElevationSensor, VectorSensor
 
-_COMMON = {'type', 'precision_deg', 'precision', 'mounting', 'calibration', 'field_of_view'}
+_COMMON = {
+    'type',
+    'precision_deg',
+    'precision',
+    'mounting',
+    'calibration',
+    'field_of_view',
+    'sun_inhibition',
+    'moon_inhibition',
+    'earth_inhibition',
+    'moon_phase_threshold_deg',
+}
 _TYPES: dict[str, tuple[type[Sensor], set[str]]] = {
     'right_ascension': (RightAscensionSensor, {'observed'}),
     'declination': (DeclinationSensor, {'observed'}),
@@ -307,12 +318,11 @@ def sensor_from_table(name: str, table: dict[str, Any], path: Path | None = None
             kwargs[key] = r.vector(key)
     if 'target' in own:
         kwargs['target'] = r.target()
-    if kind == 'earth':
-        for key in ('sun_inhibition', 'moon_inhibition'):
-            if key in table:
-                kwargs[key] = r.field(key, table[key])
-        if 'moon_phase_threshold_deg' in table:
-            kwargs['moon_phase_threshold_rad'] = r.angle('moon_phase_threshold_deg')
+    for key in ('sun_inhibition', 'moon_inhibition', 'earth_inhibition'):
+        if key in table:
+            kwargs[key] = r.field(key, table[key])
+    if 'moon_phase_threshold_deg' in table:
+        kwargs['moon_phase_threshold_rad'] = r.angle('moon_phase_threshold_deg')
     if kind == 'sampled_gain':
         s = table.get('samples')
         if not (

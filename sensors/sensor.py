@@ -66,6 +66,13 @@ class Sensor:
             sun sensor's summer or winter setting), applied after the mounting.
         calibration_angle: Angle of that rotation, radians.
         field_of_view: Zone (sensor frame) where the target must lie to be seen.
+        sun_inhibition: Zone (sensor frame) the Sun must stay out of (``None``: none); an
+            eclipsed Sun does not inhibit.
+        moon_inhibition: Zone the Moon must stay out of.
+        earth_inhibition: Zone the central body's disc must stay out of (a star tracker's
+            Earth exclusion): inhibited when the disc meets the zone.
+        moon_phase_threshold_rad: The Moon inhibits only when the Sun–spacecraft–Moon angle is
+            below this (MARMOTTES §8.10: 0 never, π always).
     """
 
     name: str
@@ -74,6 +81,10 @@ class Sensor:
     calibration_axis: NDArray[np.float64] | None = None
     calibration_angle: float = 0.0
     field_of_view: Field = field(default_factory=WholeSphere)
+    sun_inhibition: Field | None = None
+    moon_inhibition: Field | None = None
+    earth_inhibition: Field | None = None
+    moon_phase_threshold_rad: float = np.pi
 
     kind = SensorKind.GEOMETRIC
 

@@ -43,9 +43,13 @@ def test_sun_direction_within_0_01_deg_over_2000_2050(jpl):
     ours = sun_position_gcrf(t)
     ref = _jpl_geocentric(jpl, 'sun', t)
     err = angle_between(ours, ref)
-    print(f'Sun direction vs DE421: max {np.degrees(err.max()) * 3600:.3f} arcsec over {t.size} epochs')
+    print(
+        f'Sun direction vs DE421: max {np.degrees(err.max()) * 3600:.3f} arcsec over {t.size} epochs'
+    )
     assert err.max() < 0.01 * DEG
-    np.testing.assert_allclose(np.linalg.norm(ours, axis=1), np.linalg.norm(ref, axis=1) * 1e3, rtol=1e-6)
+    np.testing.assert_allclose(
+        np.linalg.norm(ours, axis=1), np.linalg.norm(ref, axis=1) * 1e3, rtol=1e-6
+    )
 
 
 def test_moon_direction_within_0_01_deg(jpl):

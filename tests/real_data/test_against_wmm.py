@@ -15,7 +15,9 @@ def test_wmm2025_reproduces_the_12_noaa_values():
     model = MagneticModel.from_cof(WMM / 'WMM2025.COF')
     rows = np.loadtxt(WMM / 'WMM2025_TEST_VALUES.txt', comments='#')
     assert rows.shape[0] == 12
-    b = model.field_geodetic_nT(np.radians(rows[:, 2]), np.radians(rows[:, 3]), rows[:, 1] * 1e3, rows[:, 0])
+    b = model.field_geodetic_nT(
+        np.radians(rows[:, 2]), np.radians(rows[:, 3]), rows[:, 1] * 1e3, rows[:, 0]
+    )
     # X, Y, Z to the table's 0.1 nT rounding
     np.testing.assert_array_equal(np.round(b, 1), rows[:, 4:7])
     d, i = declination_inclination_deg(b)
@@ -27,7 +29,9 @@ def test_wmm2020_reproduces_the_noaa_values():
     model = MagneticModel.from_cof(WMM / 'WMM2020.COF')
     rows = np.loadtxt(WMM / 'WMM2020_TEST_VALUES.txt', comments='#')
     # columns: date, height km, lat, lon, D, I, H, X, Y, Z, F, ...
-    b = model.field_geodetic_nT(np.radians(rows[:, 2]), np.radians(rows[:, 3]), rows[:, 1] * 1e3, rows[:, 0])
+    b = model.field_geodetic_nT(
+        np.radians(rows[:, 2]), np.radians(rows[:, 3]), rows[:, 1] * 1e3, rows[:, 0]
+    )
     np.testing.assert_allclose(b, rows[:, 7:10], atol=0.05 + 1e-9)
     d, i = declination_inclination_deg(b)
     np.testing.assert_allclose(d, rows[:, 4], atol=0.005 + 1e-9)

@@ -29,9 +29,16 @@ SCENE = Scene.from_orbit(ORBIT, T0 + np.arange(N) * 30 * 10**9)
 
 def _signed_angle_about(axis: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angle from a to b about the unit axis, after projecting both on the plane normal to it."""
-    ap = a - np.outer(a @ axis if a.ndim == 1 else np.einsum('ij,j->i', a, axis), axis) if a.ndim > 1 else a - (a @ axis) * axis
+    ap = (
+        a - np.outer(a @ axis if a.ndim == 1 else np.einsum('ij,j->i', a, axis), axis)
+        if a.ndim > 1
+        else a - (a @ axis) * axis
+    )
     bp = b - np.einsum('ij,j->i', b, axis)[:, None] * axis
-    return np.arctan2(np.einsum('ij,j->i', np.cross(np.broadcast_to(ap, bp.shape), bp), axis), np.einsum('ij,ij->i', np.broadcast_to(ap, bp.shape), bp))
+    return np.arctan2(
+        np.einsum('ij,j->i', np.cross(np.broadcast_to(ap, bp.shape), bp), axis),
+        np.einsum('ij,ij->i', np.broadcast_to(ap, bp.shape), bp),
+    )
 
 
 @given(seeds)
@@ -43,7 +50,9 @@ def test_dihedral_equals_a_scipy_plane_angle(seed: int):
     sensor_from_gcrf = mount.inv() * att
     v_sensor = sensor_from_gcrf.apply(SunTarget().direction_gcrf(SCENE))
     ref = _signed_angle_about(s, r0, v_sensor)
-    np.testing.assert_allclose(np.angle(np.exp(1j * (sensor.measure(SCENE, att) - ref))), 0, atol=1e-12)
+    np.testing.assert_allclose(
+        np.angle(np.exp(1j * (sensor.measure(SCENE, att) - ref))), 0, atol=1e-12
+    )
 
 
 @given(seeds)
@@ -51,7 +60,9 @@ def test_earth_sensor_reads_the_dihedral_angle_of_the_earth_centre(seed: int):
     mount = random_rotations(seed, 1)[0]
     s, r0 = random_units(seed + 3, 2)
     att = random_rotations(seed + 4, N)
-    earth_in_sensor = (mount.inv() * att).apply(-SCENE.r_gcrf / np.linalg.norm(SCENE.r_gcrf, axis=1, keepdims=True))
+    earth_in_sensor = (mount.inv() * att).apply(
+        -SCENE.r_gcrf / np.linalg.norm(SCENE.r_gcrf, axis=1, keepdims=True)
+    )
     ref = _signed_angle_about(s, r0, earth_in_sensor)
     got = EarthSensor('e', mount, sensitive=s, zero_reference=r0).measure(SCENE, att)
     np.testing.assert_allclose(np.angle(np.exp(1j * (got - ref))), 0, atol=1e-12)
@@ -65,14 +76,21 @@ def test_vector_sensor_equals_a_scipy_angle(seed: int):
     att = random_rotations(seed + 7, N)
     v = (mount.inv() * att).apply(star.direction_gcrf(SCENE))
     expected = np.arccos(np.clip(v @ ref_axis, -1, 1))
-    np.testing.assert_allclose(VectorSensor('v', mount, reference=ref_axis, target=star).measure(SCENE, att), expected, atol=1e-7)
+    np.testing.assert_allclose(
+        VectorSensor('v', mount, reference=ref_axis, target=star).measure(SCENE, att),
+        expected,
+        atol=1e-7,
+    )
 
 
 @pytest.mark.parametrize('order', list(CardanOrder))
 def test_cardan_angles_equal_scipy_as_euler(order: CardanOrder):
     att = random_rotations(11, N)
     mount = random_rotations(12, 1)[0]
-    sensors = [CardanSensor('c', mount, order=order, angle=a, base=CardanBase.GEOCENTRIC) for a in CardanAngle]
+    sensors = [
+        CardanSensor('c', mount, order=order, angle=a, base=CardanBase.GEOCENTRIC)
+        for a in CardanAngle
+    ]
     ours = sensors[0].angles(SCENE, att)
     base_from_sensor = sensors[0].sensor_from_base(SCENE, att).inv()
     ref = base_from_sensor.as_euler(order.scipy_sequence)
@@ -86,7 +104,9 @@ def test_cardan_angles_equal_scipy_as_euler(order: CardanOrder):
 def test_cardan_middle_angle_edges(order: CardanOrder, middle: float):
     rng = np.random.default_rng(5)
     a1, a3 = rng.uniform(-3, 3, (2, 20))
-    base_from_sensor = Rotation.from_euler(order.scipy_sequence, np.column_stack([a1, np.full(20, middle), a3]))
+    base_from_sensor = Rotation.from_euler(
+        order.scipy_sequence, np.column_stack([a1, np.full(20, middle), a3])
+    )
     sensor = CardanSensor('c', order=order, base=CardanBase.INERTIAL)
     scene = Scene(SCENE.t_ns[:20], SCENE.r_gcrf[:20], SCENE.v_gcrf[:20])
     att = base_from_sensor.inv()  # inertial base: body_from_gcrf = sensor_from_base
@@ -144,7 +164,9 @@ def test_integrating_gyro_against_the_analytic_integral_with_a_reset():
 
     expected = np.where(t_s < 300, integral(t_s), 0.1 + integral(t_s) - integral(300.0))
     np.testing.assert_allclose(got, expected, atol=2e-7)
-    sp = gyro.setpoint_from_readings(t_ns, got, Scene(t_ns, np.zeros((t_s.size, 3)), np.zeros((t_s.size, 3))))
+    sp = gyro.setpoint_from_readings(
+        t_ns, got, Scene(t_ns, np.zeros((t_s.size, 3)), np.zeros((t_s.size, 3)))
+    )
     mid = 0.5 * (omega[1:] + omega[:-1]) @ axis
     np.testing.assert_allclose(sp.rate[:-1][sp.valid[:-1]], mid[sp.valid[:-1]], atol=1e-12)
     assert not sp.valid[int(np.argmax(t_ns >= reset_ns)) - 1]

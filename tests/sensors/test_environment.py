@@ -8,7 +8,15 @@ from scipy.spatial.transform import Rotation
 
 from sensors.earth_rotation import itrf_from_gcrf
 from sensors.frames import lvlh_ccsds_from_gcrf, qsw_from_gcrf, tnw_from_gcrf
-from sensors.orbit import MU_EARTH, R_EARTH, J2_EARTH, InterpolatedOrbit, KeplerJ2Orbit, TleOrbit, read_oem
+from sensors.orbit import (
+    J2_EARTH,
+    MU_EARTH,
+    R_EARTH,
+    InterpolatedOrbit,
+    KeplerJ2Orbit,
+    TleOrbit,
+    read_oem,
+)
 from sensors.scene import Scene
 from sensors.targets import in_eclipse
 from sensors.timescales import utc_ns_from_iso
@@ -61,7 +69,7 @@ def test_j2_regresses_the_node_at_the_analytic_rate():
 def test_two_body_orbit_closes_after_one_period():
     orbit = KeplerJ2Orbit.from_elements(T0, 7_000e3, 0.01, 1.0, 0.3, 0.2, 0.1, j2=0.0)
     period = 2 * np.pi * np.sqrt(7_000e3**3 / MU_EARTH)
-    r, _ = orbit.state_gcrf(np.array([T0, T0 + int(round(period * 1e9))]))
+    r, _ = orbit.state_gcrf(np.array([T0, T0 + round(period * 1e9)]))
     assert np.linalg.norm(r[1] - r[0]) < 1e-3
 
 
@@ -80,9 +88,20 @@ def test_oem_segments_read_and_interpolate(tmp_path):
     orbit = _leo()
     t = T0 + np.arange(0, 3600, 60) * 10**9
     r, v = orbit.state_gcrf(t)
-    lines = ['CCSDS_OEM_VERS = 2.0', 'CREATION_DATE = 2025-06-01T00:00:00', 'ORIGINATOR = TEST', 'META_START',
-             'OBJECT_NAME = SAT', 'OBJECT_ID = 2025-001A', 'CENTER_NAME = EARTH', 'REF_FRAME = GCRF', 'TIME_SYSTEM = UTC',
-             'START_TIME = 2025-06-01T00:00:00', 'STOP_TIME = 2025-06-01T00:59:00', 'META_STOP']
+    lines = [
+        'CCSDS_OEM_VERS = 2.0',
+        'CREATION_DATE = 2025-06-01T00:00:00',
+        'ORIGINATOR = TEST',
+        'META_START',
+        'OBJECT_NAME = SAT',
+        'OBJECT_ID = 2025-001A',
+        'CENTER_NAME = EARTH',
+        'REF_FRAME = GCRF',
+        'TIME_SYSTEM = UTC',
+        'START_TIME = 2025-06-01T00:00:00',
+        'STOP_TIME = 2025-06-01T00:59:00',
+        'META_STOP',
+    ]
     for ti, ri, vi in zip(t, r / 1e3, v / 1e3, strict=True):
         stamp = np.datetime64(int(ti), 'ns').astype(str)
         lines.append(f'{stamp} ' + ' '.join(f'{x:.9f}' for x in (*ri, *vi)))
@@ -96,7 +115,7 @@ def test_oem_segments_read_and_interpolate(tmp_path):
     bad.write_text(path.read_text().replace('REF_FRAME = GCRF', 'REF_FRAME = ITRF'))
     from sensors.errors import SensorConfigError
 
-    with pytest.raises(SensorConfigError, match=r"line 12: REF_FRAME: expected one of"):
+    with pytest.raises(SensorConfigError, match=r'line 12: REF_FRAME: expected one of'):
         read_oem(bad)
 
 
@@ -107,10 +126,18 @@ def test_orbital_frames_from_plain_numpy():
     w /= np.linalg.norm(w, axis=1, keepdims=True)
     s = np.cross(w, q)
     x_gcrf = np.array([1.0, 2.0, -0.5])
-    np.testing.assert_allclose(qsw_from_gcrf(r, v).apply(x_gcrf), np.column_stack([q @ x_gcrf, s @ x_gcrf, w @ x_gcrf]), atol=1e-12)
+    np.testing.assert_allclose(
+        qsw_from_gcrf(r, v).apply(x_gcrf),
+        np.column_stack([q @ x_gcrf, s @ x_gcrf, w @ x_gcrf]),
+        atol=1e-12,
+    )
     # Yamanaka–Ankersen / CCSDS LVLH: x_lvlh = y_qsw, y = −z_qsw, z = −x_qsw
     qsw = qsw_from_gcrf(r, v).apply(x_gcrf)
-    np.testing.assert_allclose(lvlh_ccsds_from_gcrf(r, v).apply(x_gcrf), np.column_stack([qsw[:, 1], -qsw[:, 2], -qsw[:, 0]]), atol=1e-12)
+    np.testing.assert_allclose(
+        lvlh_ccsds_from_gcrf(r, v).apply(x_gcrf),
+        np.column_stack([qsw[:, 1], -qsw[:, 2], -qsw[:, 0]]),
+        atol=1e-12,
+    )
     t_hat = v / np.linalg.norm(v, axis=1, keepdims=True)
     np.testing.assert_allclose(tnw_from_gcrf(r, v).apply(t_hat)[:, 0], 1.0, atol=1e-12)
 

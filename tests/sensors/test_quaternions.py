@@ -13,19 +13,27 @@ from sensors.quaternions import make_continuous, marmottes_from_rotation, rotati
 def annex_a_matrix(q: np.ndarray) -> np.ndarray:
     """MARMOTTES annex A: the inertial → satellite direction-cosine matrix of Q = (q0, q1, q2, q3)."""
     q0, q1, q2, q3 = q
-    return np.array([
-        [2 * (q0 * q0 + q1 * q1) - 1, 2 * (q1 * q2 + q0 * q3), 2 * (q1 * q3 - q0 * q2)],
-        [2 * (q1 * q2 - q0 * q3), 2 * (q0 * q0 + q2 * q2) - 1, 2 * (q2 * q3 + q0 * q1)],
-        [2 * (q1 * q3 + q0 * q2), 2 * (q2 * q3 - q0 * q1), 2 * (q0 * q0 + q3 * q3) - 1],
-    ])
+    return np.array(
+        [
+            [2 * (q0 * q0 + q1 * q1) - 1, 2 * (q1 * q2 + q0 * q3), 2 * (q1 * q3 - q0 * q2)],
+            [2 * (q1 * q2 - q0 * q3), 2 * (q0 * q0 + q2 * q2) - 1, 2 * (q2 * q3 + q0 * q1)],
+            [2 * (q1 * q3 + q0 * q2), 2 * (q2 * q3 - q0 * q1), 2 * (q0 * q0 + q3 * q3) - 1],
+        ]
+    )
 
 
-quats = st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda v: np.linalg.norm(v) > 0.1).map(lambda v: np.array(v) / np.linalg.norm(v))
+quats = (
+    st.lists(st.floats(-1, 1), min_size=4, max_size=4)
+    .filter(lambda v: np.linalg.norm(v) > 0.1)
+    .map(lambda v: np.array(v) / np.linalg.norm(v))
+)
 
 
 @given(quats)
 def test_body_from_inertial_matrix_is_annex_a(q: np.ndarray):
-    np.testing.assert_allclose(rotation_from_marmottes(q).as_matrix(), annex_a_matrix(q), atol=1e-14)
+    np.testing.assert_allclose(
+        rotation_from_marmottes(q).as_matrix(), annex_a_matrix(q), atol=1e-14
+    )
 
 
 def test_reordering_alone_would_give_the_transpose():
@@ -39,7 +47,9 @@ def test_frame_rotation_about_z():
     # Annex E: Q_att = (cos θ/2, sin θ/2 k) for satellite axes turned by +θ from the inertial axes.
     theta = 0.3
     body_from_inertial = rotation_from_marmottes([np.cos(theta / 2), 0, 0, np.sin(theta / 2)])
-    np.testing.assert_allclose(body_from_inertial.apply([1.0, 0, 0]), [np.cos(theta), -np.sin(theta), 0], atol=1e-15)
+    np.testing.assert_allclose(
+        body_from_inertial.apply([1.0, 0, 0]), [np.cos(theta), -np.sin(theta), 0], atol=1e-15
+    )
 
 
 @given(quats)

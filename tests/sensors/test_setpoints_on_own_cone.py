@@ -41,14 +41,32 @@ def _scene(seed: int) -> Scene:
     from sensors.magnetic_field import MagneticModel
 
     rng = np.random.default_rng(seed)
-    orbit = KeplerJ2Orbit.from_elements(T0, rng.uniform(6.8e6, 4.2e7), rng.uniform(0, 0.3), rng.uniform(0, np.pi), *rng.uniform(0, 2 * np.pi, 3))
+    orbit = KeplerJ2Orbit.from_elements(
+        T0,
+        rng.uniform(6.8e6, 4.2e7),
+        rng.uniform(0, 0.3),
+        rng.uniform(0, np.pi),
+        *rng.uniform(0, 2 * np.pi, 3),
+    )
     t = T0 + np.sort(rng.integers(0, 86400 * 10**9, N))
     model = MagneticModel.from_cof(data_path('magnetic-field-wmm', 'WMM2025.COF'))
     return Scene.from_orbit(orbit, t, magnetic_model=model)
 
 
-TARGETS = [SunTarget(), SunTarget(parallax=False), MoonTarget(), EarthTarget(), NadirTarget(), VelocityTarget(), MomentumTarget(),
-           FrontTarget(), CANOPUS, PositionTarget(np.array([4e7, 1e7, -2e6])), StationTarget(0.76, 0.025, 150.0), MagneticFieldTarget()]
+TARGETS = [
+    SunTarget(),
+    SunTarget(parallax=False),
+    MoonTarget(),
+    EarthTarget(),
+    NadirTarget(),
+    VelocityTarget(),
+    MomentumTarget(),
+    FrontTarget(),
+    CANOPUS,
+    PositionTarget(np.array([4e7, 1e7, -2e6])),
+    StationTarget(0.76, 0.025, 150.0),
+    MagneticFieldTarget(),
+]
 
 
 def _sensors(seed: int) -> list:
@@ -65,7 +83,12 @@ def _sensors(seed: int) -> list:
         DihedralSensor('dih', mount, sensitive=u[2], zero_reference=u[3], target=target),
         EarthSensor('earth', mount, sensitive=u[2], zero_reference=u[4]),
     ]
-    out += [CardanSensor('card', mount, order=o, angle=a, base=b) for o in CardanOrder for a in CardanAngle for b in CardanBase]
+    out += [
+        CardanSensor('card', mount, order=o, angle=a, base=b)
+        for o in CardanOrder
+        for a in CardanAngle
+        for b in CardanBase
+    ]
     return out
 
 
@@ -104,5 +127,7 @@ def test_cartesian_beyond_one_is_invalid():
 def test_dihedral_zero_reference_along_the_axis_is_refused():
     from sensors.errors import FrameError
 
-    with pytest.raises(FrameError, match='expected a zero reference not aligned with the sensitive axis'):
+    with pytest.raises(
+        FrameError, match='expected a zero reference not aligned with the sensitive axis'
+    ):
         DihedralSensor('d', sensitive=np.array([0, 0, 1.0]), zero_reference=np.array([0, 0, 2.0]))
