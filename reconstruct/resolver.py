@@ -1,0 +1,402 @@
+"""The MARMOTTES three-setpoint resolution at one epoch (§5–§7, annex H).
+
+Three setpoints — cones (``GeometricSetpoint``) or rate constraints (``KinematicSetpoint``),
+one epoch each — are arranged as a pair of one kind plus a third (§5): 3 geometric, 2
+geometric + 1 kinematic, 1 geometric + 2 kinematic, 3 kinematic. The pair gives families
+θ ↦ attitude (``families``); the third setpoint's error function f(θ) (§7) is scanned and
+every zero found (``zeros``); each zero is checked against all three setpoints and, through
+optional ``accept`` callbacks, against the sensors' fields of view and half-planes; the one
+closest to the attitude extrapolated from the previous state is chosen (§5).
+
+Before all that the extrapolated attitude itself is tried: when it meets the three setpoints
+within their thresholds it is the answer (the shortcut MARMOTTES reports as 10–30× faster).
+
+Kinematic setpoints hold over the step from the previous epoch (h > 0: forward; h < 0:
+backward integration, e.g. from a thrust attitude back to its initialisation).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from reconstruct import dual as ad
+from reconstruct.dual import Dual
+from reconstruct.families import IllPosed, KinematicFamily, geometric_families, kinematic_family
+from reconstruct.status import SolutionStatus
+from reconstruct.zeros import find_zeros
+from sensors.setpoints import GeometricSetpoint, KinematicSetpoint
+
+#: Accepts candidate attitudes (body_from_gcrf, (K,)) → mask (K,): fields of view, half-planes.
+Acceptor = Callable[[Rotation], NDArray[np.bool_]]
+
+
+@dataclass(frozen=True)
+class Geometric:
+    """One epoch of a geometric setpoint: target (GCRF unit), axis (satellite unit), half-angle."""
+
+    target_gcrf: NDArray[np.float64]
+    axis_body: NDArray[np.float64]
+    half_angle: float
+    threshold: float = 1e-7
+    accept: Acceptor | None = None
+
+    @classmethod
+    def from_setpoint(
+        cls, sp: GeometricSetpoint, i: int, threshold: float = 1e-7, accept: Acceptor | None = None
+    ) -> Geometric:
+        """Row i of a vectorized setpoint."""
+        return cls(sp.target_gcrf[i], sp.axis_body[i], float(sp.half_angle[i]), threshold, accept)
+
+    def residual(self, attitude: Rotation) -> NDArray[np.float64]:
+        """Angle from the cone, radians, at each candidate attitude."""
+        seen = attitude.apply(self.target_gcrf)
+        seen = np.atleast_2d(seen)
+        c = np.clip(seen @ self.axis_body, -1.0, 1.0)
+        return np.arccos(c) - self.half_angle
+
+
+@dataclass(frozen=True)
+class Kinematic:
+    """One epoch of a rate setpoint: Ω · axis_body = rate (rad/s) over the step."""
+
+    axis_body: NDArray[np.float64]
+    rate: float
+    threshold: float = 1e-9
+
+    @classmethod
+    def from_setpoint(cls, sp: KinematicSetpoint, i: int, threshold: float = 1e-9) -> Kinematic:
+        """Row i of a vectorized setpoint."""
+        return cls(sp.axis_body[i], float(sp.rate[i]), threshold)
+
+
+Setpoint = Geometric | Kinematic
+
+
+@dataclass(frozen=True)
+class PreviousState:
+    """The state the kinematic setpoints and the choice among solutions start from.
+
+    Attributes:
+        body_from_gcrf: Attitude at the previous epoch.
+        omega_body: Mean rotation vector over the previous step, satellite frame, rad/s.
+        h: Time from the previous epoch to this one, seconds (negative backward).
+    """
+
+    body_from_gcrf: Rotation
+    omega_body: NDArray[np.float64]
+    h: float
+
+    @property
+    def extrapolated(self) -> Rotation:
+        """The previous attitude carried on by its rotation: exp(−Ω h) · Q."""
+        return Rotation.from_rotvec(-self.omega_body * self.h) * self.body_from_gcrf
+
+
+@dataclass
+class Solution:
+    """The outcome at one epoch.
+
+    Attributes:
+        status: What happened.
+        body_from_gcrf: The chosen attitude (``None`` when there is none).
+        omega_body: Mean rotation vector since the previous epoch (NaN without a previous state).
+        residuals: Error of each setpoint at the chosen attitude (rad, or rad/s for rates).
+        candidates: Every accepted solution (the chosen one first).
+        rejected: Solutions dropped by an ``accept`` callback.
+        reason: A sentence for the non-solved statuses.
+    """
+
+    status: SolutionStatus
+    body_from_gcrf: Rotation | None = None
+    omega_body: NDArray[np.float64] = field(default_factory=lambda: np.full(3, np.nan))
+    residuals: NDArray[np.float64] = field(default_factory=lambda: np.full(3, np.nan))
+    candidates: list[Rotation] = field(default_factory=list)
+    rejected: int = 0
+    reason: str = ''
+
+
+def _step_omega(prev: PreviousState, attitude: Rotation) -> NDArray[np.float64]:
+    """Mean rotation vector over the step that takes the previous attitude to ``attitude``."""
+    # gcrf_from_body(t + h) = gcrf_from_body(t) · exp(Ω h) ⇒ exp(Ω h) = Q_prev · Q⁻¹
+    return (prev.body_from_gcrf * attitude.inv()).as_rotvec() / prev.h
+
+
+def residuals(
+    setpoints: Sequence[Setpoint], attitude: Rotation, prev: PreviousState | None
+) -> NDArray[np.float64]:
+    """(K, 3) residuals of the three setpoints at K candidate attitudes."""
+    cols = []
+    for sp in setpoints:
+        if isinstance(sp, Geometric):
+            cols.append(sp.residual(attitude))
+        else:
+            if prev is None:
+                cols.append(np.full(len(attitude) if not attitude.single else 1, np.nan))
+                continue
+            omega = np.atleast_2d(_step_omega(prev, attitude))
+            cols.append(omega @ sp.axis_body - sp.rate)
+    return np.column_stack(cols)
+
+
+class ThreeSetpointResolver:
+    """Solve three setpoints at one epoch for every attitude that meets them.
+
+    Args:
+        omega_max: Bound on |Ω| for the kinematic family (rad/s; MARMOTTES default 0.4).
+        scan_step: Step of the annex-H scan of each family's θ interval, radians (or for the
+            kinematic family, in θ units scaled to the interval).
+        singular_tol: Tolerance of the equality tests that pick the singular models.
+    """
+
+    def __init__(
+        self,
+        *,
+        omega_max: float = 0.4,
+        scan_step: float = 2 * np.pi / 720,
+        singular_tol: float = 1e-10,
+    ) -> None:
+        self.omega_max = omega_max
+        self.scan_step = scan_step
+        self.singular_tol = singular_tol
+
+    # -------------------------------------------------------------- the four law types
+    def solve(self, setpoints: Sequence[Setpoint], prev: PreviousState | None = None) -> Solution:
+        """Resolve one epoch.
+
+        Raises:
+            ValueError: If a kinematic setpoint is given without a previous state, or not
+                exactly three setpoints are given.
+        """
+        if len(setpoints) != 3:
+            msg = f'expected three setpoints, found {len(setpoints)}'
+            raise ValueError(msg)
+        geo = [s for s in setpoints if isinstance(s, Geometric)]
+        kin = [s for s in setpoints if isinstance(s, Kinematic)]
+        if kin and prev is None:
+            msg = 'kinematic setpoints need the previous state (attitude, rotation, step)'
+            raise ValueError(msg)
+        if prev is not None and self._extrapolation_meets(setpoints, prev):
+            att = prev.extrapolated
+            return Solution(
+                SolutionStatus.SOLVED,
+                att,
+                _step_omega(prev, att),
+                residuals(setpoints, att, prev)[0],
+                [att],
+            )
+        try:
+            if len(geo) >= 2:
+                candidates = self._solve_geometric_pair(geo[0], geo[1], (geo[2:] + kin)[0], prev)
+            elif len(kin) == 3:
+                candidates = self._solve_three_kinematic(kin, prev)  # type: ignore[arg-type]
+            else:
+                candidates = self._solve_kinematic_pair(kin[0], kin[1], geo[0], prev)  # type: ignore[arg-type]
+        except IllPosed as err:
+            return Solution(SolutionStatus.ILL_POSED, reason=str(err))
+        return self._choose(setpoints, candidates, prev)
+
+    def _extrapolation_meets(self, setpoints: Sequence[Setpoint], prev: PreviousState) -> bool:
+        att = prev.extrapolated
+        res = residuals(setpoints, att, prev)[0]
+        ok = all(abs(r) <= sp.threshold for r, sp in zip(res, setpoints, strict=True))
+        if ok:
+            for sp in setpoints:
+                if (
+                    isinstance(sp, Geometric)
+                    and sp.accept is not None
+                    and not bool(np.all(sp.accept(Rotation.concatenate([att]))))
+                ):
+                    return False
+        return ok
+
+    # -------------------------------------------------------------- error functions
+    def _third_error(
+        self,
+        third: Setpoint,
+        image: Callable[[Dual, NDArray[np.float64]], ad.Vec],
+        attitude_of: Callable[[NDArray[np.float64]], Rotation],
+        prev: PreviousState | None,
+    ):
+        if isinstance(third, Geometric):
+            axis = third.axis_body
+
+            def f(theta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+                with np.errstate(invalid='ignore', divide='ignore', over='ignore'):
+                    return _geometric_error(theta)
+
+            def _geometric_error(
+                theta: NDArray[np.float64],
+            ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+                t = Dual.variable(theta)
+                v = image(t, third.target_gcrf)
+                # eq. 18: arccos(Q(u3)·a3) − μ3
+                err = ad.arccos(v[0] * axis[0] + v[1] * axis[1] + v[2] * axis[2]) - third.half_angle
+                return err.v, err.d
+
+            return f, third.threshold
+        assert prev is not None
+        prev_m = prev.body_from_gcrf.as_matrix()
+        a3 = third.axis_body
+
+        def g(theta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+            with np.errstate(invalid='ignore', divide='ignore', over='ignore'):
+                return _rate_error(theta)
+
+        def _rate_error(
+            theta: NDArray[np.float64],
+        ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+            t = Dual.variable(theta)
+            # Columns of Q(θ) (body_from_gcrf) are the images of the GCRF axes.
+            cols = [image(t, e) for e in np.eye(3)]
+            # Step rotation R = Q_prev · Q(θ)ᵀ = exp(Ω h) (scipy's active form).
+            r = [
+                [
+                    sum(
+                        (cols[j][i2] * prev_m[i, j] for j in range(3)),
+                        Dual.constant(np.zeros_like(theta)),
+                    )
+                    for i2 in range(3)
+                ]
+                for i in range(3)
+            ]
+            trace = r[0][0] + r[1][1] + r[2][2]
+            e0 = ad.sqrt((trace + 1.0) * 0.25 + 1e-300)
+            ev = (
+                (r[2][1] - r[1][2]) / (e0 * 4.0),
+                (r[0][2] - r[2][0]) / (e0 * 4.0),
+                (r[1][0] - r[0][1]) / (e0 * 4.0),
+            )
+            s = ev[0] * ev[0] + ev[1] * ev[1] + ev[2] * ev[2]
+            # Ω·a3 − ω3 with Ω h = 2 atan2(|e|, e0) e/|e|: eq. 21 divided by h|e|, which keeps
+            # its zeros and drops the spurious one at zero rotation.
+            k = ad.angle_over_sine(s, e0) * (2.0 / prev.h)
+            err = (ev[0] * a3[0] + ev[1] * a3[1] + ev[2] * a3[2]) * k - third.rate
+            return err.v, err.d
+
+        return g, third.threshold
+
+    # -------------------------------------------------------------- the pairs
+    def _solve_geometric_pair(
+        self, s1: Geometric, s2: Geometric, third: Setpoint, prev: PreviousState | None
+    ) -> list[Rotation]:
+        families = geometric_families(
+            s1.target_gcrf,
+            s1.axis_body,
+            s1.half_angle,
+            s2.target_gcrf,
+            s2.axis_body,
+            s2.half_angle,
+            tol=self.singular_tol,
+        )
+        out: list[Rotation] = []
+        for fam in families:
+            f, thr = self._third_error(third, fam.image, fam.attitude, prev)
+            for lo, hi in fam.intervals:
+                for theta in find_zeros(f, lo, hi, thr, step=self.scan_step):
+                    out.append(fam.attitude(np.array([theta])))
+        return out
+
+    def _solve_kinematic_pair(
+        self, k1: Kinematic, k2: Kinematic, third: Geometric, prev: PreviousState | None
+    ) -> list[Rotation]:
+        assert prev is not None
+        fam: KinematicFamily = kinematic_family(
+            k1.axis_body,
+            k1.rate,
+            k2.axis_body,
+            k2.rate,
+            prev.h,
+            prev.body_from_gcrf,
+            self.omega_max,
+        )
+        f, thr = self._third_error(third, fam.image, fam.attitude, prev)
+        out = []
+        for lo, hi in fam.intervals:
+            # Scale the step to the turn rate of the family: one revolution per 2π/(h|v|) in θ.
+            turn = abs(prev.h) * float(np.linalg.norm(fam.v))
+            step = min(self.scan_step / max(turn, 1e-12), (hi - lo) / 16 if hi > lo else 1.0)
+            for theta in find_zeros(f, lo, hi, thr, step=step):
+                out.append(fam.attitude(np.array([theta])))
+        return out
+
+    def _solve_three_kinematic(
+        self, kin: list[Kinematic], prev: PreviousState | None
+    ) -> list[Rotation]:
+        assert prev is not None
+        a = np.array([k.axis_body for k in kin])
+        w = np.array([k.rate for k in kin])
+        if abs(np.linalg.det(a)) < 1e-9:
+            msg = 'three rate setpoints about coplanar axes are dependent'
+            raise IllPosed(msg)
+        omega = np.linalg.solve(a, w)
+        if np.linalg.norm(omega) > self.omega_max:
+            return []
+        return [Rotation.from_rotvec(-omega * prev.h) * prev.body_from_gcrf]
+
+    # -------------------------------------------------------------- the choice
+    def _choose(
+        self, setpoints: Sequence[Setpoint], candidates: list[Rotation], prev: PreviousState | None
+    ) -> Solution:
+        if not candidates:
+            return Solution(
+                SolutionStatus.NO_SOLUTION, reason='no attitude meets the three setpoints'
+            )
+        att = Rotation.concatenate(candidates)
+        res = residuals(setpoints, att, prev)
+        thr = np.array([sp.threshold for sp in setpoints])
+        ok = np.all(
+            np.abs(res) <= thr * 10.0 + 1e-15, axis=1
+        )  # zeros converged on the third; the pair holds by construction
+        att, res = att[ok], res[ok]
+        if len(att) == 0:
+            return Solution(
+                SolutionStatus.NO_SOLUTION, reason='candidates did not meet the setpoints'
+            )
+        att, res = _unique(att, res)
+        keep = np.ones(len(att), dtype=bool)
+        for sp in setpoints:
+            if isinstance(sp, Geometric) and sp.accept is not None:
+                keep &= sp.accept(att)
+        rejected = int((~keep).sum())
+        att, res = att[keep], res[keep]
+        if len(att) == 0:
+            return Solution(
+                SolutionStatus.NOT_CONTROLLABLE,
+                rejected=rejected,
+                reason='every solution is outside a field of view or half-plane',
+            )
+        if prev is not None:
+            order = np.argsort((att * prev.extrapolated.inv()).magnitude(), kind='stable')
+        else:
+            order = np.arange(len(att))
+        att, res = att[order], res[order]
+        chosen = att[0]
+        status = SolutionStatus.SOLVED if len(att) == 1 else SolutionStatus.AMBIGUOUS
+        omega = _step_omega(prev, chosen) if prev is not None else np.full(3, np.nan)
+        return Solution(status, chosen, omega, res[0], [att[i] for i in range(len(att))], rejected)
+
+
+def _unique(
+    att: Rotation, res: NDArray[np.float64], tol: float = 1e-8
+) -> tuple[Rotation, NDArray[np.float64]]:
+    """Merge candidates closer than ``tol`` rad (families share solutions at their junctions)."""
+    keep: list[int] = []
+    for i in range(len(att)):
+        if all((att[i] * att[j].inv()).magnitude() > tol for j in keep):
+            keep.append(i)
+    return att[keep], res[keep]
+
+
+__all__ = [
+    'Geometric',
+    'Kinematic',
+    'PreviousState',
+    'Solution',
+    'ThreeSetpointResolver',
+    'residuals',
+]
