@@ -73,7 +73,10 @@ def _rotation_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray
 def cone_intersections(
     u: NDArray[np.float64], alpha: float, v: NDArray[np.float64], beta: float, tol: float
 ) -> list[NDArray[np.float64]]:
-    """Annex F: the points on both cones (u, α) and (v, β) (unit axes, not coaxial): 0, 1 or 2."""
+    """Annex F: the points on both cones (u, α) and (v, β) (unit axes, not coaxial): 0, 1 or 2.
+
+    Points closer than 2e-7 rad count as one (tangent cones).
+    """
     uv = float(u @ v)
     den = 1.0 - uv * uv
     a = (np.cos(alpha) - uv * np.cos(beta)) / den
@@ -82,9 +85,11 @@ def cone_intersections(
     rest = 1.0 - float(base @ base)
     if rest < -tol:
         return []
+    # Tangent cones: rounding in ``rest`` (~1e-16) would split the touching point into two
+    # about 1e-8 apart (a square root of it), so below c = 1e-7 the cones count as tangent.
     c = np.sqrt(max(rest, 0.0) / den)
     w = np.cross(u, v)
-    if c < tol:
+    if c < max(tol, 1e-7):
         return [_unit(base)]
     return [_unit(base + c * w), _unit(base - c * w)]
 
@@ -316,9 +321,8 @@ def geometric_families(
         c_max = (np.cos(alpha - mu2) - np.cos(gamma) * np.cos(mu1)) / den
     sing0 = abs(gamma - mu1) < tol and abs(alpha - mu2) < tol
     sing_pi = abs(gamma - (np.pi - mu1)) < tol and abs(alpha - (np.pi - mu2)) < tol
-    for lo, hi in theta_domain(
-        c_min - (tol if sing0 else 0.0), c_max + (tol if sing0 or sing_pi else 0.0)
-    ):
+    # At a singular point the domain touches θ = 0 (c_max = 1) or θ = π (c_min = −1): keep it in.
+    for lo, hi in theta_domain(c_min - (tol if sing_pi else 0.0), c_max + (tol if sing0 else 0.0)):
         if sing0 and lo <= 0.0 <= hi:
             families.append(fixed_v1(k, v2_on_cone))
             families += pair('continuation_0_right' if right1 else 'continuation_0', (lo, hi))

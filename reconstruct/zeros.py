@@ -4,7 +4,7 @@ The interval is scanned at a fixed step with f and f' evaluated together (forwar
 differentiation, all scan points in one vectorized pass). A piece whose end derivatives share
 a sign is monotone: a sign change brackets one zero. A piece whose end derivatives differ
 holds one extremum (the step must be below the spacing of extrema); the extremum is located
-(a zero of f', found by the same two-point method on f' with a secant fallback) and the piece
+(a zero of f', found by Brent's method: H.3.2's first-derivatives variant) and the piece
 split in two monotone halves. An extremum that touches zero within the threshold is a double
 zero (tangent cones). Brackets are refined by the two-point inverse-cubic Newton method of
 H.3.2/H.3.3 (first derivatives only), with the secant fallback, the ×10 rebalancing and the
@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import brentq, minimize_scalar
 
 #: f(θ) → (f, f') for an array of θ.
 FunctionWithDerivative = Callable[
@@ -40,10 +41,9 @@ def refine_zero(
     fpb: float,
     threshold: float,
     *,
-    derivative: bool = False,
     max_iter: int = 100,
 ) -> float | None:
-    """Refine a bracketed zero of f (or of f' with ``derivative=True``) between a and b.
+    """Refine a bracketed zero of f between a and b.
 
     Implements annex H.3.2 with first derivatives: a two-point inverse cubic (Hermite) step
     through (f(a), a) and (f(b), b) with slopes 1/f'(a), 1/f'(b), a secant step when it leaves
@@ -80,7 +80,7 @@ def refine_zero(
             t = m if b - a < 1000 * delta else 0.999 * a + 0.001 * b
         elif t > b - delta:
             t = m if b - a < 1000 * delta else 0.001 * a + 0.999 * b
-        f, fp = _eval_target(fun, t, derivative)
+        f, fp = _eval1(fun, t)
         if abs(f) <= threshold:
             return t
         if (f < 0) == (fa < 0):
@@ -92,15 +92,40 @@ def refine_zero(
     return t
 
 
-def _eval_target(fun: FunctionWithDerivative, t: float, derivative: bool) -> tuple[float, float]:
-    if not derivative:
-        return _eval1(fun, t)
-    # f' and its derivative by a central difference of f' (only the extremum search uses it).
-    h = 1e-7 * max(1.0, abs(t))
-    _, fp = _eval1(fun, t)
-    _, fp_plus = _eval1(fun, t + h)
-    _, fp_minus = _eval1(fun, t - h)
-    return fp, (fp_plus - fp_minus) / (2 * h)
+def _extremum(fun: FunctionWithDerivative, a: float, b: float) -> float:
+    """The zero of f' between a and b by Brent's method (annex H.3.2, first derivatives only).
+
+    The ends are pulled inward where f' is not finite (a branch end of the family).
+    """
+
+    def fprime(x: float) -> float:
+        return float(fun(np.array([x]))[1][0])
+
+    lo, hi = a, b
+    for _ in range(40):
+        if np.isfinite(fprime(lo)):
+            break
+        lo += 1e-9 * (b - a) * 10
+    for _ in range(40):
+        if np.isfinite(fprime(hi)):
+            break
+        hi -= 1e-9 * (b - a) * 10
+    flo, fhi = fprime(lo), fprime(hi)
+    if np.isfinite(flo) and np.isfinite(fhi) and flo * fhi <= 0:
+        try:
+            return float(
+                brentq(fprime, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
+            )
+        except ValueError:
+            pass  # f' undefined somewhere inside: locate the extremum of f itself
+    sign = 1.0 if (np.isfinite(flo) and flo < 0) or (np.isfinite(fhi) and fhi > 0) else -1.0
+    res = minimize_scalar(
+        lambda x: sign * float(fun(np.array([x]))[0][0]),
+        bounds=(a, b),
+        method='bounded',
+        options={'xatol': 1e-13},
+    )
+    return float(res.x)
 
 
 def find_zeros(
@@ -128,6 +153,18 @@ def find_zeros(
     n = max(2, int(np.ceil((hi - lo) / step)) + 1)
     t = np.linspace(lo, hi, n)
     f, fp = fun(t)
+    f, fp = np.array(f, dtype=np.float64), np.array(fp, dtype=np.float64)
+    # Where branches of a family meet (an arccos at ±1) the derivative is infinite: keep its
+    # sign from a one-sided difference just inside the interval, so extrema are still found.
+    bad = ~np.isfinite(fp) & np.isfinite(f)
+    if bad.any():
+        delta = 1e-7 * (hi - lo) / (n - 1)
+        inward = np.where(t[bad] >= hi, -delta, delta)
+        f_in, _ = fun(t[bad] + inward)
+        slope = (f_in - f[bad]) / inward
+        fp[bad] = np.where(
+            np.isfinite(slope), slope * 1e6, fp[bad]
+        )  # steep: scale up, sign is what counts
     zeros: list[float] = []
     finite = np.isfinite(f)
     for k in range(n - 1):
@@ -139,9 +176,7 @@ def find_zeros(
             zeros.append(a)
         if np.isfinite(fpa) and np.isfinite(fpb) and fpa * fpb < 0:
             # One extremum inside: split at it (a zero of f').
-            m = refine_zero(fun, a, b, fpa, 0.0, fpb, 0.0, 1e-13, derivative=True)
-            if m is None:
-                m = 0.5 * (a + b)
+            m = _extremum(fun, a, b)
             fm, fpm = _eval1(fun, m)
             if abs(fm) <= threshold:
                 zeros.append(m)  # a double zero (tangency)

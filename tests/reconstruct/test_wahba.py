@@ -49,6 +49,9 @@ def test_quest_near_a_half_turn():
 @given(seeds)
 def test_triad_equals_align_vectors_with_an_infinite_first_weight(seed: int):
     _, b, r, _ = _case(seed, m=2)
+    # TRIAD's second axis is ill-conditioned for nearly parallel pairs: keep pairs 10° apart.
+    keep = np.abs(np.einsum('ni,ni->n', r[:, 0], r[:, 1])) < np.cos(np.radians(10))
+    b, r = b[keep], r[keep]
     ref = Rotation.concatenate(
         [Rotation.align_vectors(b[i], r[i], weights=[np.inf, 1.0])[0] for i in range(b.shape[0])]
     )
