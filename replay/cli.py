@@ -97,6 +97,23 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_reconstruct(args: argparse.Namespace) -> int:
+    """Resolve the three control sensors of a pass into an attitude series."""
+    import numpy as np
+
+    from replay.reconstruct_command import run
+
+    series, written = run(Path(args.file), Path(args.config), Path(args.output))
+    counts = np.bincount(series.status, minlength=5)
+    sys.stdout.write(
+        f'{len(series)} epochs: {counts[0]} solved, {counts[1]} ambiguous, {counts[2]} without solution, '
+        f'{counts[3]} ill-posed, {counts[4]} not controllable\n'
+    )
+    for path in written:
+        sys.stdout.write(f'{path}\n')
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every command."""
     parser = argparse.ArgumentParser(
@@ -122,6 +139,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('-o', '--output', required=True, help='output file (one topic) or directory')
     p.set_defaults(func=cmd_export)
 
+    p = sub.add_parser('reconstruct', help='three-setpoint attitude resolution over a pass')
+    p.add_argument('file', help='the recorded pass')
+    p.add_argument(
+        '--config', required=True, help='mission file (streams, sensors, orbit, [reconstruct])'
+    )
+    p.add_argument('-o', '--output', required=True, help='output directory')
+    p.set_defaults(func=cmd_reconstruct)
+
     p = sub.add_parser('demo', help='write a realistic recorded pass, read it back, report')
     p.add_argument(
         '--out', default='marmotte-demo', help='output directory (default: marmotte-demo)'
@@ -135,13 +160,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     from ingest.errors import FieldError, IngestError, MissingTypeError
+    from sensors.errors import SensorError
 
     try:
         return int(args.func(args))
     except (FieldError, MissingTypeError) as err:
         sys.stderr.write(f'marmotte: {err}\n')
         return EXIT_NOT_FOUND
-    except (IngestError, FileNotFoundError, ValueError) as err:
+    except (IngestError, SensorError, FileNotFoundError, ValueError) as err:
         sys.stderr.write(f'marmotte: {err}\n')
         return EXIT_BAD_INPUT
 

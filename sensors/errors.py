@@ -21,8 +21,16 @@ class SensorConfigError(SensorError, ValueError):
         self.path = None if path is None else Path(path)
         self.sensor = sensor
         self.key = key
+        self.expected = expected
+        self.found = found
         where = f'{self.path.name}: ' if self.path is not None else ''
         super().__init__(f'{where}[sensors.{sensor}] {key}: expected {expected}, found {found}')
+
+    def with_table(self, table: str) -> SensorConfigError:
+        """The same error about another mission-file table (``[orbit]``) than a sensor's."""
+        where = f'{self.path.name}: ' if self.path is not None else ''
+        self.args = (f'{where}[{table}] {self.key}: expected {self.expected}, found {self.found}',)
+        return self
 
 
 class OutOfRangeError(SensorError, ValueError):

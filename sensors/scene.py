@@ -53,6 +53,23 @@ class Scene:
     def __len__(self) -> int:
         return int(self.t_ns.shape[0])
 
+    def take(self, rows: NDArray[np.int64]) -> Scene:
+        """The scene at some of its epochs (repeats allowed), keeping what was already computed."""
+        out = Scene(
+            self.t_ns[rows],
+            self.r_gcrf[rows],
+            self.v_gcrf[rows],
+            self.magnetic_model,
+            self.dut1_s if np.ndim(self.dut1_s) == 0 else np.asarray(self.dut1_s)[rows],
+            {k: v[rows] for k, v in self.extras.items()},
+        )
+        for name in ('sun_gcrf', 'moon_gcrf', 'r_itrf', 'decimal_year'):
+            if name in self.__dict__:
+                out.__dict__[name] = self.__dict__[name][rows]
+        if 'itrf_from_gcrf' in self.__dict__:
+            out.__dict__['itrf_from_gcrf'] = self.__dict__['itrf_from_gcrf'][rows]
+        return out
+
     @cached_property
     def sun_gcrf(self) -> NDArray[np.float64]:
         """Earth-centre → Sun, metres, (N, 3)."""

@@ -1,0 +1,183 @@
+"""Whole passes: measured streams of three control sensors → an attitude series with statuses.
+
+The three sensors' setpoints are built for all epochs at once (vectorized sensor models),
+then each epoch is resolved from the previous solution: the extrapolated attitude first
+(MARMOTTES §5's shortcut), the full family scan when it fails. Each candidate is re-measured
+with the sensors and must read the setpoint value (this resolves the half-plane of dihedral,
+right-ascension and Cardan plane cones) and be usable (field of view, inhibitions).
+
+Epochs are those of the first control sensor; the others' values are interpolated to them
+(angles unwrapped first, so interpolation never crosses ±π).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from reconstruct.resolver import (
+    Geometric,
+    Kinematic,
+    PreviousState,
+    Setpoint,
+    ThreeSetpointResolver,
+)
+from reconstruct.status import SolutionStatus
+from sensors.controllability import usability
+from sensors.scene import Scene
+from sensors.sensor import Sensor
+from sensors.setpoints import GeometricSetpoint, KinematicSetpoint
+
+
+@dataclass(frozen=True)
+class AttitudeSeries:
+    """The resolution of a pass (arrays over N epochs).
+
+    Attributes:
+        t_ns: Epochs, int64 ns.
+        body_from_gcrf_xyzw: Attitude quaternions, scalar last, one hemisphere (NaN where none).
+        omega_body: Mean rotation vector since the previous epoch, satellite frame, rad/s.
+        status: ``SolutionStatus`` codes.
+        candidates: Number of accepted solutions at each epoch.
+        residuals: Residual of each control setpoint at the chosen attitude, (N, 3).
+        sensors: Names of the three control sensors.
+    """
+
+    t_ns: NDArray[np.int64]
+    body_from_gcrf_xyzw: NDArray[np.float64]
+    omega_body: NDArray[np.float64]
+    status: NDArray[np.uint8]
+    candidates: NDArray[np.int64]
+    residuals: NDArray[np.float64]
+    sensors: tuple[str, str, str]
+
+    def __len__(self) -> int:
+        return int(self.t_ns.shape[0])
+
+    @property
+    def solved(self) -> NDArray[np.bool_]:
+        """Epochs with an attitude (solved or ambiguous)."""
+        return (self.status == SolutionStatus.SOLVED) | (self.status == SolutionStatus.AMBIGUOUS)
+
+
+def _wrap(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+def interpolate_values(
+    t_ns: NDArray[np.int64],
+    src_t_ns: NDArray[np.int64],
+    values: NDArray[np.float64],
+    *,
+    angle: bool,
+) -> NDArray[np.float64]:
+    """Values at ``t_ns`` by linear interpolation; NaN outside the source span."""
+    v = np.unwrap(values) if angle else values
+    x = (src_t_ns - src_t_ns[0]).astype(np.float64)
+    xi = (t_ns - src_t_ns[0]).astype(np.float64)
+    out = np.interp(xi, x, v, left=np.nan, right=np.nan)
+    return _wrap(out) if angle else out
+
+
+def _acceptor(sensor: Sensor, value: float, scene: Scene, i: int):
+    """Accept candidates that re-measure the setpoint value and can use the sensor."""
+    tol = max(sensor.precision, 1e-9)
+
+    def accept(att: Rotation) -> NDArray[np.bool_]:
+        many = scene.take(np.full(len(att), i))
+        measured = sensor.measure(many, att)
+        ok = np.abs(_wrap(measured - value)) <= tol
+        usable, _ = usability(sensor, many, att)
+        return ok & usable
+
+    return accept
+
+
+def resolve_pass(
+    sensors: Sequence[Sensor],
+    values: NDArray[np.float64],
+    scene: Scene,
+    *,
+    initial: Rotation | None = None,
+    initial_omega_body: NDArray[np.float64] | None = None,
+    resolver: ThreeSetpointResolver | None = None,
+) -> AttitudeSeries:
+    """Resolve a pass epoch by epoch.
+
+    Args:
+        sensors: The three control sensors.
+        values: Their readings at the scene's epochs, (N, 3), SI (rad, rad/s).
+        scene: Epochs, orbit and environment, N epochs.
+        initial: Attitude before the first epoch (needed with kinematic sensors; otherwise it
+            only guides the choice at the first epoch).
+        initial_omega_body: Rotation vector at the start (zero by default).
+        resolver: Resolution settings.
+
+    Returns:
+        The attitude series.
+    """
+    resolver = resolver or ThreeSetpointResolver()
+    n = len(scene)
+    setpoints: list[GeometricSetpoint | KinematicSetpoint] = [
+        s.setpoint(values[:, j], scene) for j, s in enumerate(sensors)
+    ]
+    quats = np.full((n, 4), np.nan)
+    omegas = np.full((n, 3), np.nan)
+    status = np.full(n, SolutionStatus.NO_SOLUTION, dtype=np.uint8)
+    counts = np.zeros(n, dtype=np.int64)
+    res = np.full((n, 3), np.nan)
+    prev_att = initial
+    prev_omega = (
+        np.zeros(3) if initial_omega_body is None else np.asarray(initial_omega_body, float)
+    )
+    prev_t = int(scene.t_ns[0]) - 1 if initial is not None else None
+    for i in range(n):
+        if not all(
+            bool(sp.valid[i]) and np.isfinite(values[i, j]) for j, sp in enumerate(setpoints)
+        ):
+            status[i] = SolutionStatus.ILL_POSED
+            continue
+        row: list[Setpoint] = []
+        for j, (sensor, sp) in enumerate(zip(sensors, setpoints, strict=True)):
+            if isinstance(sp, KinematicSetpoint):
+                row.append(Kinematic.from_setpoint(sp, i, threshold=max(sensor.threshold, 1e-12)))
+            else:
+                row.append(
+                    Geometric.from_setpoint(
+                        sp,
+                        i,
+                        threshold=max(sensor.threshold, 1e-12),
+                        accept=_acceptor(sensor, float(values[i, j]), scene, i),
+                    )
+                )
+        prev = None
+        if prev_att is not None and prev_t is not None:
+            h = (int(scene.t_ns[i]) - prev_t) * 1e-9
+            prev = PreviousState(prev_att, prev_omega, h) if h != 0 else None
+        if prev is None and any(isinstance(s, Kinematic) for s in row):
+            status[i] = SolutionStatus.NO_SOLUTION
+            continue
+        sol = resolver.solve(row, prev)
+        status[i] = sol.status
+        counts[i] = len(sol.candidates)
+        if sol.body_from_gcrf is not None:
+            q = sol.body_from_gcrf.as_quat()
+            if i > 0 and np.isfinite(quats[i - 1, 0]) and q @ quats[i - 1] < 0:
+                q = -q
+            quats[i] = q
+            res[i] = sol.residuals
+            if prev is not None:
+                omegas[i] = sol.omega_body
+                prev_omega = sol.omega_body
+            prev_att = sol.body_from_gcrf
+            prev_t = int(scene.t_ns[i])
+    return AttitudeSeries(
+        scene.t_ns, quats, omegas, status, counts, res, tuple(s.name for s in sensors)
+    )  # type: ignore[arg-type]
+
+
+__all__ = ['AttitudeSeries', 'interpolate_values', 'resolve_pass']

@@ -1,0 +1,202 @@
+"""``marmotte reconstruct``: a recorded pass and a mission file → an attitude series on disk.
+
+The mission file (TOML) holds the ingest streams (``[streams.NAME]``), the sensor catalogue
+(``[sensors.NAME]``, docs/sensor-definitions.md), the orbit (``[orbit]``) and::
+
+    [reconstruct]
+    control = ["sun_yaw", "sun_pitch", "earth_roll"]   # three sensors; a stream of each name
+    initial_attitude_xyzw = [0, 0, 0, 1]               # optional: body_from_gcrf before the pass
+
+Each control sensor reads the single field of the stream of the same name (in SI after the
+stream's unit conversion). Outputs in the directory ``-o``: ``attitude.csv``,
+``attitude.parquet`` and ``attitude.mcap`` (indexed, zstd; ``/attitude`` as
+geometry_msgs/QuaternionStamped and ``/attitude/solution`` with status, candidate count,
+rotation vector and residuals), each written atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from scipy.spatial.transform import Rotation
+
+from ingest.atomic import atomic_output, refuse_overwrite_input
+from ingest.errors import MissionConfigError
+from ingest.fixed_encoding import encode_fixed
+from ingest.fixed_layout import Serialization, plan_layout
+from ingest.mcap_writer import open_mcap_writer
+from ingest.mission import load_mission, read_mission_pass
+from reconstruct.pass_resolution import AttitudeSeries, interpolate_values, resolve_pass
+from reconstruct.status import SolutionStatus
+from sensors.catalogue import load_sensors
+from sensors.magnetic_field import MagneticModel
+from sensors.orbit_config import orbit_from_table
+from sensors.scene import Scene
+
+SOLUTION_MSG = """std_msgs/Header header
+geometry_msgs/Quaternion body_from_gcrf
+geometry_msgs/Vector3 omega_body
+uint8 status
+uint32 candidates
+float64[3] residuals
+"""
+
+
+def reconstruct_pass(log: Path, mission_path: Path) -> AttitudeSeries:
+    """Read the pass, build the scene and resolve the control sensors at every epoch.
+
+    Raises:
+        MissionConfigError: When the ``[reconstruct]`` table or its sensors and streams do not fit.
+    """
+    mission = load_mission(mission_path)  # names the file and line on a TOML error
+    doc = mission.raw
+    table = doc.get('reconstruct')
+    if (
+        not isinstance(table, dict)
+        or not isinstance(table.get('control'), list)
+        or len(table['control']) != 3
+    ):
+        raise MissionConfigError(
+            mission_path,
+            '[reconstruct] control',
+            'three sensor names',
+            repr(table and table.get('control')),
+        )
+    names = [str(x) for x in table['control']]
+    sensors = load_sensors(mission_path)
+    for name in names:
+        if name not in sensors:
+            raise MissionConfigError(
+                mission_path,
+                '[reconstruct] control',
+                f'sensors defined in [sensors.*] (have {sorted(sensors)})',
+                repr(name),
+            )
+        if name not in mission.streams:
+            raise MissionConfigError(
+                mission_path, f'[streams.{name}]', "a stream giving the sensor's readings", 'none'
+            )
+    if 'orbit' not in doc:
+        raise MissionConfigError(
+            mission_path, '[orbit]', 'an orbit source (tle, oem or elements)', 'none'
+        )
+    orbit = orbit_from_table(doc['orbit'], mission_path)
+    passed = read_mission_pass(log, mission)
+    first = passed[names[0]]
+    t_ns = first.t_ns
+    values = np.empty((t_ns.size, 3))
+    for j, name in enumerate(names):
+        stream = passed[name]
+        if len(stream.columns) != 1:
+            raise MissionConfigError(
+                mission_path,
+                f'[streams.{name}] field',
+                'exactly one field (the sensor reading)',
+                repr(list(stream.columns)),
+            )
+        col = np.asarray(next(iter(stream.columns.values())), dtype=np.float64)
+        values[:, j] = (
+            col
+            if j == 0
+            else interpolate_values(
+                t_ns, stream.t_ns, col, angle=sensors[name].kind.value == 'geometric'
+            )
+        )
+    magnetic = None
+    if 'magnetic_model' in doc.get('environment', {}):
+        magnetic = MagneticModel.from_cof(
+            mission_path.parent / doc['environment']['magnetic_model']
+        )
+    scene = Scene.from_orbit(orbit, t_ns, magnetic_model=magnetic)
+    initial = None
+    if 'initial_attitude_xyzw' in table:
+        initial = Rotation.from_quat(np.asarray(table['initial_attitude_xyzw'], dtype=np.float64))
+    return resolve_pass([sensors[n] for n in names], values, scene, initial=initial)
+
+
+def _columns(series: AttitudeSeries) -> dict[str, np.ndarray]:
+    q = series.body_from_gcrf_xyzw
+    cols: dict[str, np.ndarray] = {'t_ns': series.t_ns}
+    for i, axis in enumerate('xyzw'):
+        cols[f'q_{axis}'] = q[:, i]
+    for i, axis in enumerate('xyz'):
+        cols[f'omega_body_{axis}'] = series.omega_body[:, i]
+    cols['status'] = series.status.astype(np.int64)
+    cols['status_name'] = np.array([SolutionStatus(s).name for s in series.status])
+    cols['candidates'] = series.candidates
+    for i, name in enumerate(series.sensors):
+        cols[f'residual_{name}'] = series.residuals[:, i]
+    return cols
+
+
+def write_attitude_series(series: AttitudeSeries, out_dir: Path) -> list[Path]:
+    """Write CSV, Parquet and MCAP files of the series (atomically) and return their paths."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cols = _columns(series)
+    csv_path = out_dir / 'attitude.csv'
+    with atomic_output(csv_path, 'w') as f:
+        f.write(','.join(cols) + '\n')
+        arrays = list(cols.values())
+        for i in range(len(series)):
+            f.write(','.join(str(a[i]) for a in arrays) + '\n')
+    parquet_path = out_dir / 'attitude.parquet'
+    with atomic_output(parquet_path) as f:
+        pq.write_table(pa.table({k: pa.array(v) for k, v in cols.items()}), f)
+    mcap_path = out_dir / 'attitude.mcap'
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    store.register(get_types_from_msg(SOLUTION_MSG, 'marmotte_msgs/msg/AttitudeSolution'))
+    ok = series.solved
+    t = series.t_ns[ok]
+    stamps = {'header.stamp.sec': t // 1_000_000_000, 'header.stamp.nanosec': t % 1_000_000_000}
+    q = series.body_from_gcrf_xyzw[ok]
+    with open_mcap_writer(mcap_path) as writer:
+        layout = plan_layout(
+            store.fielddefs, 'geometry_msgs/msg/QuaternionStamped', Serialization.CDR
+        )
+        cid = writer.add_channel(
+            '/attitude',
+            'geometry_msgs/msg/QuaternionStamped',
+            store.generate_msgdef('geometry_msgs/msg/QuaternionStamped', ros_version=2)[0],
+        )
+        cols_q = {**stamps, **{f'quaternion.{a}': q[:, i] for i, a in enumerate('xyzw')}}
+        writer.add_messages(cid, t, encode_fixed(layout, cols_q, int(ok.sum()), 'gcrf'))
+        layout = plan_layout(
+            store.fielddefs, 'marmotte_msgs/msg/AttitudeSolution', Serialization.CDR
+        )
+        cid = writer.add_channel(
+            '/attitude/solution',
+            'marmotte_msgs/msg/AttitudeSolution',
+            store.generate_msgdef('marmotte_msgs/msg/AttitudeSolution', ros_version=2)[0],
+        )
+        all_t = series.t_ns
+        sol = {
+            'header.stamp.sec': all_t // 1_000_000_000,
+            'header.stamp.nanosec': all_t % 1_000_000_000,
+            **{
+                f'body_from_gcrf.{a}': np.nan_to_num(series.body_from_gcrf_xyzw[:, i], nan=0.0)
+                for i, a in enumerate('xyzw')
+            },
+            **{
+                f'omega_body.{a}': np.nan_to_num(series.omega_body[:, i])
+                for i, a in enumerate('xyz')
+            },
+            'status': series.status,
+            'candidates': series.candidates,
+            'residuals': np.nan_to_num(series.residuals),
+        }
+        writer.add_messages(cid, all_t, encode_fixed(layout, sol, len(series), 'body'))
+    return [csv_path, parquet_path, mcap_path]
+
+
+def run(log: Path, mission: Path, out_dir: Path) -> tuple[AttitudeSeries, list[Path]]:
+    """The command: refuse to overwrite the inputs, resolve, write."""
+    refuse_overwrite_input(out_dir, [log, mission])
+    series = reconstruct_pass(log, mission)
+    return series, write_attitude_series(series, out_dir)
+
+
+__all__ = ['reconstruct_pass', 'run', 'write_attitude_series']
