@@ -2,7 +2,8 @@
 
 The three sensors' setpoints are built for all epochs at once (vectorized sensor models),
 then each epoch is resolved from the previous solution: the extrapolated attitude first
-(MARMOTTES §5's shortcut), the full family scan when it fails. Each candidate is re-measured
+(MARMOTTES §5's shortcut; for geometric laws over whole blocks of epochs at once,
+``block_shortcut``), the full family scan when it fails. Each candidate is re-measured
 with the sensors and must read the setpoint value (this resolves the half-plane of dihedral,
 right-ascension and Cardan plane cones) and be usable (field of view, inhibitions).
 
@@ -19,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from reconstruct.block_shortcut import shortcut_block
 from reconstruct.resolver import (
     Geometric,
     Kinematic,
@@ -28,6 +30,7 @@ from reconstruct.resolver import (
 )
 from reconstruct.status import SolutionStatus
 from sensors.controllability import usability
+from sensors.quaternions import make_continuous
 from sensors.scene import Scene
 from sensors.sensor import Sensor
 from sensors.setpoints import GeometricSetpoint, KinematicSetpoint
@@ -97,6 +100,53 @@ def _acceptor(sensor: Sensor, value: float, scene: Scene, i: int):
     return accept
 
 
+def _block_accept(sensors: Sequence[Sensor], values: NDArray[np.float64], scene: Scene, rows: NDArray[np.int64], att: Rotation) -> NDArray[np.bool_]:
+    """Vectorized re-measure and usability check of candidate attitudes at the given epochs."""
+    sub = scene.take(rows)
+    ok = np.ones(rows.size, dtype=bool)
+    for j, sensor in enumerate(sensors):
+        measured = sensor.measure(sub, att)
+        ok &= np.abs(_wrap(measured - values[rows, j])) <= max(sensor.precision, 1e-9)
+        usable, _ = usability(sensor, sub, att)
+        ok &= usable
+    return ok
+
+
+def _solve_one(i, sensors, setpoints, values, scene, resolver, prev_att, prev_omega, prev_t, quats, omegas, status, counts, res):
+    """The full resolution at epoch i; returns the next index and the new previous state."""
+    if not all(bool(sp.valid[i]) and np.isfinite(values[i, j]) for j, sp in enumerate(setpoints)):
+        status[i] = SolutionStatus.ILL_POSED
+        return i + 1, prev_att, prev_omega, prev_t
+    row: list[Setpoint] = []
+    for j, (sensor, sp) in enumerate(zip(sensors, setpoints, strict=True)):
+        if isinstance(sp, KinematicSetpoint):
+            row.append(Kinematic.from_setpoint(sp, i, threshold=max(sensor.threshold, 1e-12)))
+        else:
+            row.append(Geometric.from_setpoint(sp, i, threshold=max(sensor.threshold, 1e-12), accept=_acceptor(sensor, float(values[i, j]), scene, i)))
+    prev = None
+    if prev_att is not None and prev_t is not None:
+        h = (int(scene.t_ns[i]) - prev_t) * 1e-9
+        prev = PreviousState(prev_att, prev_omega, h) if h != 0 else None
+    if prev is None and any(isinstance(s, Kinematic) for s in row):
+        status[i] = SolutionStatus.NO_SOLUTION
+        return i + 1, prev_att, prev_omega, prev_t
+    sol = resolver.solve(row, prev)
+    status[i] = sol.status
+    counts[i] = len(sol.candidates)
+    if sol.body_from_gcrf is not None:
+        q = sol.body_from_gcrf.as_quat()
+        if i > 0 and np.isfinite(quats[i - 1, 0]) and q @ quats[i - 1] < 0:
+            q = -q
+        quats[i] = q
+        res[i] = sol.residuals
+        if prev is not None:
+            omegas[i] = sol.omega_body
+            prev_omega = sol.omega_body
+        prev_att = sol.body_from_gcrf
+        prev_t = int(scene.t_ns[i])
+    return i + 1, prev_att, prev_omega, prev_t
+
+
 def resolve_pass(
     sensors: Sequence[Sensor],
     values: NDArray[np.float64],
@@ -131,50 +181,48 @@ def resolve_pass(
     counts = np.zeros(n, dtype=np.int64)
     res = np.full((n, 3), np.nan)
     prev_att = initial
-    prev_omega = (
-        np.zeros(3) if initial_omega_body is None else np.asarray(initial_omega_body, float)
-    )
+    prev_omega = np.zeros(3) if initial_omega_body is None else np.asarray(initial_omega_body, float)
     prev_t = int(scene.t_ns[0]) - 1 if initial is not None else None
-    for i in range(n):
-        if not all(
-            bool(sp.valid[i]) and np.isfinite(values[i, j]) for j, sp in enumerate(setpoints)
-        ):
-            status[i] = SolutionStatus.ILL_POSED
-            continue
-        row: list[Setpoint] = []
-        for j, (sensor, sp) in enumerate(zip(sensors, setpoints, strict=True)):
-            if isinstance(sp, KinematicSetpoint):
-                row.append(Kinematic.from_setpoint(sp, i, threshold=max(sensor.threshold, 1e-12)))
-            else:
-                row.append(
-                    Geometric.from_setpoint(
-                        sp,
-                        i,
-                        threshold=max(sensor.threshold, 1e-12),
-                        accept=_acceptor(sensor, float(values[i, j]), scene, i),
-                    )
-                )
-        prev = None
-        if prev_att is not None and prev_t is not None:
-            h = (int(scene.t_ns[i]) - prev_t) * 1e-9
-            prev = PreviousState(prev_att, prev_omega, h) if h != 0 else None
-        if prev is None and any(isinstance(s, Kinematic) for s in row):
-            status[i] = SolutionStatus.NO_SOLUTION
-            continue
-        sol = resolver.solve(row, prev)
-        status[i] = sol.status
-        counts[i] = len(sol.candidates)
-        if sol.body_from_gcrf is not None:
-            q = sol.body_from_gcrf.as_quat()
-            if i > 0 and np.isfinite(quats[i - 1, 0]) and q @ quats[i - 1] < 0:
-                q = -q
-            quats[i] = q
-            res[i] = sol.residuals
-            if prev is not None:
-                omegas[i] = sol.omega_body
-                prev_omega = sol.omega_body
-            prev_att = sol.body_from_gcrf
-            prev_t = int(scene.t_ns[i])
+    valid_rows = np.all(np.column_stack([sp.valid for sp in setpoints]), axis=1) & np.all(np.isfinite(values), axis=1)
+    geometric_law = all(isinstance(sp, GeometricSetpoint) for sp in setpoints)
+    if geometric_law:
+        targets = np.stack([sp.target_gcrf for sp in setpoints], axis=1)  # type: ignore[union-attr]
+        axes = np.stack([sp.axis_body for sp in setpoints], axis=1)  # type: ignore[union-attr]
+        halves = np.stack([sp.half_angle for sp in setpoints], axis=1)  # type: ignore[union-attr]
+        thresholds = np.array([max(s.threshold, 1e-12) for s in sensors])
+    block = 16
+    i = 0
+    while i < n:
+        if geometric_law and prev_att is not None and prev_t is not None and valid_rows[i]:
+            stop = i + block
+            invalid = np.flatnonzero(~valid_rows[i:stop])
+            if invalid.size:
+                stop = i + int(invalid[0])
+            rows = np.arange(i, min(stop, n))
+
+            def accept(local: NDArray[np.int64], att: Rotation, rows: NDArray[np.int64] = rows) -> NDArray[np.bool_]:
+                return _block_accept(sensors, values, scene, rows[local], att)
+
+            k, atts = shortcut_block(prev_att, prev_omega, prev_t, scene.t_ns[rows], targets[rows], axes[rows], halves[rows], thresholds, accept)
+            if k > 0:
+                taken = rows[:k]
+                chain = Rotation.concatenate([prev_att, atts])
+                q = make_continuous(chain.as_quat())
+                if i > 0 and np.isfinite(quats[i - 1, 0]) and q[0] @ quats[i - 1] < 0:
+                    q = -q
+                quats[taken] = q[1:]
+                status[taken] = SolutionStatus.SOLVED
+                counts[taken] = 1
+                t_chain = np.concatenate([[prev_t], scene.t_ns[taken]])
+                omegas[taken] = (chain[:-1] * chain[1:].inv()).as_rotvec() / (np.diff(t_chain) * 1e-9)[:, None]
+                seen = np.stack([atts.apply(targets[taken, j]) for j in range(3)], axis=1)
+                res[taken] = np.arccos(np.clip(np.einsum('kji,kji->kj', seen, axes[taken]), -1, 1)) - halves[taken]
+                prev_att, prev_omega, prev_t = atts[k - 1], omegas[taken[-1]], int(scene.t_ns[taken[-1]])
+                i += k
+                block = min(block * 2, 1024) if k == rows.size else max(block // 2, 4)
+                continue
+            block = max(block // 2, 4)
+        i, prev_att, prev_omega, prev_t = _solve_one(i, sensors, setpoints, values, scene, resolver, prev_att, prev_omega, prev_t, quats, omegas, status, counts, res)
     return AttitudeSeries(
         scene.t_ns, quats, omegas, status, counts, res, tuple(s.name for s in sensors)
     )  # type: ignore[arg-type]

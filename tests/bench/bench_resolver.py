@@ -1,0 +1,105 @@
+"""Benchmark: three-setpoint resolution.
+
+1. A 100,000-epoch pass at 10 Hz (Earth-pointing, dawn–dusk orbit, a yaw wobble) with two vector
+   setpoints (Sun aspect angle, Canopus angle) and one dihedral sun-sensor angle, resolved with
+   ``resolve_pass`` (block shortcut first, full scan when it fails), against a per-epoch loop of
+   scipy ``Rotation.align_vectors`` on the same two vectors, measured in the same run.
+2. Solutions per second of the full family scan (no shortcut) for each control-law type.
+
+Run: python tests/bench/bench_resolver.py [--runs 3] [--epochs 100000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument('--runs', type=int, default=3)
+    parser.add_argument('--epochs', type=int, default=100_000)
+    args = parser.parse_args()
+    from reconstruct.pass_resolution import resolve_pass
+    from reconstruct.resolver import Geometric, Kinematic, PreviousState, ThreeSetpointResolver
+    from sensors.dihedral import DihedralSensor
+    from sensors.frames import lvlh_ccsds_from_gcrf
+    from sensors.orbit import KeplerJ2Orbit
+    from sensors.scene import Scene
+    from sensors.targets import CANOPUS, SunTarget
+    from sensors.timescales import utc_ns_from_iso
+    from sensors.vector import VectorSensor
+
+    n = args.epochs
+    t0 = utc_ns_from_iso('2026-06-21T06:00:00')
+    sun0 = Scene(np.array([t0]), np.zeros((1, 3)), np.zeros((1, 3))).sun_gcrf[0]
+    orbit = KeplerJ2Orbit.from_elements(t0, 7_078e3, 0.001, np.radians(98.2), np.arctan2(sun0[1], sun0[0]) + np.pi / 2, 0.0, 0.0)
+    t = t0 + np.arange(n, dtype=np.int64) * 100_000_000
+    scene = Scene.from_orbit(orbit, t)
+    yaw = np.radians(3.0) * np.sin(2 * np.pi * (t - t0) * 1e-9 / 60.0)
+    truth = Rotation.from_rotvec(np.outer(yaw, [0, 0, 1.0])) * lvlh_ccsds_from_gcrf(scene.r_gcrf, scene.v_gcrf)
+    sensors = [
+        VectorSensor('sun_aspect', reference=np.array([0.0, 0.0, 1.0]), target=SunTarget(), precision=1e-9),
+        VectorSensor('canopus', reference=np.array([1.0, 0.0, 0.0]), target=CANOPUS, precision=1e-9),
+        DihedralSensor('sun_dihedral', sensitive=np.array([1.0, 0.0, 0.0]), zero_reference=np.array([0.0, 1.0, 0.0]), target=SunTarget(), precision=1e-9),
+    ]
+    values = np.column_stack([s.measure(scene, truth) for s in sensors])
+    sun_in = SunTarget().direction_gcrf(scene)
+    star_in = CANOPUS.direction_gcrf(scene)
+    sun_b, star_b = truth.apply(sun_in), truth.apply(star_in)
+
+    ours, peer = [], []
+    for _ in range(args.runs):
+        a = time.perf_counter()
+        series = resolve_pass(sensors, values, scene, initial=truth[0])
+        ours.append(n / (time.perf_counter() - a))
+        m = min(n, 20_000)
+        a = time.perf_counter()
+        for k in range(m):
+            Rotation.align_vectors(np.array([sun_b[k], star_b[k]]), np.array([sun_in[k], star_in[k]]))
+        peer.append(m / (time.perf_counter() - a))
+    err = (Rotation.from_quat(series.body_from_gcrf_xyzw) * truth.inv()).magnitude()
+    o, p = statistics.median(ours), statistics.median(peer)
+    print(f'pass of {n:,} epochs: {int(series.solved.sum()):,} solved, max error {np.nanmax(err):.1e} rad')
+    print(f'resolution: ours {o:,.0f} epochs/s, per-epoch scipy align_vectors loop {p:,.0f} epochs/s, ratio {o / p:.1f}x (median of {args.runs} runs)')
+
+    resolver = ThreeSetpointResolver()
+    rng = np.random.default_rng(0)
+
+    def unit() -> np.ndarray:
+        u = rng.normal(size=3)
+        return u / np.linalg.norm(u)
+
+    for kinds in ('GGG', 'GGK', 'GKK', 'KKK'):
+        cases = []
+        for _ in range(30):
+            q0 = Rotation.random(random_state=rng)
+            omega = unit() * 0.1
+            truth1 = Rotation.from_rotvec(-omega * 0.5) * q0
+            prev = PreviousState(q0, omega + unit() * 0.05, 0.5)  # a poor extrapolation: full scan
+            sps = []
+            for k in kinds:
+                ax = unit()
+                if k == 'G':
+                    u = unit()
+                    sps.append(Geometric(u, ax, float(np.arccos(np.clip(truth1.apply(u) @ ax, -1, 1))), 1e-10))
+                else:
+                    sps.append(Kinematic(ax, float(omega @ ax), 1e-12))
+            cases.append((sps, prev))
+        a = time.perf_counter()
+        for sps, prev in cases:
+            resolver.solve(sps, prev)
+        rate = len(cases) / (time.perf_counter() - a)
+        print(f'full scan {kinds}: {rate:,.1f} solutions/s')
+
+
+if __name__ == '__main__':
+    main()
