@@ -30,7 +30,7 @@ from reconstruct.resolver import (
 )
 from reconstruct.status import SolutionStatus
 from sensors.controllability import usability
-from sensors.quaternions import make_continuous
+from sensors.quaternions import compose_xyzw, make_continuous, rotate_xyzw, rotvec_from_xyzw
 from sensors.scene import Scene
 from sensors.sensor import Sensor
 from sensors.setpoints import GeometricSetpoint, KinematicSetpoint
@@ -100,7 +100,13 @@ def _acceptor(sensor: Sensor, value: float, scene: Scene, i: int):
     return accept
 
 
-def _block_accept(sensors: Sequence[Sensor], values: NDArray[np.float64], scene: Scene, rows: NDArray[np.int64], att: Rotation) -> NDArray[np.bool_]:
+def _block_accept(
+    sensors: Sequence[Sensor],
+    values: NDArray[np.float64],
+    scene: Scene,
+    rows: NDArray[np.int64],
+    att: Rotation,
+) -> NDArray[np.bool_]:
     """Vectorized re-measure and usability check of candidate attitudes at the given epochs."""
     sub = scene.take(rows)
     ok = np.ones(rows.size, dtype=bool)
@@ -112,7 +118,22 @@ def _block_accept(sensors: Sequence[Sensor], values: NDArray[np.float64], scene:
     return ok
 
 
-def _solve_one(i, sensors, setpoints, values, scene, resolver, prev_att, prev_omega, prev_t, quats, omegas, status, counts, res):
+def _solve_one(
+    i,
+    sensors,
+    setpoints,
+    values,
+    scene,
+    resolver,
+    prev_att,
+    prev_omega,
+    prev_t,
+    quats,
+    omegas,
+    status,
+    counts,
+    res,
+):
     """The full resolution at epoch i; returns the next index and the new previous state."""
     if not all(bool(sp.valid[i]) and np.isfinite(values[i, j]) for j, sp in enumerate(setpoints)):
         status[i] = SolutionStatus.ILL_POSED
@@ -122,7 +143,14 @@ def _solve_one(i, sensors, setpoints, values, scene, resolver, prev_att, prev_om
         if isinstance(sp, KinematicSetpoint):
             row.append(Kinematic.from_setpoint(sp, i, threshold=max(sensor.threshold, 1e-12)))
         else:
-            row.append(Geometric.from_setpoint(sp, i, threshold=max(sensor.threshold, 1e-12), accept=_acceptor(sensor, float(values[i, j]), scene, i)))
+            row.append(
+                Geometric.from_setpoint(
+                    sp,
+                    i,
+                    threshold=max(sensor.threshold, 1e-12),
+                    accept=_acceptor(sensor, float(values[i, j]), scene, i),
+                )
+            )
     prev = None
     if prev_att is not None and prev_t is not None:
         h = (int(scene.t_ns[i]) - prev_t) * 1e-9
@@ -181,48 +209,98 @@ def resolve_pass(
     counts = np.zeros(n, dtype=np.int64)
     res = np.full((n, 3), np.nan)
     prev_att = initial
-    prev_omega = np.zeros(3) if initial_omega_body is None else np.asarray(initial_omega_body, float)
+    prev_omega = (
+        np.zeros(3) if initial_omega_body is None else np.asarray(initial_omega_body, float)
+    )
     prev_t = int(scene.t_ns[0]) - 1 if initial is not None else None
-    valid_rows = np.all(np.column_stack([sp.valid for sp in setpoints]), axis=1) & np.all(np.isfinite(values), axis=1)
+    valid_rows = np.all(np.column_stack([sp.valid for sp in setpoints]), axis=1) & np.all(
+        np.isfinite(values), axis=1
+    )
+    # A control sensor whose target is hidden (eclipsed Sun, station below its mask) cannot be
+    # used whatever the attitude: no need to scan for solutions there.
+    hidden = np.zeros(n, dtype=bool)
+    for sensor in sensors:
+        target = getattr(sensor, 'target', None)
+        if target is not None:
+            hidden |= ~target.visible(scene)
+    status[hidden & valid_rows] = SolutionStatus.NOT_CONTROLLABLE
     geometric_law = all(isinstance(sp, GeometricSetpoint) for sp in setpoints)
     if geometric_law:
         targets = np.stack([sp.target_gcrf for sp in setpoints], axis=1)  # type: ignore[union-attr]
         axes = np.stack([sp.axis_body for sp in setpoints], axis=1)  # type: ignore[union-attr]
         halves = np.stack([sp.half_angle for sp in setpoints], axis=1)  # type: ignore[union-attr]
         thresholds = np.array([max(s.threshold, 1e-12) for s in sensors])
-    block = 16
+    block = 64
     i = 0
     while i < n:
+        if hidden[i] and valid_rows[i]:
+            i += 1
+            continue
         if geometric_law and prev_att is not None and prev_t is not None and valid_rows[i]:
             stop = i + block
-            invalid = np.flatnonzero(~valid_rows[i:stop])
+            invalid = np.flatnonzero(~valid_rows[i:stop] | hidden[i:stop])
             if invalid.size:
                 stop = i + int(invalid[0])
             rows = np.arange(i, min(stop, n))
 
-            def accept(local: NDArray[np.int64], att: Rotation, rows: NDArray[np.int64] = rows) -> NDArray[np.bool_]:
+            def accept(
+                local: NDArray[np.int64], att: Rotation, rows: NDArray[np.int64] = rows
+            ) -> NDArray[np.bool_]:
                 return _block_accept(sensors, values, scene, rows[local], att)
 
-            k, atts = shortcut_block(prev_att, prev_omega, prev_t, scene.t_ns[rows], targets[rows], axes[rows], halves[rows], thresholds, accept)
+            k, atts = shortcut_block(
+                prev_att,
+                prev_omega,
+                prev_t,
+                scene.t_ns[rows],
+                targets[rows],
+                axes[rows],
+                halves[rows],
+                thresholds,
+                accept,
+            )
             if k > 0:
                 taken = rows[:k]
-                chain = Rotation.concatenate([prev_att, atts])
-                q = make_continuous(chain.as_quat())
+                q = make_continuous(np.concatenate([prev_att.as_quat()[None], atts.as_quat()]))
                 if i > 0 and np.isfinite(quats[i - 1, 0]) and q[0] @ quats[i - 1] < 0:
                     q = -q
                 quats[taken] = q[1:]
                 status[taken] = SolutionStatus.SOLVED
                 counts[taken] = 1
                 t_chain = np.concatenate([[prev_t], scene.t_ns[taken]])
-                omegas[taken] = (chain[:-1] * chain[1:].inv()).as_rotvec() / (np.diff(t_chain) * 1e-9)[:, None]
-                seen = np.stack([atts.apply(targets[taken, j]) for j in range(3)], axis=1)
-                res[taken] = np.arccos(np.clip(np.einsum('kji,kji->kj', seen, axes[taken]), -1, 1)) - halves[taken]
-                prev_att, prev_omega, prev_t = atts[k - 1], omegas[taken[-1]], int(scene.t_ns[taken[-1]])
+                # exp(Ω h) = Q_prev · Q⁻¹ between consecutive epochs
+                step = compose_xyzw(q[:-1], q[1:] * np.array([-1.0, -1.0, -1.0, 1.0]))
+                omegas[taken] = rotvec_from_xyzw(step) / (np.diff(t_chain) * 1e-9)[:, None]
+                seen = np.stack([rotate_xyzw(q[1:], targets[taken, j]) for j in range(3)], axis=1)
+                res[taken] = (
+                    np.arccos(np.clip(np.einsum('kji,kji->kj', seen, axes[taken]), -1, 1))
+                    - halves[taken]
+                )
+                prev_att, prev_omega, prev_t = (
+                    atts[k - 1],
+                    omegas[taken[-1]],
+                    int(scene.t_ns[taken[-1]]),
+                )
                 i += k
-                block = min(block * 2, 1024) if k == rows.size else max(block // 2, 4)
+                block = min(block * 2, 4096) if k == rows.size else max(block // 2, 16)
                 continue
-            block = max(block // 2, 4)
-        i, prev_att, prev_omega, prev_t = _solve_one(i, sensors, setpoints, values, scene, resolver, prev_att, prev_omega, prev_t, quats, omegas, status, counts, res)
+            block = max(block // 2, 16)
+        i, prev_att, prev_omega, prev_t = _solve_one(
+            i,
+            sensors,
+            setpoints,
+            values,
+            scene,
+            resolver,
+            prev_att,
+            prev_omega,
+            prev_t,
+            quats,
+            omegas,
+            status,
+            counts,
+            res,
+        )
     return AttitudeSeries(
         scene.t_ns, quats, omegas, status, counts, res, tuple(s.name for s in sensors)
     )  # type: ignore[arg-type]

@@ -54,4 +54,63 @@ def make_continuous(quats_xyzw: ArrayLike) -> NDArray[np.float64]:
     return q
 
 
-__all__ = ['make_continuous', 'marmottes_from_rotation', 'rotation_from_marmottes']
+def cross3(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A ∧ b over the last axis of (..., 3) arrays (np.cross without its axis bookkeeping)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
+def compose_xyzw(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Quaternion arrays of ``a * b`` (b first, then a), as scipy composes; (N, 4) scalar last.
+
+    The Hamilton product, written out so that hot loops avoid building ``Rotation`` objects.
+    """
+    av, aw = a[..., :3], a[..., 3:]
+    bv, bw = b[..., :3], b[..., 3:]
+    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
+    v = aw * bv + bw * av + cross3(av, bv)
+    return np.concatenate([v, w], axis=-1)
+
+
+def rotate_xyzw(q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``Rotation.from_quat(q).apply(v)`` for (N, 4) unit quaternions and (N, 3) vectors."""
+    qv, qw = q[..., :3], q[..., 3:]
+    t = 2.0 * cross3(qv, v)
+    return v + qw * t + cross3(qv, t)
+
+
+def xyzw_from_rotvec(rv: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit quaternions (N, 4) of rotation vectors (N, 3) (radians), accurate near zero."""
+    angle = np.linalg.norm(rv, axis=-1, keepdims=True)
+    half = 0.5 * angle
+    small = angle < 1e-6
+    k = np.where(small, 0.5 - angle**2 / 48.0, np.sin(half) / np.where(small, 1.0, angle))
+    return np.concatenate([rv * k, np.cos(half)], axis=-1)
+
+
+def rotvec_from_xyzw(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation vectors (N, 3) of unit quaternions (N, 4): the minimal rotation (angle ≤ π)."""
+    q = np.where(q[..., 3:] < 0, -q, q)
+    s = np.linalg.norm(q[..., :3], axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(s, q[..., 3:])
+    k = np.where(
+        s < 1e-12, 2.0 / np.maximum(q[..., 3:], 1e-300), angle / np.where(s < 1e-12, 1.0, s)
+    )
+    return q[..., :3] * k
+
+
+__all__ = [
+    'compose_xyzw',
+    'cross3',
+    'make_continuous',
+    'marmottes_from_rotation',
+    'rotate_xyzw',
+    'rotation_from_marmottes',
+    'rotvec_from_xyzw',
+    'xyzw_from_rotvec',
+]

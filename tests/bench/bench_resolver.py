@@ -41,15 +41,34 @@ def main() -> None:
     n = args.epochs
     t0 = utc_ns_from_iso('2026-06-21T06:00:00')
     sun0 = Scene(np.array([t0]), np.zeros((1, 3)), np.zeros((1, 3))).sun_gcrf[0]
-    orbit = KeplerJ2Orbit.from_elements(t0, 7_078e3, 0.001, np.radians(98.2), np.arctan2(sun0[1], sun0[0]) + np.pi / 2, 0.0, 0.0)
+    orbit = KeplerJ2Orbit.from_elements(
+        t0, 7_078e3, 0.001, np.radians(98.2), np.arctan2(sun0[1], sun0[0]) - np.pi / 2, 0.0, 0.0
+    )
     t = t0 + np.arange(n, dtype=np.int64) * 100_000_000
     scene = Scene.from_orbit(orbit, t)
     yaw = np.radians(3.0) * np.sin(2 * np.pi * (t - t0) * 1e-9 / 60.0)
-    truth = Rotation.from_rotvec(np.outer(yaw, [0, 0, 1.0])) * lvlh_ccsds_from_gcrf(scene.r_gcrf, scene.v_gcrf)
+    truth = Rotation.from_rotvec(np.outer(yaw, [0, 0, 1.0])) * lvlh_ccsds_from_gcrf(
+        scene.r_gcrf, scene.v_gcrf
+    )
     sensors = [
-        VectorSensor('sun_aspect', reference=np.array([0.0, 0.0, 1.0]), target=SunTarget(), precision=1e-9),
-        VectorSensor('canopus', reference=np.array([1.0, 0.0, 0.0]), target=CANOPUS, precision=1e-9),
-        DihedralSensor('sun_dihedral', sensitive=np.array([1.0, 0.0, 0.0]), zero_reference=np.array([0.0, 1.0, 0.0]), target=SunTarget(), precision=1e-9),
+        # The Sun stays near −y (the orbit normal side): a 45° aspect cone and a dihedral about z
+        # cross at a healthy angle; Canopus gives the rotation about the Sun line.
+        VectorSensor(
+            'sun_aspect',
+            reference=np.array([0.0, -1.0, 1.0]) / np.sqrt(2),
+            target=SunTarget(),
+            precision=1e-9,
+        ),
+        VectorSensor(
+            'canopus', reference=np.array([1.0, 0.0, 0.0]), target=CANOPUS, precision=1e-9
+        ),
+        DihedralSensor(
+            'sun_dihedral',
+            sensitive=np.array([0.0, 0.0, 1.0]),
+            zero_reference=np.array([1.0, 0.0, 0.0]),
+            target=SunTarget(),
+            precision=1e-9,
+        ),
     ]
     values = np.column_stack([s.measure(scene, truth) for s in sensors])
     sun_in = SunTarget().direction_gcrf(scene)
@@ -64,12 +83,18 @@ def main() -> None:
         m = min(n, 20_000)
         a = time.perf_counter()
         for k in range(m):
-            Rotation.align_vectors(np.array([sun_b[k], star_b[k]]), np.array([sun_in[k], star_in[k]]))
+            Rotation.align_vectors(
+                np.array([sun_b[k], star_b[k]]), np.array([sun_in[k], star_in[k]])
+            )
         peer.append(m / (time.perf_counter() - a))
     err = (Rotation.from_quat(series.body_from_gcrf_xyzw) * truth.inv()).magnitude()
     o, p = statistics.median(ours), statistics.median(peer)
-    print(f'pass of {n:,} epochs: {int(series.solved.sum()):,} solved, max error {np.nanmax(err):.1e} rad')
-    print(f'resolution: ours {o:,.0f} epochs/s, per-epoch scipy align_vectors loop {p:,.0f} epochs/s, ratio {o / p:.1f}x (median of {args.runs} runs)')
+    print(
+        f'pass of {n:,} epochs: {int(series.solved.sum()):,} solved ({int((series.status == 1).sum())} ambiguous), max error {np.nanmax(err):.1e} rad'
+    )
+    print(
+        f'resolution: ours {o:,.0f} epochs/s, per-epoch scipy align_vectors loop {p:,.0f} epochs/s, ratio {o / p:.1f}x (median of {args.runs} runs)'
+    )
 
     resolver = ThreeSetpointResolver()
     rng = np.random.default_rng(0)
@@ -90,7 +115,11 @@ def main() -> None:
                 ax = unit()
                 if k == 'G':
                     u = unit()
-                    sps.append(Geometric(u, ax, float(np.arccos(np.clip(truth1.apply(u) @ ax, -1, 1))), 1e-10))
+                    sps.append(
+                        Geometric(
+                            u, ax, float(np.arccos(np.clip(truth1.apply(u) @ ax, -1, 1))), 1e-10
+                        )
+                    )
                 else:
                     sps.append(Kinematic(ax, float(omega @ ax), 1e-12))
             cases.append((sps, prev))

@@ -97,7 +97,7 @@ def test_reconstruct_writes_the_attitude_series(tmp_path: Path):
             }
             writer.add_messages(cid, t + 3_000_000, encode_fixed(layout, cols, t.size, sensor.name))
     sun = scene.sun_gcrf[0]
-    raan = np.degrees(np.arctan2(sun[1], sun[0]) + np.pi / 2)
+    raan = np.degrees(np.arctan2(sun[1], sun[0]) - np.pi / 2)
     mission = tmp_path / 'mission.toml'
     mission.write_text(
         MISSION.format(raan_deg=repr(float(raan)), q0=[float(x) for x in truth[0].as_quat()])

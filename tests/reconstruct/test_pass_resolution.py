@@ -24,7 +24,7 @@ def _pass(n: int = 120, dt_s: float = 1.0):
     # Sun-synchronous dawn–dusk orbit: the Sun stays near the orbit normal, never eclipsed.
     scene0 = Scene(np.array([T0]), np.zeros((1, 3)), np.zeros((1, 3)))
     sun = scene0.sun_gcrf[0]
-    raan = np.arctan2(sun[1], sun[0]) + np.pi / 2
+    raan = np.arctan2(sun[1], sun[0]) - np.pi / 2
     orbit = KeplerJ2Orbit.from_elements(T0, 7_078e3, 0.001, np.radians(98.2), raan, 0.0, 0.0)
     t = T0 + np.round(np.arange(n) * dt_s * 1e9).astype(np.int64)
     scene = Scene.from_orbit(orbit, t)

@@ -66,3 +66,25 @@ def test_make_continuous_removes_sign_jumps():
     out = make_continuous(q)
     assert (np.einsum('ij,ij->i', out[1:], out[:-1]) > 0).all()
     np.testing.assert_allclose(Rotation.from_quat(out).as_matrix(), r.as_matrix(), atol=1e-14)
+
+
+def test_array_helpers_equal_scipy():
+    from sensors.quaternions import (
+        compose_xyzw,
+        cross3,
+        rotate_xyzw,
+        rotvec_from_xyzw,
+        xyzw_from_rotvec,
+    )
+
+    a, b = Rotation.random(50, random_state=1), Rotation.random(50, random_state=2)
+    v = np.random.default_rng(3).normal(size=(50, 3))
+    assert (
+        (Rotation.from_quat(compose_xyzw(a.as_quat(), b.as_quat())) * (a * b).inv()).magnitude()
+        < 1e-14
+    ).all()
+    np.testing.assert_allclose(rotate_xyzw(a.as_quat(), v), a.apply(v), atol=1e-13)
+    rv = np.vstack([a.as_rotvec(), 1e-9 * v, np.zeros((1, 3))])
+    np.testing.assert_allclose(xyzw_from_rotvec(rv), Rotation.from_rotvec(rv).as_quat(), atol=1e-15)
+    np.testing.assert_allclose(rotvec_from_xyzw(-a.as_quat()), a.as_rotvec(), atol=1e-13)
+    np.testing.assert_allclose(cross3(v, v[::-1]), np.cross(v, v[::-1]), atol=1e-15)
