@@ -164,6 +164,44 @@ class ThreeSetpointResolver:
         self.scan_step = scan_step
         self.singular_tol = singular_tol
 
+    # -------------------------------------------------------------- two setpoints alone
+    def families(self, s1: Setpoint, s2: Setpoint, prev: PreviousState | None = None) -> list:
+        """The one-parameter families two setpoints of one kind leave, for analysis.
+
+        Each family has ``intervals`` (θ ranges) and ``attitude(θ)`` (``body_from_gcrf``).
+
+        Raises:
+            IllPosed: Equal cones on one target, or dependent rate axes.
+            ValueError: Setpoints of two kinds, or rate setpoints without a previous state.
+        """
+        if isinstance(s1, Geometric) and isinstance(s2, Geometric):
+            return geometric_families(
+                s1.target_gcrf,
+                s1.axis_body,
+                s1.half_angle,
+                s2.target_gcrf,
+                s2.axis_body,
+                s2.half_angle,
+                tol=self.singular_tol,
+            )
+        if isinstance(s1, Kinematic) and isinstance(s2, Kinematic):
+            if prev is None:
+                msg = 'rate setpoints need the previous state'
+                raise ValueError(msg)
+            return [
+                kinematic_family(
+                    s1.axis_body,
+                    s1.rate,
+                    s2.axis_body,
+                    s2.rate,
+                    prev.h,
+                    prev.body_from_gcrf,
+                    self.omega_max,
+                )
+            ]
+        msg = 'expected two setpoints of one kind (both geometric or both kinematic)'
+        raise ValueError(msg)
+
     # -------------------------------------------------------------- the four law types
     def solve(self, setpoints: Sequence[Setpoint], prev: PreviousState | None = None) -> Solution:
         """Resolve one epoch.

@@ -306,3 +306,20 @@ def test_declination_setpoint_cone_is_degenerate_only_at_the_pole(dec: float):
     scene = Scene(np.zeros(1, np.int64), np.ones((1, 3)), np.ones((1, 3)))
     sp = DeclinationSensor('d').setpoint(np.array([np.pi / 2 - dec]), scene)
     assert bool(sp.valid[0]) == (dec > 1e-12)
+
+
+@pytest.mark.parametrize('kinds', ['GG', 'KK'])
+def test_two_setpoints_alone_return_their_families(kinds: str):
+    truth, sps, prev = _case(9, kinds + 'G')
+    fams = RESOLVER.families(sps[0], sps[1], prev)
+    assert fams
+    for fam in fams:
+        for lo, hi in fam.intervals:
+            theta = np.linspace(lo, hi, 50)
+            att = fam.attitude(theta)
+            res = residuals(sps[:2], att, prev)
+            assert np.abs(res).max() < 1e-9  # every member meets both setpoints
+    members = [fam.attitude(np.linspace(lo, hi, 4001)) for fam in fams for lo, hi in fam.intervals]
+    assert (
+        min(((m * truth.inv()).magnitude()).min() for m in members) < 1e-2
+    )  # the truth is on a family
