@@ -20,7 +20,6 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import lz4.frame
 import numpy as np
 import zstandard
 from numpy.typing import NDArray
@@ -34,10 +33,8 @@ from ingest.mcap_records import (
     Chunk,
     ChunkIndex,
     DataEnd,
-    Footer,
     Header,
     Message,
-    MessageIndex,
     Opcode,
     Record,
     RecordError,
@@ -45,25 +42,25 @@ from ingest.mcap_records import (
     Statistics,
     parse_record,
 )
+from ingest.mcap_summary import McapSummary, read_summary
+from ingest.mcap_walk import (
+    RECORD_HEAD,
+    Overrun,
+    count_messages,
+    decompress,
+    gather_u64,
+    iter_all_records,
+    iter_records,
+    record_name,
+    uniform_stride,
+    window,
+)
 from ingest.raw_messages import ChannelInfo, RawBatch, RawMessage
 
-_RECORD_HEAD = struct.Struct('<BQ')
 # Message record: opcode u8, length u64, channel_id u16, sequence u32, log_time u64,
 # publish_time u64, then the data.
 _MESSAGE_DATA_OFFSET = 1 + 8 + 2 + 4 + 8 + 8
 _LOOSE_FLUSH = 20_000
-_FOOTER_SEARCH = 1 << 16
-
-
-@dataclass(frozen=True)
-class McapSummary:
-    """What the summary section says (only what this reader uses)."""
-
-    schemas: dict[int, Schema]
-    channels: dict[int, Channel]
-    chunk_indexes: list[ChunkIndex]
-    statistics: Statistics | None
-    summary_start: int
 
 
 @dataclass
@@ -99,23 +96,6 @@ class _Inventory:
         )
         self.infos[channel_id] = info
         return info
-
-
-def _decompress(compression: str, data: memoryview | bytes, size: int) -> bytes:
-    if compression == '':
-        return bytes(data)
-    if compression == 'zstd':
-        return zstandard.ZstdDecompressor().decompress(bytes(data), max_output_size=size)
-    if compression == 'lz4':
-        return lz4.frame.decompress(bytes(data))
-    msg = f'unsupported chunk compression {compression!r}'
-    raise ValueError(msg)
-
-
-def _gather_u64(buf: NDArray[np.uint8], offsets: NDArray[np.int64]) -> NDArray[np.uint64]:
-    """Read a little-endian u64 at each offset of ``buf``, vectorized."""
-    idx = offsets[:, None] + np.arange(8, dtype=np.int64)
-    return buf[idx].view('<u8').reshape(-1)
 
 
 class McapReader(LogReader):
@@ -154,7 +134,9 @@ class McapReader(LogReader):
                 head.hex(' ') or 'an empty file',
             )
         self.header: Header | None = None
-        self.summary: McapSummary | None = self._read_summary() if use_index else None
+        self.summary: McapSummary | None = (
+            read_summary(self.path, self._read_at, self._size, self.warnings) if use_index else None
+        )
         self._inventory = _Inventory()
         self._scanned = False
         if self.summary is not None:
@@ -183,104 +165,6 @@ class McapReader(LogReader):
     def _read_at(self, offset: int, size: int) -> bytes:
         # pread keeps no shared file position, so the prefetch thread can read concurrently.
         return os.pread(self._file.fileno(), size, offset)
-
-    def _find_footer(self) -> tuple[int, Footer] | None:
-        """Locate the footer record just before the closing magic (it may carry padding)."""
-        if self._size < 2 * len(MAGIC) + 29:
-            return None
-        tail_len = min(self._size - len(MAGIC), _FOOTER_SEARCH)
-        tail_start = self._size - tail_len
-        tail = self._read_at(tail_start, tail_len)
-        if tail[-len(MAGIC) :] != MAGIC:
-            return None
-        end = len(tail) - len(MAGIC)
-        for rel in range(end - 29, -1, -1):
-            if tail[rel] != Opcode.FOOTER:
-                continue
-            (length,) = struct.unpack_from('<Q', tail, rel + 1)
-            if rel + 9 + length == end and length >= 20:
-                rec = parse_record(Opcode.FOOTER, tail[rel + 9 : rel + 9 + length])
-                assert isinstance(rec, Footer)
-                return tail_start + rel, rec
-        return None
-
-    def _read_summary(self) -> McapSummary | None:
-        found = self._find_footer()
-        if found is None:
-            self.warnings.append(
-                Notice(self.path, 'no footer at the end of the file (cut short?); reading linearly')
-            )
-            return None
-        footer_offset, footer = found
-        if footer.summary_start == 0:
-            return None
-        if not 8 <= footer.summary_start <= footer_offset:
-            self.warnings.append(
-                Notice(
-                    self.path,
-                    f'footer gives summary start {footer.summary_start}, outside the file; reading linearly',
-                )
-            )
-            return None
-        body = self._read_at(footer.summary_start, footer_offset - footer.summary_start)
-        if footer.summary_crc:
-            crc_bytes = body + self._read_at(footer_offset, 1 + 8 + 8 + 8)
-            computed = zlib.crc32(crc_bytes)
-            if computed != footer.summary_crc:
-                self.warnings.append(
-                    Notice(
-                        self.path,
-                        f'byte {footer.summary_start}: summary CRC expected {footer.summary_crc:#010x}, '
-                        f'computed {computed:#010x}; reading linearly',
-                    )
-                )
-                return None
-        schemas: dict[int, Schema] = {}
-        channels: dict[int, Channel] = {}
-        chunk_indexes: list[ChunkIndex] = []
-        statistics: Statistics | None = None
-        try:
-            for _, _, rec in _iter_records(memoryview(body)):
-                if isinstance(rec, Schema):
-                    schemas.setdefault(rec.id, rec)
-                elif isinstance(rec, Channel):
-                    channels.setdefault(rec.id, rec)
-                elif isinstance(rec, ChunkIndex):
-                    chunk_indexes.append(rec)
-                elif isinstance(rec, Statistics):
-                    statistics = rec
-        except (RecordError, _Overrun) as err:
-            self.warnings.append(
-                Notice(self.path, f'summary section unreadable ({err}); reading linearly')
-            )
-            return None
-        if not chunk_indexes and (statistics is None or statistics.message_count > 0):
-            # Nothing to locate messages with: the data section must be read in full.
-            return None
-        if statistics is not None and statistics.chunk_count != len(chunk_indexes):
-            self.warnings.append(
-                Notice(
-                    self.path,
-                    f'summary lists {len(chunk_indexes)} chunk indexes for {statistics.chunk_count} chunks; reading linearly',
-                )
-            )
-            return None
-        for ci in chunk_indexes:
-            ok = (
-                ci.chunk_start_offset + ci.chunk_length <= footer.summary_start
-                and ci.chunk_start_offset >= 8
-            )
-            if ok:
-                ok = self._read_at(ci.chunk_start_offset, 1) == bytes([Opcode.CHUNK])
-            if not ok:
-                self.warnings.append(
-                    Notice(
-                        self.path,
-                        f'chunk index points at byte {ci.chunk_start_offset}, where no chunk starts; reading linearly',
-                    )
-                )
-                return None
-        return McapSummary(schemas, channels, chunk_indexes, statistics, footer.summary_start)
 
     # ----------------------------------------------------------------- public API
     @property
@@ -492,7 +376,7 @@ class McapReader(LogReader):
             if info is None or (wanted is not None and info.topic not in wanted):
                 continue
             batch = self._batch_from_offsets(info, data, offs)
-            yield from _window(batch, start_ns, stop_ns)
+            yield from window(batch, start_ns, stop_ns)
 
     def _read_message_indexes(
         self, ci: ChunkIndex, wanted_ids: set[int] | None
@@ -523,7 +407,7 @@ class McapReader(LogReader):
         if len(raw) < 9:
             self._damage(offset, 'file ends inside a Chunk record', 'the chunk')
             return None
-        opcode, rec_len = _RECORD_HEAD.unpack_from(raw, 0)
+        opcode, rec_len = RECORD_HEAD.unpack_from(raw, 0)
         content = memoryview(raw)[9 : 9 + rec_len]
         if opcode != Opcode.CHUNK or len(content) != rec_len:
             self._damage(
@@ -540,7 +424,7 @@ class McapReader(LogReader):
 
     def _decompress_chunk(self, chunk: Chunk, offset: int) -> bytes | None:
         try:
-            data = _decompress(chunk.compression, chunk.records, chunk.uncompressed_size)
+            data = decompress(chunk.compression, chunk.records, chunk.uncompressed_size)
         except (zstandard.ZstdError, RuntimeError, ValueError) as err:
             self._damage(
                 offset,
@@ -565,7 +449,7 @@ class McapReader(LogReader):
         if chunk.uncompressed_crc:
             computed = zlib.crc32(data)
             if computed != chunk.uncompressed_crc:
-                n = _count_messages(data)
+                n = count_messages(data)
                 self._damage(
                     offset,
                     f'chunk CRC expected {chunk.uncompressed_crc:#010x}, computed {computed:#010x}',
@@ -581,7 +465,7 @@ class McapReader(LogReader):
         buf = np.frombuffer(data, dtype=np.uint8)
         offs = record_offsets
         n = offs.shape[0]
-        stride = _uniform_stride(offs)
+        stride = uniform_stride(offs)
         if (
             stride is not None
             and n
@@ -600,21 +484,21 @@ class McapReader(LogReader):
             log_t = head[:, 15:23].copy().view('<u8').reshape(-1).astype(np.int64)
             pub_t = head[:, 23:31].copy().view('<u8').reshape(-1).astype(np.int64)
         else:
-            lengths = _gather_u64(buf, offs + 1).astype(np.int64)
+            lengths = gather_u64(buf, offs + 1).astype(np.int64)
             seq = np.zeros(n, dtype=np.int64)
             if n:
                 seq_idx = offs[:, None] + 11 + np.arange(4, dtype=np.int64)
                 seq = buf[seq_idx].view('<u4').reshape(-1).astype(np.int64)
-            log_t = _gather_u64(buf, offs + 15).astype(np.int64)
-            pub_t = _gather_u64(buf, offs + 23).astype(np.int64)
+            log_t = gather_u64(buf, offs + 15).astype(np.int64)
+            pub_t = gather_u64(buf, offs + 23).astype(np.int64)
         return RawBatch(info, log_t, pub_t, seq, buf, offs + _MESSAGE_DATA_OFFSET, lengths - 22)
 
     # ----------------------------------------------------------------- walking chunks
     def _walk_for_inventory(self, data: bytes, chunk_offset: int) -> None:
         try:
-            for _, _, rec in _iter_records(memoryview(data), only=(Opcode.SCHEMA, Opcode.CHANNEL)):
+            for _, _, rec in iter_records(memoryview(data), only=(Opcode.SCHEMA, Opcode.CHANNEL)):
                 self._inventory.add(rec)
-        except (RecordError, _Overrun):
+        except (RecordError, Overrun):
             pass
 
     def _batches_from_walk(
@@ -632,7 +516,7 @@ class McapReader(LogReader):
         by_channel: dict[int, list[int]] = {}
         pos = 0
         end = len(data)
-        head = _RECORD_HEAD
+        head = RECORD_HEAD
         while pos < end:
             if pos + 9 > end:
                 self._damage(
@@ -678,7 +562,7 @@ class McapReader(LogReader):
             if wanted is not None and info.topic not in wanted:
                 continue
             batch = self._batch_from_offsets(info, data, np.asarray(offs, dtype=np.int64))
-            yield from _window(batch, start_ns, stop_ns)
+            yield from window(batch, start_ns, stop_ns)
 
     # ----------------------------------------------------------------- linear
     def _iter_linear(
@@ -710,7 +594,7 @@ class McapReader(LogReader):
                 [m.sequence for m in msgs],
                 [m.data for m in msgs],
             )
-            yield from _window(batch, start_ns, stop_ns)
+            yield from window(batch, start_ns, stop_ns)
 
         ended = False
         while pos < size:
@@ -724,9 +608,9 @@ class McapReader(LogReader):
                     'the rest of the file',
                 )
                 break
-            opcode, length = _RECORD_HEAD.unpack(head)
+            opcode, length = RECORD_HEAD.unpack(head)
             if pos + 9 + length > size:
-                name = _name(opcode)
+                name = record_name(opcode)
                 self._damage(
                     pos,
                     f'file ends inside a {name} record ({size - pos - 9} of {length} content bytes present)',
@@ -748,7 +632,9 @@ class McapReader(LogReader):
                 try:
                     rec = parse_record(opcode, content)
                 except RecordError as err:
-                    self._damage(pos, f'malformed {_name(opcode)} record ({err})', 'that record')
+                    self._damage(
+                        pos, f'malformed {record_name(opcode)} record ({err})', 'that record'
+                    )
                     rec = None
                 if isinstance(rec, Chunk):
                     if not (start_ns is not None and rec.message_end_time < start_ns) and not (
@@ -786,105 +672,6 @@ class McapReader(LogReader):
             )
         for cid in list(loose):
             yield from flush(cid)
-
-
-class _Overrun(ValueError):
-    """A record claims more bytes than its container holds."""
-
-
-def _iter_records(
-    view: memoryview, only: tuple[int, ...] | None = None
-) -> Iterator[tuple[int, int, Record]]:
-    pos = 0
-    end = len(view)
-    while pos < end:
-        if pos + 9 > end:
-            msg = f'record header at byte {pos} cut short'
-            raise _Overrun(msg)
-        opcode, length = _RECORD_HEAD.unpack_from(view, pos)
-        if pos + 9 + length > end:
-            msg = f'record at byte {pos} claims {length} bytes'
-            raise _Overrun(msg)
-        if only is None or opcode in only:
-            rec = parse_record(opcode, view[pos + 9 : pos + 9 + length])
-            if rec is not None:
-                yield opcode, pos, rec
-        pos += 9 + length
-
-
-def _uniform_stride(offsets: NDArray[np.int64]) -> int | None:
-    """The constant step between offsets, or ``None`` (fewer than two, or uneven)."""
-    if offsets.shape[0] < 2:
-        return None
-    d = np.diff(offsets)
-    step = int(d[0])
-    return step if step > 0 and bool((d == step).all()) else None
-
-
-def _count_messages(data: bytes) -> int:
-    count = 0
-    try:
-        for _ in _iter_records(memoryview(data), only=(Opcode.MESSAGE,)):
-            count += 1
-    except (RecordError, _Overrun):
-        pass
-    return count
-
-
-def _name(opcode: int) -> str:
-    try:
-        return Opcode(opcode).name.title().replace('_', '')
-    except ValueError:
-        return f'unknown (opcode {opcode:#04x})'
-
-
-def _window(batch: RawBatch, start_ns: int | None, stop_ns: int | None) -> Iterator[RawBatch]:
-    if start_ns is not None or stop_ns is not None:
-        t = batch.log_time_ns
-        keep = np.ones(t.shape[0], dtype=bool)
-        if start_ns is not None:
-            keep &= t >= start_ns
-        if stop_ns is not None:
-            keep &= t < stop_ns
-        if not keep.all():
-            batch = batch.select(keep)
-    if len(batch):
-        yield batch
-
-
-def iter_all_records(path: Path | str) -> Iterator[tuple[int, Record]]:
-    """Yield every record of a file in file order with chunk contents inline (no MessageIndex).
-
-    This is the streamed view the MCAP conformance suite checks; it raises on damage.
-
-    Args:
-        path: The ``.mcap`` file.
-
-    Yields:
-        (byte offset, record) pairs; records inside a chunk carry the chunk's offset.
-
-    Raises:
-        FormatError: On a bad magic or a malformed record.
-    """
-    path = Path(path)
-    raw = path.read_bytes()
-    if raw[: len(MAGIC)] != MAGIC:
-        raise FormatError(path, 0, 'the MCAP magic', raw[:8].hex(' '))
-    view = memoryview(raw)[len(MAGIC) :]
-    try:
-        for _, pos, rec in _iter_records(view):
-            off = pos + len(MAGIC)
-            if isinstance(rec, Chunk):
-                data = _decompress(rec.compression, rec.records, rec.uncompressed_size)
-                for _, _, inner in _iter_records(memoryview(data)):
-                    if not isinstance(inner, MessageIndex):
-                        yield off, inner
-            elif not isinstance(rec, MessageIndex):
-                yield off, rec
-            if isinstance(rec, Footer):
-                return
-    except (RecordError, _Overrun) as err:
-        raise FormatError(path, None, 'well-formed records', str(err)) from err
 
 
 __all__ = ['DataEnd', 'McapReader', 'McapSummary', 'iter_all_records']
