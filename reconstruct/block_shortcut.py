@@ -64,7 +64,7 @@ def refine_geometric(
     for _ in range(iterations):
         seen = np.stack([rotate_xyzw(q, targets_gcrf[:, j]) for j in range(3)], axis=1)  # (K, 3, 3)
         rows, res = _rows_and_residuals(seen, axes_body, half_angles)
-        if float(np.abs(res).max()) < 1e-15:
+        if float(np.abs(res).max()) < 1e-13:  # converged everywhere: Newton's next step is noise
             break
         # J δ = −res with J's rows −(v ∧ a)/sin: Cramer's rule through cross products.
         delta = _solve3(-rows, -res)

@@ -40,6 +40,12 @@ def ours(path: Path) -> tuple[float, int]:
     return time.perf_counter() - t0, n
 
 
+def _selected_fields(msg: object) -> tuple[float, ...]:
+    """The ten values ours decodes into columns, read from a peer's message object."""
+    av, la, q = msg.angular_velocity, msg.linear_acceleration, msg.orientation  # type: ignore[attr-defined]
+    return (av.x, av.y, av.z, la.x, la.y, la.z, q.x, q.y, q.z, q.w)
+
+
 def peer_mcap_ros2(path: Path, sample: int) -> float:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
@@ -49,18 +55,7 @@ def peer_mcap_ros2(path: Path, sample: int) -> float:
         t0 = time.perf_counter()
         n = 0
         for _, _, _, msg in reader.iter_decoded_messages(topics=['/imu/data']):
-            _ = (
-                msg.angular_velocity.x,
-                msg.angular_velocity.y,
-                msg.angular_velocity.z,
-                msg.linear_acceleration.x,
-                msg.linear_acceleration.y,
-                msg.linear_acceleration.z,
-                msg.orientation.x,
-                msg.orientation.y,
-                msg.orientation.z,
-                msg.orientation.w,
-            )
+            _selected_fields(msg)
             n += 1
             if n >= sample:
                 break
@@ -78,18 +73,7 @@ def peer_rosbags(path: Path, sample: int) -> float:
         n = 0
         for _, _, message in reader.iter_messages(topics=['/imu/data']):
             msg = ts.deserialize_cdr(message.data, 'sensor_msgs/msg/Imu')
-            _ = (
-                msg.angular_velocity.x,
-                msg.angular_velocity.y,
-                msg.angular_velocity.z,
-                msg.linear_acceleration.x,
-                msg.linear_acceleration.y,
-                msg.linear_acceleration.z,
-                msg.orientation.x,
-                msg.orientation.y,
-                msg.orientation.z,
-                msg.orientation.w,
-            )
+            _selected_fields(msg)
             n += 1
             if n >= sample:
                 break
