@@ -39,47 +39,47 @@ MAX_CONDITION = 1e4
 
 
 def refine_geometric(
-    predicted: Rotation,
+    predicted_xyzw: NDArray[np.float64],
     targets_gcrf: NDArray[np.float64],
     axes_body: NDArray[np.float64],
     half_angles: NDArray[np.float64],
     *,
-    iterations: int = 4,
-) -> tuple[Rotation, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    tolerance: float = 1e-13,
+    iterations: int = 5,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Gauss–Newton on three cone residuals at K epochs at once.
 
     Args:
-        predicted: Starting attitudes ``body_from_gcrf``, (K,).
+        predicted_xyzw: Starting attitudes ``body_from_gcrf``, quaternions (K, 4), scalar last.
         targets_gcrf: Inertial targets, (K, 3, 3) (epoch, setpoint, xyz).
         axes_body: Cone axes, (K, 3, 3).
         half_angles: Half-angles, (K, 3).
-        iterations: Gauss–Newton steps.
+        tolerance: Stop when every residual is below this, radians.
+        iterations: At most this many Gauss–Newton steps.
 
     Returns:
-        (corrected attitudes, residuals (K, 3) rad, total correction angle (K,) rad, condition
-        number of the constraints' Jacobian (K,)).
+        (corrected quaternions (K, 4), residuals (K, 3) rad, total correction angle (K,) rad,
+        condition number of the constraints' Jacobian (K,)).
     """
-    q = predicted.as_quat()
-    total = np.zeros((len(predicted), 3))
-    for _ in range(iterations):
-        seen = np.stack([rotate_xyzw(q, targets_gcrf[:, j]) for j in range(3)], axis=1)  # (K, 3, 3)
+    q = predicted_xyzw
+    total = np.zeros((q.shape[0], 3))
+    for _ in range(iterations + 1):
+        seen = rotate_xyzw(q[:, None, :], targets_gcrf)  # all three targets at once, (K, 3, 3)
         rows, res = _rows_and_residuals(seen, axes_body, half_angles)
-        if float(np.abs(res).max()) < 1e-13:  # converged everywhere: Newton's next step is noise
+        if float(np.abs(res).max()) <= tolerance:
             break
         # J δ = −res with J's rows −(v ∧ a)/sin: Cramer's rule through cross products.
         delta = _solve3(-rows, -res)
         q = compose_xyzw(xyzw_from_rotvec(delta), q)
         q /= np.linalg.norm(q, axis=1, keepdims=True)
         total += delta
-    seen = np.stack([rotate_xyzw(q, targets_gcrf[:, j]) for j in range(3)], axis=1)
-    rows, res = _rows_and_residuals(seen, axes_body, half_angles)
     # Conditioning of the three constraints: the rows are unit vectors, so |det| is 1 for three
     # orthogonal constraints and 0 at a bifurcation (two solutions merging, e.g. tangent cones),
     # where tiny residuals allow large attitude errors.
     det = np.abs(np.einsum('ki,ki->k', rows[:, 0], cross3(rows[:, 1], rows[:, 2])))
     with np.errstate(divide='ignore'):
         condition = 1.0 / det
-    return Rotation.from_quat(q), res, np.linalg.norm(total, axis=1), condition
+    return q, res, np.linalg.norm(total, axis=1), condition
 
 
 def _rows_and_residuals(
@@ -112,19 +112,17 @@ def shortcut_block(
     half_angles: NDArray[np.float64],
     thresholds: NDArray[np.float64],
     accept: Callable[[NDArray[np.int64], Rotation], NDArray[np.bool_]],
-) -> tuple[int, Rotation]:
+) -> tuple[int, NDArray[np.float64], NDArray[np.float64]]:
     """Extrapolate from (start, Ω) at ``t0_ns`` over the block, refine, and keep the good prefix.
 
     Returns:
-        (number of leading epochs accepted, their attitudes).
+        (number n of leading epochs accepted, their quaternions (n, 4), their residuals (n, 3)).
     """
     dt = (t_ns - t0_ns) * 1e-9
     start_q = np.broadcast_to(start.as_quat(), (dt.size, 4))
-    predicted = Rotation.from_quat(
-        compose_xyzw(xyzw_from_rotvec(-np.outer(dt, omega_body)), start_q)
-    )
-    att, res, correction, condition = refine_geometric(
-        predicted, targets_gcrf, axes_body, half_angles
+    predicted = compose_xyzw(xyzw_from_rotvec(-np.outer(dt, omega_body)), start_q)
+    q, res, correction, condition = refine_geometric(
+        predicted, targets_gcrf, axes_body, half_angles, tolerance=float(thresholds.min()) * 1e-3
     )
     good = (
         np.all(np.abs(res) <= thresholds[None, :], axis=1)
@@ -133,15 +131,19 @@ def shortcut_block(
     )
     # Branch check on the refined series itself: a jump to another solution branch shows as a
     # step between consecutive epochs far larger than the motion's own steps.
-    q = att.as_quat()
     chain = np.concatenate([start.as_quat()[None], q])
     conj = chain[:-1] * np.array([-1.0, -1.0, -1.0, 1.0])
     steps = np.linalg.norm(rotvec_from_xyzw(compose_xyzw(chain[1:], conj)), axis=1)
     typical = np.median(steps[good]) if good.any() else 0.0
     good &= steps <= max(JUMP_FACTOR * typical, MIN_JUMP)
+    if good.any():
+        rows = np.flatnonzero(good)
+        ok = np.zeros_like(good)
+        ok[rows] = accept(rows, Rotation.from_quat(q[rows]))
+        good = ok
     bad = np.flatnonzero(~good)
     n = int(bad[0]) if bad.size else int(good.size)
-    return n, att[:n]
+    return n, q[:n], res[:n]
 
 
 __all__ = [

@@ -29,8 +29,9 @@ from reconstruct.resolver import (
     ThreeSetpointResolver,
 )
 from reconstruct.status import SolutionStatus
+from sensors.cones import WholeSphere
 from sensors.controllability import usability
-from sensors.quaternions import compose_xyzw, make_continuous, rotate_xyzw, rotvec_from_xyzw
+from sensors.quaternions import compose_xyzw, make_continuous, rotvec_from_xyzw
 from sensors.scene import Scene
 from sensors.sensor import Sensor
 from sensors.setpoints import GeometricSetpoint, KinematicSetpoint
@@ -113,9 +114,20 @@ def _block_accept(
     for j, sensor in enumerate(sensors):
         measured = sensor.measure(sub, att)
         ok &= np.abs(_wrap(measured - values[rows, j])) <= max(sensor.precision, 1e-9)
-        usable, _ = usability(sensor, sub, att)
-        ok &= usable
+        if _may_be_unusable(sensor):
+            usable, _ = usability(sensor, sub, att)
+            ok &= usable
     return ok
+
+
+def _may_be_unusable(sensor: Sensor) -> bool:
+    """False for a sensor that sees its whole sphere uninhibited (hidden targets are masked apart)."""
+    return not (
+        isinstance(sensor.field_of_view, WholeSphere)
+        and sensor.sun_inhibition is None
+        and sensor.moon_inhibition is None
+        and sensor.earth_inhibition is None
+    )
 
 
 def _solve_one(
@@ -248,7 +260,7 @@ def resolve_pass(
             ) -> NDArray[np.bool_]:
                 return _block_accept(sensors, values, scene, rows[local], att)
 
-            k, atts = shortcut_block(
+            k, qs, block_res = shortcut_block(
                 prev_att,
                 prev_omega,
                 prev_t,
@@ -261,7 +273,7 @@ def resolve_pass(
             )
             if k > 0:
                 taken = rows[:k]
-                q = make_continuous(np.concatenate([prev_att.as_quat()[None], atts.as_quat()]))
+                q = make_continuous(np.concatenate([prev_att.as_quat()[None], qs]))
                 if i > 0 and np.isfinite(quats[i - 1, 0]) and q[0] @ quats[i - 1] < 0:
                     q = -q
                 quats[taken] = q[1:]
@@ -271,16 +283,9 @@ def resolve_pass(
                 # exp(Ω h) = Q_prev · Q⁻¹ between consecutive epochs
                 step = compose_xyzw(q[:-1], q[1:] * np.array([-1.0, -1.0, -1.0, 1.0]))
                 omegas[taken] = rotvec_from_xyzw(step) / (np.diff(t_chain) * 1e-9)[:, None]
-                seen = np.stack([rotate_xyzw(q[1:], targets[taken, j]) for j in range(3)], axis=1)
-                res[taken] = (
-                    np.arccos(np.clip(np.einsum('kji,kji->kj', seen, axes[taken]), -1, 1))
-                    - halves[taken]
-                )
-                prev_att, prev_omega, prev_t = (
-                    atts[k - 1],
-                    omegas[taken[-1]],
-                    int(scene.t_ns[taken[-1]]),
-                )
+                res[taken] = block_res
+                prev_att = Rotation.from_quat(q[-1])
+                prev_omega, prev_t = omegas[taken[-1]], int(scene.t_ns[taken[-1]])
                 i += k
                 block = min(block * 2, 4096) if k == rows.size else max(block // 2, 16)
                 continue
