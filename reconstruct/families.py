@@ -231,6 +231,66 @@ def theta_domain(c_min: float, c_max: float) -> list[tuple[float, float]]:
     return [(-a, -b), (b, a)]
 
 
+def _sector_intervals(
+    w: NDArray[np.float64], gamma: float, mu1: float
+) -> tuple[float, float] | bool | None:
+    """Where v1(θ) · w ≥ 0 for the canonical-frame sector w: an arc, or every θ, or none.
+
+    Returns (centre − h, centre + h), True (every θ) or False (none).
+
+    v1(θ) · w = A + B cos θ + C sin θ (§6.1.1's v1), so the set is an arc of the circle.
+    """
+    sg, cg, sm, cm = np.sin(gamma), np.cos(gamma), np.sin(mu1), np.cos(mu1)
+    a = w[0] * sg * cm + w[2] * cg * cm
+    b = -w[0] * cg * sm + w[2] * sg * sm
+    c = -w[1] * sm
+    r = float(np.hypot(b, c))
+    if r <= abs(a):
+        return bool(a >= 0)
+    centre = float(np.arctan2(c, b))
+    half = float(np.arccos(np.clip(-a / r, -1.0, 1.0)))
+    return centre - half, centre + half
+
+
+def _cut(
+    intervals: list[tuple[float, float]], arc: tuple[float, float]
+) -> list[tuple[float, float]]:
+    """Intersect θ intervals with an arc of the circle (shifted by whole turns to meet them)."""
+    out = []
+    for lo, hi in intervals:
+        for k in (-2, -1, 0, 1, 2):
+            s_lo, s_hi = arc[0] + k * TWO_PI, arc[1] + k * TWO_PI
+            a, b = max(lo, s_lo), min(hi, s_hi)
+            if b > a:
+                out.append((a, b))
+    return out
+
+
+def restrict_to_sector(families: list[Family], sector1_body: NDArray[np.float64]) -> list[Family]:
+    """Cut each family's θ domain to where the first target's image lies in its sector (§6.1.4).
+
+    Fixed-vector families keep or lose their whole domain by where their fixed first target
+    lies; a family whose domain vanishes is dropped.
+    """
+    out: list[Family] = []
+    for fam in families:
+        w = fam.body_from_canonical.T @ _unit(sector1_body)
+        if isinstance(fam, PairFamily):
+            arc = _sector_intervals(w, fam.gamma, fam.mu1)
+            if arc is True:
+                out.append(fam)
+            elif arc is not False:
+                fam.intervals = _cut(fam.intervals, arc)  # type: ignore[arg-type]
+                if fam.intervals:
+                    out.append(fam)
+        elif isinstance(fam, FixedFamily) and fam.model in ('fixed_v1', 'aligned'):
+            if float(fam.axis @ w) >= -1e-12:
+                out.append(fam)
+        else:
+            out.append(fam)  # v2 fixed: v1 moves; its sector is checked on the candidates
+    return out
+
+
 def geometric_families(
     v1_in: NDArray[np.float64],
     a1: NDArray[np.float64],

@@ -26,7 +26,13 @@ from scipy.spatial.transform import Rotation
 
 from reconstruct import dual as ad
 from reconstruct.dual import Dual
-from reconstruct.families import IllPosed, KinematicFamily, geometric_families, kinematic_family
+from reconstruct.families import (
+    IllPosed,
+    KinematicFamily,
+    geometric_families,
+    kinematic_family,
+    restrict_to_sector,
+)
 from reconstruct.status import SolutionStatus
 from reconstruct.zeros import find_zeros
 from sensors.setpoints import GeometricSetpoint, KinematicSetpoint
@@ -44,13 +50,17 @@ class Geometric:
     half_angle: float
     threshold: float = 1e-7
     accept: Acceptor | None = None
+    sector_body: NDArray[np.float64] | None = None
 
     @classmethod
     def from_setpoint(
         cls, sp: GeometricSetpoint, i: int, threshold: float = 1e-7, accept: Acceptor | None = None
     ) -> Geometric:
         """Row i of a vectorized setpoint."""
-        return cls(sp.target_gcrf[i], sp.axis_body[i], float(sp.half_angle[i]), threshold, accept)
+        sector = None if sp.sector_body is None else sp.sector_body[i]
+        return cls(
+            sp.target_gcrf[i], sp.axis_body[i], float(sp.half_angle[i]), threshold, accept, sector
+        )
 
     def residual(self, attitude: Rotation) -> NDArray[np.float64]:
         """Angle from the cone, radians, at each candidate attitude."""
@@ -331,6 +341,9 @@ class ThreeSetpointResolver:
             s2.half_angle,
             tol=self.singular_tol,
         )
+        if s1.sector_body is not None:
+            # §6.1.4: the first setpoint's half-plane cuts the θ domain before the scan.
+            families = restrict_to_sector(families, s1.sector_body)
         out: list[Rotation] = []
         for fam in families:
             f, thr = self._third_error(third, fam.image, fam.attitude, prev)

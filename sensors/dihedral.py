@@ -61,14 +61,16 @@ class DihedralSensor(Sensor):
     def setpoint(self, value: ArrayLike, scene: Scene) -> GeometricSetpoint:
         """The target lies in the plane normal to cos α·normal0 − sin α·in0 (a π/2 cone).
 
-        The plane also holds α + π: the half-plane is resolved by re-measuring candidates.
+        The plane also holds α + π; the half-plane of α is the sector v · (cos α·in0 +
+        sin α·normal0) ≥ 0.
         """
         n = len(scene)
         a = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,))
         _, n0, d0 = self.plane_axes_body()
         axis = np.cos(a)[:, None] * n0 - np.sin(a)[:, None] * d0
+        sector = np.cos(a)[:, None] * d0 + np.sin(a)[:, None] * n0
         return GeometricSetpoint(
-            self.target.direction_gcrf(scene), axis, np.full(n, np.pi / 2), np.isfinite(a)
+            self.target.direction_gcrf(scene), axis, np.full(n, np.pi / 2), np.isfinite(a), sector
         )
 
 

@@ -19,7 +19,9 @@ class GeometricSetpoint:
     frame) and half-angle ``half_angle``.
 
     A plane constraint is the cone of half-angle π/2; it holds for the measured value and for
-    its mirror (α and α + π for a dihedral angle): the resolver re-measures its candidates.
+    its mirror (α and α + π for a dihedral angle). A dihedral setpoint therefore also gives its
+    half-plane as a sector: the target's satellite image v must have v · sector_body ≥ 0 (the
+    resolver cuts its θ domain with it, MARMOTTES §6.1.4, and re-measures its candidates).
 
     Attributes:
         target_gcrf: Unit vectors in GCRF, shape (N, 3).
@@ -27,12 +29,15 @@ class GeometricSetpoint:
         half_angle: Half-angles, radians, shape (N,), in ]0, π[ where ``valid``.
         valid: False where the setpoint is degenerate (a cone reduced to a line: half-angle 0
             or π, declination ±π/2) or the value is impossible (|x| > 1 for a Cartesian sensor).
+        sector_body: Unit vectors (N, 3) of the half-space the target's image must lie in, or
+            ``None`` for the whole cone.
     """
 
     target_gcrf: NDArray[np.float64]
     axis_body: NDArray[np.float64]
     half_angle: NDArray[np.float64]
     valid: NDArray[np.bool_]
+    sector_body: NDArray[np.float64] | None = None
 
     def __len__(self) -> int:
         return int(self.half_angle.shape[0])

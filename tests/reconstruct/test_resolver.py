@@ -323,3 +323,34 @@ def test_two_setpoints_alone_return_their_families(kinds: str):
     assert (
         min(((m * truth.inv()).magnitude()).min() for m in members) < 1e-2
     )  # the truth is on a family
+
+
+def test_a_dihedral_half_plane_cuts_the_theta_domain():
+    """Plane cones with the first one's half-plane as a sector: the scan keeps exactly the
+    solutions whose first target lies in that half-plane, and the truth among them."""
+    kept_total = full_total = 0
+    for seed in range(12):
+        rng = np.random.default_rng(100 + seed)
+        truth = Rotation.random(random_state=rng)
+        sps = []
+        for _ in range(3):
+            u = _unit(rng)
+            seen = truth.apply(u)
+            axis = np.cross(seen, _unit(rng))
+            axis /= np.linalg.norm(axis)  # a plane through the truth's image: a dihedral setpoint
+            sps.append(Geometric(u, axis, np.pi / 2, THR))
+        # The half-plane the truth's image lies in, normal to the plane's axis.
+        seen1 = truth.apply(sps[0].target_gcrf)
+        sector = seen1 - (seen1 @ sps[0].axis_body) * sps[0].axis_body
+        sector /= np.linalg.norm(sector)
+        with_sector = Geometric(sps[0].target_gcrf, sps[0].axis_body, np.pi / 2, THR, None, sector)
+        full = RESOLVER.solve(sps)
+        cut = RESOLVER.solve([with_sector, sps[1], sps[2]])
+        keep = [c for c in full.candidates if c.apply(sps[0].target_gcrf) @ sector > 1e-9]
+        assert len(cut.candidates) == len(keep)
+        assert min((c * truth.inv()).magnitude() for c in cut.candidates) < 1e-9
+        for c in cut.candidates:
+            assert c.apply(sps[0].target_gcrf) @ sector >= -1e-9
+        kept_total += len(cut.candidates)
+        full_total += len(full.candidates)
+    assert kept_total < full_total  # the mirrored half-plane's solutions are gone
