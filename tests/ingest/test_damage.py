@@ -160,7 +160,7 @@ def test_random_bytes_never_escape_as_foreign_exceptions(
     tmp_path_factory: pytest.TempPathFactory, blob: bytes
 ):
     tmp = tmp_path_factory.mktemp('rand')
-    for prefix in (b'', b'\x89MCAP0\r\n', b'#ROSBAG V2.0\n'):
+    for prefix in (b'', b'\x89MCAP0\r\n', b'#ROSBAG V2.0\n', b'SQLite format 3\x00'):
         path = tmp / 'x.bin'
         path.write_bytes(prefix + blob)
         _read_everything(path)
@@ -179,6 +179,18 @@ def test_mutated_files_never_escape_as_foreign_exceptions(
 ):
     tmp = tmp_path_factory.mktemp('mut')
     for name, original in (
+        (
+            't.db3',
+            data_path(
+                'rosbag2-official',
+                'rosbag2_py',
+                'test',
+                'resources',
+                'sqlite3',
+                'talker',
+                'talker.db3',
+            ).read_bytes(),
+        ),
         ('s.mcap', small_mcap),
         ('b.bag', data_path('rosbag1', 'inorbit', 'fake_sensors_sample.bag').read_bytes()),
     ):
