@@ -310,7 +310,7 @@ def parse_record(opcode: int, content: memoryview | bytes) -> Record | None:
     parser = _PARSERS.get(opcode)
     if parser is None:
         return None
-    return parser(_Cursor(content, _NAMES[opcode]))
+    return parser(_Cursor(content, RECORD_NAMES[opcode]))
 
 
 def _header(c: _Cursor) -> Header:
@@ -422,4 +422,5 @@ _PARSERS = {
     Opcode.SUMMARY_OFFSET: _summary_offset,
     Opcode.DATA_END: _data_end,
 }
-_NAMES = {op: op.name.title().replace('_', '') for op in Opcode}
+#: Record type names as the specification spells them (``MessageIndex``), by opcode.
+RECORD_NAMES = {op: op.name.title().replace('_', '') for op in Opcode}

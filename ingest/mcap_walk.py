@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from ingest.errors import FormatError
 from ingest.mcap_records import (
     MAGIC,
+    RECORD_NAMES,
     Chunk,
     Footer,
     MessageIndex,
@@ -96,10 +97,7 @@ def count_messages(data: bytes) -> int:
 
 def record_name(opcode: int) -> str:
     """The record type's name for an opcode (``unknown (opcode 0x..)`` otherwise)."""
-    try:
-        return Opcode(opcode).name.title().replace('_', '')
-    except ValueError:
-        return f'unknown (opcode {opcode:#04x})'
+    return RECORD_NAMES.get(opcode, f'unknown (opcode {opcode:#04x})')
 
 
 def window(batch: RawBatch, start_ns: int | None, stop_ns: int | None) -> Iterator[RawBatch]:

@@ -87,16 +87,24 @@ def interpolate_values(
     return _wrap(out) if angle else out
 
 
+def _reads_and_usable(
+    sensor: Sensor, expected: NDArray[np.float64], scene: Scene, att: Rotation
+) -> NDArray[np.bool_]:
+    """Candidates (one per scene row) at which the sensor reads ``expected`` and can be used."""
+    ok = np.abs(_wrap(sensor.measure(scene, att) - expected)) <= max(sensor.precision, 1e-9)
+    if _may_be_unusable(sensor):
+        usable, _ = usability(sensor, scene, att)
+        ok &= usable
+    return ok
+
+
 def _acceptor(sensor: Sensor, value: float, scene: Scene, i: int):
-    """Accept candidates that re-measure the setpoint value and can use the sensor."""
-    tol = max(sensor.precision, 1e-9)
+    """Accept candidates at epoch i that re-measure the setpoint value and can use the sensor."""
 
     def accept(att: Rotation) -> NDArray[np.bool_]:
-        many = scene.take(np.full(len(att), i))
-        measured = sensor.measure(many, att)
-        ok = np.abs(_wrap(measured - value)) <= tol
-        usable, _ = usability(sensor, many, att)
-        return ok & usable
+        return _reads_and_usable(
+            sensor, np.full(len(att), value), scene.take(np.full(len(att), i)), att
+        )
 
     return accept
 
@@ -112,11 +120,7 @@ def _block_accept(
     sub = scene.take(rows)
     ok = np.ones(rows.size, dtype=bool)
     for j, sensor in enumerate(sensors):
-        measured = sensor.measure(sub, att)
-        ok &= np.abs(_wrap(measured - values[rows, j])) <= max(sensor.precision, 1e-9)
-        if _may_be_unusable(sensor):
-            usable, _ = usability(sensor, sub, att)
-            ok &= usable
+        ok &= _reads_and_usable(sensor, values[rows, j], sub, att)
     return ok
 
 
@@ -140,13 +144,16 @@ def _solve_one(
     prev_att,
     prev_omega,
     prev_t,
-    quats,
-    omegas,
-    status,
-    counts,
-    res,
+    out: AttitudeSeries,
 ):
-    """The full resolution at epoch i; returns the next index and the new previous state."""
+    """The full resolution at epoch i, written into ``out``; returns the next index and state."""
+    quats, omegas, status, counts, res = (
+        out.body_from_gcrf_xyzw,
+        out.omega_body,
+        out.status,
+        out.candidates,
+        out.residuals,
+    )
     if not all(bool(sp.valid[i]) and np.isfinite(values[i, j]) for j, sp in enumerate(setpoints)):
         status[i] = SolutionStatus.ILL_POSED
         return i + 1, prev_att, prev_omega, prev_t
@@ -220,6 +227,9 @@ def resolve_pass(
     status = np.full(n, SolutionStatus.NO_SOLUTION, dtype=np.uint8)
     counts = np.zeros(n, dtype=np.int64)
     res = np.full((n, 3), np.nan)
+    series = AttitudeSeries(
+        scene.t_ns, quats, omegas, status, counts, res, tuple(s.name for s in sensors)
+    )  # type: ignore[arg-type]
     prev_att = initial
     prev_omega = (
         np.zeros(3) if initial_omega_body is None else np.asarray(initial_omega_body, float)
@@ -300,15 +310,9 @@ def resolve_pass(
             prev_att,
             prev_omega,
             prev_t,
-            quats,
-            omegas,
-            status,
-            counts,
-            res,
+            series,
         )
-    return AttitudeSeries(
-        scene.t_ns, quats, omegas, status, counts, res, tuple(s.name for s in sensors)
-    )  # type: ignore[arg-type]
+    return series
 
 
 __all__ = ['AttitudeSeries', 'interpolate_values', 'resolve_pass']

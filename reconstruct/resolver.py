@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,6 +37,8 @@ from reconstruct.families import (
 from reconstruct.status import SolutionStatus
 from reconstruct.zeros import find_zeros
 from sensors.setpoints import GeometricSetpoint, KinematicSetpoint
+
+T = TypeVar('T')
 
 #: Accepts candidate attitudes (body_from_gcrf, (K,)) → mask (K,): fields of view, half-planes.
 Acceptor = Callable[[Rotation], NDArray[np.bool_]]
@@ -128,6 +131,20 @@ class Solution:
     candidates: list[Rotation] = field(default_factory=list)
     rejected: int = 0
     reason: str = ''
+
+
+def _quiet(fun: Callable[..., T]) -> Callable[..., T]:
+    """Evaluate an error function without floating-point warnings.
+
+    Families reach arccos(±1) and 0/0 at their branch ends by construction; the zero finder
+    treats the resulting infinite derivatives itself.
+    """
+
+    def wrapped(*args: object) -> T:
+        with np.errstate(invalid='ignore', divide='ignore', over='ignore'):
+            return fun(*args)
+
+    return wrapped
 
 
 def _step_omega(prev: PreviousState, attitude: Rotation) -> NDArray[np.float64]:
@@ -267,17 +284,13 @@ class ThreeSetpointResolver:
         self,
         third: Setpoint,
         image: Callable[[Dual, NDArray[np.float64]], ad.Vec],
-        attitude_of: Callable[[NDArray[np.float64]], Rotation],
         prev: PreviousState | None,
     ):
         if isinstance(third, Geometric):
             axis = third.axis_body
 
-            def f(theta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-                with np.errstate(invalid='ignore', divide='ignore', over='ignore'):
-                    return _geometric_error(theta)
-
-            def _geometric_error(
+            @_quiet
+            def f(
                 theta: NDArray[np.float64],
             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
                 t = Dual.variable(theta)
@@ -291,11 +304,8 @@ class ThreeSetpointResolver:
         prev_m = prev.body_from_gcrf.as_matrix()
         a3 = third.axis_body
 
-        def g(theta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-            with np.errstate(invalid='ignore', divide='ignore', over='ignore'):
-                return _rate_error(theta)
-
-        def _rate_error(
+        @_quiet
+        def g(
             theta: NDArray[np.float64],
         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
             t = Dual.variable(theta)
@@ -346,7 +356,7 @@ class ThreeSetpointResolver:
             families = restrict_to_sector(families, s1.sector_body)
         out: list[Rotation] = []
         for fam in families:
-            f, thr = self._third_error(third, fam.image, fam.attitude, prev)
+            f, thr = self._third_error(third, fam.image, prev)
             for lo, hi in fam.intervals:
                 for theta in find_zeros(f, lo, hi, thr, step=self.scan_step):
                     out.append(fam.attitude(np.array([theta])))
@@ -365,7 +375,7 @@ class ThreeSetpointResolver:
             prev.body_from_gcrf,
             self.omega_max,
         )
-        f, thr = self._third_error(third, fam.image, fam.attitude, prev)
+        f, thr = self._third_error(third, fam.image, prev)
         out = []
         for lo, hi in fam.intervals:
             # Scale the step to the turn rate of the family: one revolution per 2π/(h|v|) in θ.
