@@ -22,11 +22,12 @@ from scipy.spatial.transform import Rotation
 
 from sensors.quaternions import (
     compose_xyzw,
-    cross3,
-    rotate_xyzw,
+    make_continuous,
     rotvec_from_xyzw,
     xyzw_from_rotvec,
 )
+
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 
 #: The largest correction of an extrapolated attitude Gauss–Newton is trusted with, rad.
 MAX_CORRECTION = 0.3
@@ -34,6 +35,12 @@ MAX_CORRECTION = 0.3
 #: MIN_JUMP rad) is a jump to another branch.
 JUMP_FACTOR = 20.0
 MIN_JUMP = 2e-3
+#: Rate changes (× step) below this never count as a kink, rad.
+MIN_KINK = 1e-7
+#: Stride of the coarse level of the block refinement, epochs.
+COARSE_STRIDE = 16
+#: Leading epochs of a block always predicted with the last step's rate.
+LAST_RATE_EPOCHS = 32
 #: Epochs whose constraints are worse conditioned go to the full scan, which reports ambiguity.
 MAX_CONDITION = 1e4
 
@@ -45,7 +52,7 @@ def refine_geometric(
     half_angles: NDArray[np.float64],
     *,
     tolerance: float = 1e-13,
-    iterations: int = 5,
+    iterations: int = 6,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Gauss–Newton on three cone residuals at K epochs at once.
 
@@ -61,45 +68,136 @@ def refine_geometric(
         (corrected quaternions (K, 4), residuals (K, 3) rad, total correction angle (K,) rad,
         condition number of the constraints' Jacobian (K,)).
     """
-    q = predicted_xyzw
-    total = np.zeros((q.shape[0], 3))
-    for _ in range(iterations + 1):
-        seen = rotate_xyzw(q[:, None, :], targets_gcrf)  # all three targets at once, (K, 3, 3)
-        rows, res = _rows_and_residuals(seen, axes_body, half_angles)
-        if float(np.abs(res).max()) <= tolerance:
+    # Structure of arrays: each component a contiguous (3 setpoints, K) or (K,) array, so every
+    # operation below is one flat ufunc pass (the (K, 3, 3) layout spent most of its time in
+    # strided slicing).
+    qx, qy, qz, qw = (np.ascontiguousarray(predicted_xyzw[:, i]) for i in range(4))
+    t = [np.ascontiguousarray(targets_gcrf[:, :, i].T) for i in range(3)]
+    a = [np.ascontiguousarray(axes_body[:, :, i].T) for i in range(3)]
+    half = np.ascontiguousarray(half_angles.T)
+    total = np.zeros((3, qx.size))
+    for step in range(iterations + 1):
+        rows, res = _rows_and_residuals_soa((qx, qy, qz, qw), t, a, half)
+        if step == iterations or float(np.abs(res).max()) <= tolerance:
             break
-        # J δ = −res with J's rows −(v ∧ a)/sin: Cramer's rule through cross products.
-        delta = _solve3(-rows, -res)
-        q = compose_xyzw(xyzw_from_rotvec(delta), q)
-        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        # J δ = −res with J's rows −(v ∧ a)/sin, i.e. rows · δ = res: Cramer's rule.
+        delta, _ = _solve3_soa(rows, res)
+        qx, qy, qz, qw = _rotate_by(delta, qx, qy, qz, qw)
         total += delta
     # Conditioning of the three constraints: the rows are unit vectors, so |det| is 1 for three
     # orthogonal constraints and 0 at a bifurcation (two solutions merging, e.g. tangent cones),
     # where tiny residuals allow large attitude errors.
-    det = np.abs(np.einsum('ki,ki->k', rows[:, 0], cross3(rows[:, 1], rows[:, 2])))
+    _, det = _solve3_soa(rows, res)
     with np.errstate(divide='ignore'):
-        condition = 1.0 / det
-    return q, res, np.linalg.norm(total, axis=1), condition
+        condition = 1.0 / np.abs(det)
+    q = np.stack([qx, qy, qz, qw], axis=1)
+    return q, res.T.copy(), np.sqrt((total * total).sum(axis=0)), condition
 
 
-def _rows_and_residuals(
-    seen: NDArray[np.float64], axes_body: NDArray[np.float64], half_angles: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    cross = cross3(seen, axes_body)
-    sin = np.sqrt(np.einsum('kji,kji->kj', cross, cross))
-    res = np.arctan2(sin, np.einsum('kji,kji->kj', seen, axes_body)) - half_angles
-    return cross / np.maximum(sin, 1e-300)[..., None], res
+def _rows_and_residuals_soa(q, t, a, half):
+    """Rows (v ∧ a)/sin and residuals angle(v, a) − half, v = Q t; components (3, K)."""
+    qx, qy, qz, qw = q
+    tx, ty, tz = t
+    # v = t + 2w (q × t) + 2 q × (q × t)
+    ux = 2.0 * (qy * tz - qz * ty)
+    uy = 2.0 * (qz * tx - qx * tz)
+    uz = 2.0 * (qx * ty - qy * tx)
+    vx = tx + qw * ux + (qy * uz - qz * uy)
+    vy = ty + qw * uy + (qz * ux - qx * uz)
+    vz = tz + qw * uz + (qx * uy - qy * ux)
+    ax, ay, az = a
+    cx = vy * az - vz * ay
+    cy = vz * ax - vx * az
+    cz = vx * ay - vy * ax
+    sin = np.sqrt(cx * cx + cy * cy + cz * cz)
+    res = np.arctan2(sin, vx * ax + vy * ay + vz * az) - half
+    inv = 1.0 / np.maximum(sin, 1e-300)
+    return (cx * inv, cy * inv, cz * inv), res
 
 
-def _solve3(m: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Solve m x = b for K 3×3 systems by Cramer's rule (0 where singular)."""
-    c12 = cross3(m[:, 1], m[:, 2])
-    c20 = cross3(m[:, 2], m[:, 0])
-    c01 = cross3(m[:, 0], m[:, 1])
-    det = np.einsum('ki,ki->k', m[:, 0], c12)
+def _interpolate_nodes(
+    node_t_ns: NDArray[np.int64], node_xyzw: NDArray[np.float64], t_ns: NDArray[np.int64]
+) -> NDArray[np.float64]:
+    """Unit quaternions at ``t_ns`` by cubic Lagrange interpolation of the nodes' components.
+
+    The nodes (one hemisphere, increasing times) are a few steps apart, so component-wise
+    interpolation then normalization is accurate to the fourth order in the node spacing: a
+    start that one Newton step finishes.
+    """
+    nodes = node_t_ns.size
+    x = (node_t_ns - node_t_ns[0]) * 1e-9
+    xi = (t_ns - node_t_ns[0]) * 1e-9
+    degree = min(3, nodes - 1)
+    seg = np.clip(np.searchsorted(node_t_ns, t_ns, side='right') - 1, 0, nodes - 2)
+    first = np.clip(seg - (degree - 1) // 2, 0, nodes - 1 - degree)
+    out = np.zeros((t_ns.size, 4))
+    for j in range(degree + 1):
+        weight = np.ones(t_ns.size)
+        for m in range(degree + 1):
+            if m != j:
+                weight *= (xi - x[first + m]) / (x[first + j] - x[first + m])
+        out += weight[:, None] * node_xyzw[first + j]
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+def _extrapolate(
+    start: Rotation, omega_body: NDArray[np.float64], dt: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Quaternions (K, 4) of ``start`` carried dt seconds on at the constant rate Ω (body)."""
+    start_q = np.broadcast_to(start.as_quat(), (dt.size, 4))
+    return compose_xyzw(xyzw_from_rotvec(-np.outer(dt, omega_body)), start_q)
+
+
+def _worst_residual(q_xyzw, targets_gcrf, axes_body, half_angles) -> NDArray[np.float64]:
+    """Largest |residual| of the three cones at each of K attitudes, rad."""
+    q = tuple(np.ascontiguousarray(q_xyzw[:, i]) for i in range(4))
+    t = [np.ascontiguousarray(targets_gcrf[:, :, i].T) for i in range(3)]
+    a = [np.ascontiguousarray(axes_body[:, :, i].T) for i in range(3)]
+    _, res = _rows_and_residuals_soa(q, t, a, half_angles.T)
+    return np.abs(res).max(axis=0)
+
+
+def _solve3_soa(rows, b):
+    """Solve rows · x = b for K 3×3 systems (rows as components (3, K)); 0 where singular.
+
+    Returns (x as (3, K), determinant (K,)).
+    """
+    rx, ry, rz = rows
+    # cofactor vectors: c12 = r1 ∧ r2, c20 = r2 ∧ r0, c01 = r0 ∧ r1
+    c = []
+    for i, j in ((1, 2), (2, 0), (0, 1)):
+        c.append(
+            (
+                ry[i] * rz[j] - rz[i] * ry[j],
+                rz[i] * rx[j] - rx[i] * rz[j],
+                rx[i] * ry[j] - ry[i] * rx[j],
+            )
+        )
+    det = rx[0] * c[0][0] + ry[0] * c[0][1] + rz[0] * c[0][2]
     with np.errstate(divide='ignore', invalid='ignore'):
-        x = (b[:, 0, None] * c12 + b[:, 1, None] * c20 + b[:, 2, None] * c01) / det[:, None]
-    return np.where(np.isfinite(x), x, 0.0)
+        inv = 1.0 / det
+        x = np.empty((3, det.size))
+        for k in range(3):
+            x[k] = (b[0] * c[0][k] + b[1] * c[1][k] + b[2] * c[2][k]) * inv
+    x[~np.isfinite(x)] = 0.0
+    return x, det
+
+
+def _rotate_by(delta, qx, qy, qz, qw):
+    """exp(δ) ⊗ q, renormalized; δ as (3, K) rad."""
+    angle = np.sqrt((delta * delta).sum(axis=0))
+    small = angle < 1e-6
+    k = np.where(
+        small, 0.5 - angle * angle / 48.0, np.sin(0.5 * angle) / np.where(small, 1.0, angle)
+    )
+    dx, dy, dz = delta[0] * k, delta[1] * k, delta[2] * k
+    dw = np.cos(0.5 * angle)
+    nx = dw * qx + qw * dx + (dy * qz - dz * qy)
+    ny = dw * qy + qw * dy + (dz * qx - dx * qz)
+    nz = dw * qz + qw * dz + (dx * qy - dy * qx)
+    nw = dw * qw - (dx * qx + dy * qy + dz * qz)
+    inv = 1.0 / np.sqrt(nx * nx + ny * ny + nz * nz + nw * nw)
+    return nx * inv, ny * inv, nz * inv, nw * inv
 
 
 def shortcut_block(
@@ -112,30 +210,75 @@ def shortcut_block(
     half_angles: NDArray[np.float64],
     thresholds: NDArray[np.float64],
     accept: Callable[[NDArray[np.int64], Rotation], NDArray[np.bool_]],
-) -> tuple[int, NDArray[np.float64], NDArray[np.float64]]:
+    mean_omega_body: NDArray[np.float64] | None = None,
+) -> tuple[int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Extrapolate from (start, Ω) at ``t0_ns`` over the block, refine, and keep the good prefix.
 
+    ``mean_omega_body`` (rad/s, satellite frame), when given, is a second predictor rate: the
+    mean rotation over the previous block.
+
     Returns:
-        (number n of leading epochs accepted, their quaternions (n, 4), their residuals (n, 3)).
+        (number n of leading epochs accepted, their quaternions (n, 4), their residuals (n, 3),
+        the mean rotation vector Ω over the step to each, satellite frame, rad/s (n, 3)).
     """
     dt = (t_ns - t0_ns) * 1e-9
-    start_q = np.broadcast_to(start.as_quat(), (dt.size, 4))
-    predicted = compose_xyzw(xyzw_from_rotvec(-np.outer(dt, omega_body)), start_q)
+    # Newton's last step squares the error: a hundredth of the threshold leaves ample margin.
+    tolerance = float(thresholds.min()) * 1e-2
+    # Coarse to fine: refine every COARSE_STRIDE-th epoch (and the last) from the extrapolation,
+    # then start every epoch from the interpolation of its refined neighbours, which Newton's
+    # quadratic convergence finishes in a step or two.
+    k = dt.size
+    coarse = np.unique(np.r_[0:k:COARSE_STRIDE, k - 1]) if k > 2 * COARSE_STRIDE else None
+    pick = coarse if coarse is not None else np.arange(k)
+    predicted_last_rate = _extrapolate(start, omega_body, dt[pick])
+    predicted = predicted_last_rate.copy()
+    if mean_omega_body is not None:
+        # Two predictors: the last step's rate (right for short horizons) and the mean rate of
+        # the last block (right for long ones when the motion oscillates about a steady
+        # rotation). Past the first epochs each starts from whichever meets the setpoints
+        # better. The first epochs keep the last rate: just after a bifurcation the two
+        # branches are still close and only the extrapolated state tells them apart (§5);
+        # by the time the mean predictor may be chosen, a slide onto the other branch is a
+        # step the jump check sees.
+        other = _extrapolate(start, mean_omega_body, dt[pick])
+        sub = (targets_gcrf[pick], axes_body[pick], half_angles[pick])
+        worse = _worst_residual(predicted, *sub) > _worst_residual(other, *sub)
+        worse[pick < LAST_RATE_EPOCHS] = False
+        predicted[worse] = other[worse]
     q, res, correction, condition = refine_geometric(
-        predicted, targets_gcrf, axes_body, half_angles, tolerance=float(thresholds.min()) * 1e-3
+        predicted, targets_gcrf[pick], axes_body[pick], half_angles[pick], tolerance=tolerance
     )
+    if coarse is not None:
+        right = np.minimum(np.searchsorted(coarse, np.arange(k), side='right'), coarse.size - 1)
+        left = np.maximum(right - 1, 0)
+        start_fine = _interpolate_nodes(t_ns[coarse], make_continuous(q), t_ns)
+        q, res, fine_correction, condition = refine_geometric(
+            start_fine, targets_gcrf, axes_body, half_angles, tolerance=tolerance
+        )
+        correction = fine_correction + np.maximum(correction[left], correction[right])
+        predicted_last_rate = _extrapolate(start, omega_body, dt[:1])
     good = (
         np.all(np.abs(res) <= thresholds[None, :], axis=1)
         & (correction < MAX_CORRECTION)
         & (condition < MAX_CONDITION)
     )
     # Branch check on the refined series itself: a jump to another solution branch shows as a
-    # step between consecutive epochs far larger than the motion's own steps.
+    # step between consecutive epochs far larger than the motion's own steps, and a slide onto
+    # a branch that crosses ours (near a bifurcation the two are close) as a kink: a change of
+    # rate far larger than the motion's own. The first epoch's rate is compared with the
+    # extrapolation's.
     chain = np.concatenate([start.as_quat()[None], q])
-    conj = chain[:-1] * np.array([-1.0, -1.0, -1.0, 1.0])
-    steps = np.linalg.norm(rotvec_from_xyzw(compose_xyzw(chain[1:], conj)), axis=1)
+    rates = rotvec_from_xyzw(compose_xyzw(chain[1:], chain[:-1] * _CONJ))
+    steps = np.linalg.norm(rates, axis=1)
+    h = np.diff(np.concatenate([[t0_ns], t_ns])) * 1e-9
+    rates /= np.where(h > 0, h, np.inf)[:, None]
+    first = rotvec_from_xyzw(compose_xyzw(predicted_last_rate[:1], start.as_quat()[None] * _CONJ))
+    previous = np.concatenate([first / max(dt[0], 1e-12), rates[:-1]])
+    kinks = np.linalg.norm(rates - previous, axis=1) * h
     typical = np.median(steps[good]) if good.any() else 0.0
+    typical_kink = np.median(kinks[good]) if good.any() else 0.0
     good &= steps <= max(JUMP_FACTOR * typical, MIN_JUMP)
+    good &= kinks <= max(JUMP_FACTOR * typical_kink, MIN_KINK)
     if good.any():
         rows = np.flatnonzero(good)
         ok = np.zeros_like(good)
@@ -143,14 +286,18 @@ def shortcut_block(
         good = ok
     bad = np.flatnonzero(~good)
     n = int(bad[0]) if bad.size else int(good.size)
-    return n, q[:n], res[:n]
+    # exp(Ω h) = Q_prev · Q⁻¹: the mean rotation vector over each step is minus the rate above.
+    return n, q[:n], res[:n], -rates[:n]
 
 
 __all__ = [
+    'COARSE_STRIDE',
     'JUMP_FACTOR',
+    'LAST_RATE_EPOCHS',
     'MAX_CONDITION',
     'MAX_CORRECTION',
     'MIN_JUMP',
+    'MIN_KINK',
     'refine_geometric',
     'shortcut_block',
 ]

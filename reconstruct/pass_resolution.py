@@ -68,6 +68,9 @@ class AttitudeSeries:
         return (self.status == SolutionStatus.SOLVED) | (self.status == SolutionStatus.AMBIGUOUS)
 
 
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
+
+
 def _wrap(x: NDArray[np.float64]) -> NDArray[np.float64]:
     return (x + np.pi) % (2 * np.pi) - np.pi
 
@@ -88,22 +91,39 @@ def interpolate_values(
 
 
 def _reads_and_usable(
-    sensor: Sensor, expected: NDArray[np.float64], scene: Scene, att: Rotation
+    sensor: Sensor,
+    setpoint: GeometricSetpoint,
+    rows: NDArray[np.int64],
+    expected: NDArray[np.float64],
+    scene: Scene,
+    att: Rotation,
 ) -> NDArray[np.bool_]:
-    """Candidates (one per scene row) at which the sensor reads ``expected`` and can be used."""
-    ok = np.abs(_wrap(sensor.measure(scene, att) - expected)) <= max(sensor.precision, 1e-9)
+    """Candidates at which the sensor reads ``expected`` and can be used.
+
+    ``rows`` index the setpoint's epochs, one per candidate; ``scene`` holds those epochs.
+    Candidates already meet the setpoint's cone: for a sensor whose setpoint is exact only its
+    sector (a dihedral's half-plane) remains to check, otherwise the sensor is re-measured.
+    """
+    if sensor.setpoint_is_exact:
+        ok = np.ones(len(att), dtype=bool)
+        if setpoint.sector_body is not None:
+            seen = att.apply(setpoint.target_gcrf[rows])
+            ok = np.einsum('ij,ij->i', seen, setpoint.sector_body[rows]) >= 0.0
+    else:
+        ok = np.abs(_wrap(sensor.measure(scene, att) - expected)) <= max(sensor.precision, 1e-9)
     if _may_be_unusable(sensor):
         usable, _ = usability(sensor, scene, att)
         ok &= usable
     return ok
 
 
-def _acceptor(sensor: Sensor, value: float, scene: Scene, i: int):
+def _acceptor(sensor: Sensor, setpoint, value: float, scene: Scene, i: int):
     """Accept candidates at epoch i that re-measure the setpoint value and can use the sensor."""
 
     def accept(att: Rotation) -> NDArray[np.bool_]:
+        rows = np.full(len(att), i)
         return _reads_and_usable(
-            sensor, np.full(len(att), value), scene.take(np.full(len(att), i)), att
+            sensor, setpoint, rows, np.full(len(att), value), scene.take(rows), att
         )
 
     return accept
@@ -111,16 +131,19 @@ def _acceptor(sensor: Sensor, value: float, scene: Scene, i: int):
 
 def _block_accept(
     sensors: Sequence[Sensor],
+    setpoints: Sequence[GeometricSetpoint],
     values: NDArray[np.float64],
     scene: Scene,
     rows: NDArray[np.int64],
     att: Rotation,
 ) -> NDArray[np.bool_]:
     """Vectorized re-measure and usability check of candidate attitudes at the given epochs."""
-    sub = scene.take(rows)
+    sub = None
     ok = np.ones(rows.size, dtype=bool)
     for j, sensor in enumerate(sensors):
-        ok &= _reads_and_usable(sensor, values[rows, j], sub, att)
+        if not sensor.setpoint_is_exact or _may_be_unusable(sensor):
+            sub = scene.take(rows) if sub is None else sub
+        ok &= _reads_and_usable(sensor, setpoints[j], rows, values[rows, j], sub, att)
     return ok
 
 
@@ -167,7 +190,7 @@ def _solve_one(
                     sp,
                     i,
                     threshold=max(sensor.threshold, 1e-12),
-                    accept=_acceptor(sensor, float(values[i, j]), scene, i),
+                    accept=_acceptor(sensor, sp, float(values[i, j]), scene, i),
                 )
             )
     prev = None
@@ -241,9 +264,14 @@ def resolve_pass(
     # A control sensor whose target is hidden (eclipsed Sun, station below its mask) cannot be
     # used whatever the attitude: no need to scan for solutions there.
     hidden = np.zeros(n, dtype=bool)
+    targets_seen: list = []
     for sensor in sensors:
         target = getattr(sensor, 'target', None)
-        if target is not None:
+        # once per distinct target: two Sun sensors share one eclipse test
+        if target is not None and not any(
+            target is t or repr(target) == repr(t) for t in targets_seen
+        ):
+            targets_seen.append(target)
             hidden |= ~target.visible(scene)
     status[hidden & valid_rows] = SolutionStatus.NOT_CONTROLLABLE
     geometric_law = all(isinstance(sp, GeometricSetpoint) for sp in setpoints)
@@ -253,6 +281,7 @@ def resolve_pass(
         halves = np.stack([sp.half_angle for sp in setpoints], axis=1)  # type: ignore[union-attr]
         thresholds = np.array([max(s.threshold, 1e-12) for s in sensors])
     block = 64
+    mean_omega = None
     i = 0
     while i < n:
         if hidden[i] and valid_rows[i]:
@@ -268,9 +297,9 @@ def resolve_pass(
             def accept(
                 local: NDArray[np.int64], att: Rotation, rows: NDArray[np.int64] = rows
             ) -> NDArray[np.bool_]:
-                return _block_accept(sensors, values, scene, rows[local], att)
+                return _block_accept(sensors, setpoints, values, scene, rows[local], att)  # type: ignore[arg-type]
 
-            k, qs, block_res = shortcut_block(
+            k, qs, block_res, block_omega = shortcut_block(
                 prev_att,
                 prev_omega,
                 prev_t,
@@ -280,6 +309,7 @@ def resolve_pass(
                 halves[rows],
                 thresholds,
                 accept,
+                mean_omega,
             )
             if k > 0:
                 taken = rows[:k]
@@ -290,14 +320,18 @@ def resolve_pass(
                 status[taken] = SolutionStatus.SOLVED
                 counts[taken] = 1
                 t_chain = np.concatenate([[prev_t], scene.t_ns[taken]])
-                # exp(Ω h) = Q_prev · Q⁻¹ between consecutive epochs
-                step = compose_xyzw(q[:-1], q[1:] * np.array([-1.0, -1.0, -1.0, 1.0]))
-                omegas[taken] = rotvec_from_xyzw(step) / (np.diff(t_chain) * 1e-9)[:, None]
+                omegas[taken] = block_omega
                 res[taken] = block_res
+                span = (t_chain[-1] - t_chain[0]) * 1e-9
+                whole = rotvec_from_xyzw(compose_xyzw(q[0], q[-1] * _CONJ))
+                # The block's mean rate, when it turned well short of π (no aliasing).
+                mean_omega = whole / span if np.linalg.norm(whole) < 1.0 else None
                 prev_att = Rotation.from_quat(q[-1])
                 prev_omega, prev_t = omegas[taken[-1]], int(scene.t_ns[taken[-1]])
                 i += k
-                block = min(block * 2, 4096) if k == rows.size else max(block // 2, 16)
+                # Grow while whole blocks pass; after a failure, size the next block from where
+                # this one failed (the trouble is likely near) rather than only halving.
+                block = min(block * 2, 4096) if k == rows.size else max(min(block // 2, 2 * k), 16)
                 continue
             block = max(block // 2, 16)
         i, prev_att, prev_omega, prev_t = _solve_one(

@@ -109,11 +109,11 @@ def _extrema_many(fun, a, b, da, db, max_iter=80):
         b[idx] = np.where(left, b[idx], t)
         db[idx] = np.where(left, db[idx], fp)
         side[idx] = np.where(left, 1, -1)
-        # The extremum only splits the piece; near it f is quadratic, so 1e-10 in abscissa puts
-        # f within ~1e-20·f'' of its extreme value, far below any convergence threshold.
+        # The extremum only splits the piece; near it f is quadratic, so 1e-8 in abscissa puts
+        # f within ~1e-16·f'' of its extreme value, far below any convergence threshold.
         finish = (
             (np.abs(fp) < 1e-13)
-            | (b[idx] - a[idx] <= 1e-10 * np.maximum(1.0, np.abs(t)))
+            | (b[idx] - a[idx] <= 1e-8 * np.maximum(1.0, np.abs(t)))
             | ~np.isfinite(fp)
         )
         out[idx[finish]] = t[finish]

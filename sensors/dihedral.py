@@ -11,6 +11,7 @@ frame (erratum of the notes: the source divides by |s ∧ r0|², which only resc
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -26,6 +27,8 @@ from sensors.targets import SunTarget, Target
 @dataclass(frozen=True)
 class DihedralSensor(Sensor):
     """Dihedral angle of the target about ``sensitive`` from ``zero_reference`` (sensor frame)."""
+
+    setpoint_is_exact: ClassVar[bool] = True
 
     sensitive: NDArray[np.float64] = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     zero_reference: NDArray[np.float64] = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -74,6 +75,13 @@ class Sensor:
         moon_phase_threshold_rad: The Moon inhibits only when the Sun–spacecraft–Moon angle is
             below this (MARMOTTES §8.10: 0 never, π always).
     """
+
+    #: True when the attitudes that read a value are exactly those putting the target on the
+    #: setpoint's cone and, when the setpoint has one, in its sector (a vector sensor's angle
+    #: is its cone's residual; a dihedral's is its plane and half-plane), so a resolver may
+    #: check the cone and sector instead of re-measuring; False when the cone is only a
+    #: necessary condition (a Cardan plane, a right ascension).
+    setpoint_is_exact: ClassVar[bool] = False
 
     name: str
     body_from_sensor: Rotation = field(default_factory=Rotation.identity)

@@ -9,6 +9,7 @@ Elevation = π/2 − α; Cartesian = cos α (dimensionless: the target's project
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -24,6 +25,8 @@ from sensors.targets import SunTarget, Target
 @dataclass(frozen=True)
 class VectorSensor(Sensor):
     """Angle between the target direction and ``reference`` (sensor frame), radians in [0, π]."""
+
+    setpoint_is_exact: ClassVar[bool] = True
 
     reference: NDArray[np.float64] = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     target: Target = field(default_factory=SunTarget)
