@@ -114,6 +114,25 @@ def cmd_reconstruct(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_plan(args: argparse.Namespace) -> int:
+    """Run a guidance plan's planner and write the impulses."""
+    from replay.plan_command import run
+
+    plan, written = run(Path(args.config), Path(args.output))
+    imp = plan.impulses
+    assert imp is not None
+    sys.stdout.write(
+        f'{plan.planner.get("method")}: {imp.t_s.size} impulses, L1 {imp.cost_l1:.4f} m/s, '
+        f'L2 {imp.cost_l2:.4f} m/s\n'
+    )
+    for t, dv in zip(imp.t_s, imp.dv_lvlh, strict=True):
+        sys.stdout.write(
+            f'  t = {t:10.1f} s  dv_lvlh = [{dv[0]:+.4f}, {dv[1]:+.4f}, {dv[2]:+.4f}] m/s\n'
+        )
+    sys.stdout.write(f'{written}\n')
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every command."""
     parser = argparse.ArgumentParser(
@@ -146,6 +165,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument('-o', '--output', required=True, help='output directory')
     p.set_defaults(func=cmd_reconstruct)
+
+    p = sub.add_parser(
+        'plan', help='rendezvous guidance: impulses of a transfer (RDV-DIR, RDV-IND2)'
+    )
+    p.add_argument('--config', required=True, help='guidance plan file (TOML or JSON)')
+    p.add_argument('-o', '--output', required=True, help='plan with impulses (JSON)')
+    p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser('demo', help='write a realistic recorded pass, read it back, report')
     p.add_argument(

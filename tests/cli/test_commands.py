@@ -178,3 +178,28 @@ def test_demo_finds_what_it_planted(tmp_path: Path):
     assert 'gyro dropout planted at 199.9 s: found, 12.1 s gap' in res.stdout
     assert 'magnetometer clock jump planted at 400.0 s: found' in res.stdout
     assert (tmp_path / 'demo_pass.mcap').exists()
+
+
+def test_plan_command_writes_the_impulses(tmp_path):
+    import json
+
+    from replay.cli import main
+
+    config = tmp_path / 'atv.toml'
+    config.write_text(
+        '[target]\nepoch = "2026-03-01T00:00:00"\nsemi_major_axis_m = 6763e3\neccentricity = 0.0052\n'
+        'mu_m3_s2 = 3.986e14\n[start]\noffset_s = 7\nstate_lvlh = [-30e3, 0, 5e3, 8.51, 0, 0]\n'
+        '[end]\noffset_s = 2707\nstate_lvlh = [-3.5e3, 0, -100, 0, 0, 0]\n[planner]\nmethod = "rdv_ind2"\n'
+    )
+    out = tmp_path / 'plan.json'
+    assert main(['plan', '--config', str(config), '-o', str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert len(data['impulse']) == 2
+    assert abs(data['costs']['l2_m_s'] - 9.7172) / 9.7172 < 5e-3
+    assert max(abs(x) for x in data['check']['final_state_error_lvlh']) < 1e-3
+    assert data['primer']['iterations'][-1]['max_primer_norm'] <= 1 + 1e-3
+    # the output is a plan file itself; the input is never written over
+    assert main(['plan', '--config', str(out), '-o', str(tmp_path / 'again.json')]) == 0
+    assert main(['plan', '--config', str(config), '-o', str(config)]) == 1
+    config.write_text(config.read_text().replace('eccentricity = 0.0052', 'eccentricity = -1'))
+    assert main(['plan', '--config', str(config), '-o', str(out)]) == 1
