@@ -93,6 +93,39 @@ def xyzw_from_rotvec(rv: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.concatenate([rv * k, np.cos(half)], axis=-1)
 
 
+def xyzw_from_matrix(m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit quaternions (N, 4), scalar last, of rotation matrices (N, 3, 3).
+
+    Shepperd's method: the largest of w², x², y², z² is chosen per row, so no branch divides
+    by a small number.
+
+    The matrix is that of ``Rotation.from_matrix``: ``from_quat(q).as_matrix() == m``.
+    """
+    m = np.asarray(m, dtype=np.float64)
+    m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
+    trace = m00 + m11 + m22
+    k = np.argmax(np.stack([m00, m11, m22, trace], axis=-1), axis=-1)
+    a = m[..., 2, 1] - m[..., 1, 2]
+    b = m[..., 0, 2] - m[..., 2, 0]
+    c = m[..., 1, 0] - m[..., 0, 1]
+    d = m[..., 0, 1] + m[..., 1, 0]
+    e = m[..., 0, 2] + m[..., 2, 0]
+    f = m[..., 1, 2] + m[..., 2, 1]
+    # 4 × the largest component, per row, from the diagonal
+    big = 2.0 * np.sqrt(
+        np.maximum(
+            1.0 + np.choose(k, [m00 - m11 - m22, m11 - m00 - m22, m22 - m00 - m11, trace]), 0.0
+        )
+    )
+    inv = 1.0 / big
+    x = np.choose(k, [big * 0.25, d * inv, e * inv, a * inv])
+    y = np.choose(k, [d * inv, big * 0.25, f * inv, b * inv])
+    z = np.choose(k, [e * inv, f * inv, big * 0.25, c * inv])
+    w = np.choose(k, [a * inv, b * inv, c * inv, big * 0.25])
+    q = np.stack([x, y, z, w], axis=-1)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
 def rotvec_from_xyzw(q: NDArray[np.float64]) -> NDArray[np.float64]:
     """Rotation vectors (N, 3) of unit quaternions (N, 4): the minimal rotation (angle ≤ π)."""
     q = np.where(q[..., 3:] < 0, -q, q)
@@ -112,5 +145,6 @@ __all__ = [
     'rotate_xyzw',
     'rotation_from_marmottes',
     'rotvec_from_xyzw',
+    'xyzw_from_matrix',
     'xyzw_from_rotvec',
 ]

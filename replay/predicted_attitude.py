@@ -1,0 +1,286 @@
+"""One interface for predicted attitude, and attitude ephemerides (CCSDS AEM) behind it.
+
+Whatever predicts attitude — an attitude law, a dynamics propagation, Bois's analytic theory,
+an AEM — answers the same question: ``provider.attitude(t_ns)`` → an ``AttitudeState`` with
+the attitude ``body_from_gcrf`` (quaternions, scalar last, one hemisphere) and the body rate
+relative to GCRF in body axes (rad/s) at those UTC epochs (int64 ns). The replay compares
+against any of them the same way.
+
+``AemAttitude`` interpolates an AEM segment by segment as its metadata asks: ``LINEAR`` is
+SLERP; ``LAGRANGE`` (and ``HERMITE`` without rates) is a Lagrange polynomial of the stated
+degree on the quaternion components made continuous, then normalized; ``HERMITE`` with
+rates is the cubic Hermite of each interval with the quaternion derivatives the rates give.
+At the file's own epochs the file's values come back exactly. EME2000/J2000 are turned into
+GCRF with the IAU 2000 frame bias (erfa.bp00, 23 mas).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import erfa
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
+
+from replay.ccsds_aem import Aem, AemSegment
+from sensors.quaternions import compose_xyzw, make_continuous, rotvec_from_xyzw, xyzw_from_rotvec
+from sensors.timescales import tt_jd2_from_utc_ns
+
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
+GCRF_LIKE = {'GCRF', 'ICRF', 'EME2000', 'J2000'}
+
+
+@dataclass(frozen=True)
+class AttitudeState:
+    """Attitude and rate at N epochs.
+
+    Attributes:
+        t_ns: UTC epochs, int64 ns.
+        body_from_gcrf_xyzw: Quaternions (N, 4), scalar last, one hemisphere (NaN outside the
+            provider's span).
+        omega_body: Body rate relative to GCRF in body axes, rad/s (N, 3).
+    """
+
+    t_ns: NDArray[np.int64]
+    body_from_gcrf_xyzw: NDArray[np.float64]
+    omega_body: NDArray[np.float64]
+
+    @property
+    def body_from_gcrf(self) -> Rotation:
+        """The attitudes as a scipy ``Rotation`` (epochs with NaN excluded is the caller's job)."""
+        return Rotation.from_quat(self.body_from_gcrf_xyzw)
+
+    @property
+    def valid(self) -> NDArray[np.bool_]:
+        """Epochs where the provider has an attitude."""
+        return np.all(np.isfinite(self.body_from_gcrf_xyzw), axis=1)
+
+
+class AttitudeProvider(Protocol):
+    """Anything that gives attitude and rate at epochs."""
+
+    def attitude(self, t_ns: ArrayLike) -> AttitudeState:
+        """Attitude and rate at UTC epochs (int64 ns)."""
+        ...
+
+
+def omega_from_quaternion_derivative(
+    q: NDArray[np.float64], qdot: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Body rate (rad/s, body axes) of ``body_from_ref`` quaternions q and their derivatives.
+
+    With R = body_from_ref, Ṙ = −[ω]× R, and ω = 2 vec(q ⊗ q̇*) (scalar last).
+    """
+    return 2.0 * compose_xyzw(q, qdot * _CONJ)[..., :3]
+
+
+def quaternion_derivative(
+    q: NDArray[np.float64], omega_body: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """q̇ = −½ (ω, 0) ⊗ q for ``body_from_ref`` quaternions (the inverse of the above)."""
+    w = np.concatenate([omega_body, np.zeros((*omega_body.shape[:-1], 1))], axis=-1)
+    return -0.5 * compose_xyzw(w, q)
+
+
+def interpolate_attitude(
+    node_t_ns: NDArray[np.int64],
+    node_xyzw: NDArray[np.float64],
+    t_ns: NDArray[np.int64],
+    *,
+    method: str = 'LINEAR',
+    degree: int = 1,
+    node_omega: NDArray[np.float64] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Quaternions and body rates at t from nodes (``body_from_ref``, scalar last).
+
+    Epochs outside [first node, last node] get NaN. Returns ((N, 4), (N, 3)).
+    """
+    q_nodes = make_continuous(np.asarray(node_xyzw, dtype=np.float64))
+    tn = np.asarray(node_t_ns, dtype=np.int64)
+    t = np.asarray(t_ns, dtype=np.int64)
+    n = tn.size
+    out_q = np.full((t.size, 4), np.nan)
+    out_w = np.full((t.size, 3), np.nan)
+    inside = (t >= tn[0]) & (t <= tn[-1])
+    if n == 0 or not inside.any():
+        return out_q, out_w
+    if n == 1:
+        out_q[inside] = q_nodes[0]
+        out_w[inside] = 0.0 if node_omega is None else node_omega[0]
+        return out_q, out_w
+    ti = t[inside]
+    seg = np.clip(np.searchsorted(tn, ti, side='right') - 1, 0, n - 2)
+    x = (tn - tn[0]) * 1e-9
+    xi = (ti - tn[0]) * 1e-9
+    m = method.upper()
+    has_rates = node_omega is not None and np.all(np.isfinite(node_omega))
+    if m == 'LINEAR' or degree <= 1 or (n == 2 and not (m == 'HERMITE' and has_rates)):
+        ql, qr = q_nodes[seg], q_nodes[seg + 1]
+        h = x[seg + 1] - x[seg]
+        a = ((xi - x[seg]) / h)[:, None]
+        rel = rotvec_from_xyzw(compose_xyzw(qr, ql * _CONJ))  # body_r_from_body_l
+        q = compose_xyzw(xyzw_from_rotvec(a * rel), ql)
+        w = -rel / h[:, None]
+    elif m == 'HERMITE' and has_rates:
+        qd = quaternion_derivative(q_nodes, node_omega)
+        ql, qr, dl, dr = q_nodes[seg], q_nodes[seg + 1], qd[seg], qd[seg + 1]
+        h = (x[seg + 1] - x[seg])[:, None]
+        s = ((xi - x[seg]) / (x[seg + 1] - x[seg]))[:, None]
+        h00, h10, h01, h11 = (
+            2 * s**3 - 3 * s**2 + 1,
+            s**3 - 2 * s**2 + s,
+            -2 * s**3 + 3 * s**2,
+            s**3 - s**2,
+        )
+        d00, d10, d01, d11 = (
+            6 * s**2 - 6 * s,
+            3 * s**2 - 4 * s + 1,
+            -6 * s**2 + 6 * s,
+            3 * s**2 - 2 * s,
+        )
+        q = h00 * ql + h10 * h * dl + h01 * qr + h11 * h * dr
+        qdot = (d00 * ql + d01 * qr) / h + d10 * dl + d11 * dr
+        q, w = _normalized_with_rate(q, qdot)
+    else:
+        deg = min(degree, n - 1)
+        first = np.clip(seg - (deg - 1) // 2, 0, n - 1 - deg)
+        # One polynomial per window of deg + 1 nodes (centred and scaled for conditioning),
+        # evaluated by Horner's rule at the epochs that fall in its central interval.
+        windows, which = np.unique(first, return_inverse=True)
+        idx = windows[:, None] + np.arange(deg + 1)[None, :]
+        centre = x[idx].mean(axis=1)
+        scale = np.maximum(np.ptp(x[idx], axis=1) / 2, 1e-12)
+        u_nodes = (x[idx] - centre[:, None]) / scale[:, None]
+        vander = u_nodes[:, :, None] ** np.arange(deg + 1)[None, None, :]
+        coeff = np.linalg.solve(vander, q_nodes[idx])  # (W, deg + 1, 4), ascending powers
+        # component-major (4, N) arrays: every Horner step is a contiguous pass
+        u = (xi - centre[which]) / scale[which]
+        c = np.ascontiguousarray(coeff.transpose(1, 2, 0))  # (deg + 1, 4, W)
+        q = c[deg][:, which]
+        dq = np.zeros_like(q)
+        for k in range(deg - 1, -1, -1):
+            dq *= u
+            dq += q
+            q *= u
+            q += c[k][:, which]
+        q, qdot = q.T, (dq / scale[which]).T
+        q, w = _normalized_with_rate(q, qdot)
+    # the file's own epochs return the file's values
+    exact = np.flatnonzero(tn[np.clip(np.searchsorted(tn, ti), 0, n - 1)] == ti)
+    if exact.size:
+        k = np.searchsorted(tn, ti[exact])
+        q[exact] = q_nodes[k]
+        if has_rates:
+            w[exact] = node_omega[k]
+    out_q[inside], out_w[inside] = q, w
+    return out_q, out_w
+
+
+def _normalized_with_rate(q: NDArray, qdot: NDArray) -> tuple[NDArray, NDArray]:
+    """Unit quaternions and body rates from an unnormalized interpolant and its derivative."""
+    x, y, z, w = (np.ascontiguousarray(q[:, i]) for i in range(4))
+    dx, dy, dz, dw = (np.ascontiguousarray(qdot[:, i]) for i in range(4))
+    inv = 1.0 / np.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x * inv, y * inv, z * inv, w * inv
+    # derivative of q/|q|: (q̇ − u (u·q̇)) / |q|
+    dot = x * dx + y * dy + z * dz + w * dw
+    dx, dy, dz, dw = (
+        (dx - x * dot) * inv,
+        (dy - y * dot) * inv,
+        (dz - z * dot) * inv,
+        (dw - w * dot) * inv,
+    )
+    # ω = 2 vec(u ⊗ u̇*), with u̇* = (−dx, −dy, −dz, dw)
+    wx = 2.0 * (w * -dx + dw * x + (y * -dz - z * -dy))
+    wy = 2.0 * (w * -dy + dw * y + (z * -dx - x * -dz))
+    wz = 2.0 * (w * -dz + dw * z + (x * -dy - y * -dx))
+    return np.column_stack([x, y, z, w]), np.column_stack([wx, wy, wz])
+
+
+def gcrf_from_reference(name: str, t_utc_ns: NDArray[np.int64]) -> Rotation:
+    """The rotation from an inertial reference frame of the file to GCRF.
+
+    Raises:
+        ValueError: For frames that need an orbit or the Earth's rotation.
+    """
+    n = name.upper()
+    if n in ('GCRF', 'ICRF'):
+        return Rotation.identity(max(len(t_utc_ns), 1))
+    if n in ('EME2000', 'J2000'):
+        tt1, tt2 = tt_jd2_from_utc_ns(t_utc_ns[:1] if len(t_utc_ns) else np.zeros(1, np.int64))
+        rb = erfa.bp00(tt1, tt2)[0][0]  # mean J2000 from GCRS (the bias is constant)
+        return Rotation.from_matrix(np.broadcast_to(rb.T, (max(len(t_utc_ns), 1), 3, 3)))
+    msg = f'reference frame {name}: expected an inertial frame ({", ".join(sorted(GCRF_LIKE))}); frames tied to the orbit or the Earth need their provider'
+    raise ValueError(msg)
+
+
+@dataclass(frozen=True)
+class AemAttitude:
+    """An attitude ephemeris as a provider.
+
+    Segments are tried in file order; the first that covers an epoch within its useable span
+    gives the attitude there.
+    """
+
+    aem: Aem
+
+    def attitude(self, t_ns: ArrayLike) -> AttitudeState:  # noqa: D102
+        t = np.atleast_1d(np.asarray(t_ns, dtype=np.int64))
+        q = np.full((t.size, 4), np.nan)
+        w = np.full((t.size, 3), np.nan)
+        for seg in self.aem.segments:
+            todo = np.isnan(q[:, 0])
+            if not todo.any():
+                break
+            sq, sw = _segment_attitude(seg, t[todo])
+            q[todo], w[todo] = sq, sw
+        return AttitudeState(t, make_continuous_nan(q), w)
+
+
+def _segment_attitude(seg: AemSegment, t: NDArray[np.int64]) -> tuple[NDArray, NDArray]:
+    rot, omega = seg.attitude()
+    t_nodes = seg.t_utc_ns
+    ref_to_gcrf = gcrf_from_reference(seg.reference_frame, t_nodes)
+    body_from_gcrf = (
+        rot * ref_to_gcrf.inv() if len(ref_to_gcrf) == len(rot) else rot * ref_to_gcrf[0].inv()
+    )
+    method = seg.metadata.get('INTERPOLATION_METHOD', 'LINEAR')
+    degree = int(seg.metadata.get('INTERPOLATION_DEGREE', '1'))
+    q, w = interpolate_attitude(
+        t_nodes, body_from_gcrf.as_quat(), t, method=method, degree=degree,
+        node_omega=None if np.isnan(omega).all() else omega,
+    )  # fmt: skip
+    lo = seg.metadata.get('USEABLE_START_TIME')
+    hi = seg.metadata.get('USEABLE_STOP_TIME')
+    from replay.ccsds_kvn import parse_epoch, utc_ns
+
+    if lo is not None:
+        q[t < int(utc_ns(parse_epoch(lo), seg.time_system))] = np.nan
+    if hi is not None:
+        q[t > int(utc_ns(parse_epoch(hi), seg.time_system))] = np.nan
+    w[np.isnan(q[:, 0])] = np.nan
+    return q, w
+
+
+def make_continuous_nan(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """One hemisphere across consecutive valid rows (NaN rows left as they are)."""
+    ok = np.flatnonzero(np.isfinite(q[:, 0]))
+    if ok.size > 1:
+        q = q.copy()
+        q[ok] = make_continuous(q[ok])
+    return q
+
+
+__all__ = [
+    'GCRF_LIKE',
+    'AemAttitude',
+    'AttitudeProvider',
+    'AttitudeState',
+    'gcrf_from_reference',
+    'interpolate_attitude',
+    'make_continuous_nan',
+    'omega_from_quaternion_derivative',
+    'quaternion_derivative',
+]
