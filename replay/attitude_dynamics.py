@@ -197,8 +197,37 @@ class RigidBody:
         )
 
 
+@dataclass(frozen=True)
+class DynamicsAttitude:
+    """A dynamics propagation as a prediction provider.
+
+    ``attitude(t_ns)`` integrates from the initial state; epochs before ``t0_ns`` are not
+    propagated backwards (NaN).
+    """
+
+    body: RigidBody
+    t0_ns: int
+    q0_xyzw: tuple[float, float, float, float]
+    omega0_body: tuple[float, float, float]
+    jets: tuple[tuple[int, tuple[float, float, float]], ...] = ()
+
+    def attitude(self, t_ns: ArrayLike) -> AttitudeState:  # noqa: D102
+        t = np.atleast_1d(np.asarray(t_ns, dtype=np.int64))
+        q = np.full((t.size, 4), np.nan)
+        w = np.full((t.size, 3), np.nan)
+        ahead = np.flatnonzero(t >= self.t0_ns)
+        if ahead.size:
+            order = ahead[np.argsort(t[ahead], kind='stable')]
+            prop = self.body.propagate(
+                self.t0_ns, self.q0_xyzw, self.omega0_body, t[order], jets=self.jets
+            )
+            q[order], w[order] = prop.body_from_gcrf_xyzw, prop.omega_body
+        return AttitudeState(t, make_continuous_nan(q), w)
+
+
 __all__ = [
     'ConstantTorque',
+    'DynamicsAttitude',
     'FourierSunTorque',
     'GravityGradientTorque',
     'GyroscopicTorque',

@@ -7,8 +7,9 @@ and names the frames ``REF_FRAME_A/B``. Values may carry units in brackets (``10
 ``Apm.attitude()`` gives the spacecraft-from-reference rotation and rate from the first
 attitude block present (quaternion, then Euler, then spin). Errors name the file and line.
 
-APM v1 Euler rates (``X_RATE`` …) are angular-velocity components in ``RATE_FRAME``, by axis
-name (a v1 APM may give them without angles); v2 ``ANGLE_n_DOT`` are the angles' derivatives.
+Euler rates are the angles' derivatives in sequence order, in v1 (``Z_RATE`` … in the order
+of the sequence; Orekit reads them so, and with the angles of the quaternion block when the
+Euler block has none, which reproduces its values) as in v2 (``ANGLE_n_DOT``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from replay.ccsds_attitude import attitude_from_values
 from replay.ccsds_kvn import (
     TIME_SYSTEMS,
     AdmError,
+    euler_rates_to_omega,
     euler_sequence,
     fail,
     frame_kind,
@@ -186,19 +188,11 @@ def _block_attitude(apm: Apm, name: str) -> tuple[Rotation, NDArray[np.float64],
         else:
             angles = b['_angles']  # in sequence order, checked at reading
             rot, omega = attitude_from_values('EULER_ANGLE', meta, np.array([angles]), version)
-            if all(f'{ax}_RATE' in b for ax in 'XYZ'):
-                w = np.radians([float(b[f'{ax}_RATE']) for ax in 'XYZ'])
-                frame = str(b.get('RATE_FRAME', 'EULER_FRAME_B')).upper()
-                in_a = frame.endswith('_A')
-                start_is_a = direction == 'A2B'
-                in_start = in_a == start_is_a
-                sc_is_start = frame_kind(fa if start_is_a else fb) == 'spacecraft'
-                # the rate as given, into spacecraft axes (rot is spacecraft_from_reference)
-                given_in_sc = in_start == sc_is_start
-                omega = (w if given_in_sc else rot.apply(w))[None, :]
     else:
         row = [float(b[k]) for k in ('SPIN_ALPHA', 'SPIN_DELTA', 'SPIN_ANGLE', 'SPIN_ANGLE_VEL')]
         rot, omega = attitude_from_values('SPIN', meta, np.array([row]), version)
+    if apm.version < 2.0 and np.isnan(omega).all() and '_rates' in apm.blocks.get('euler', {}):
+        omega = np.reshape(_v1_euler_rate(apm, rot[0] if rot.single is False else rot), (1, 3))
     if 'angvel' in apm.blocks:
         av = apm.blocks['angvel']
         w = np.radians([float(av[f'ANGVEL_{ax}']) for ax in 'XYZ'])
@@ -207,6 +201,29 @@ def _block_attitude(apm: Apm, name: str) -> tuple[Rotation, NDArray[np.float64],
         ]
     sc, ref = (fb, fa) if frame_kind(fb) == 'spacecraft' else (fa, fb)
     return rot[0], omega[0], ref, sc
+
+
+def _v1_euler_rate(apm: Apm, sc_from_ref: Rotation) -> NDArray[np.float64]:
+    """The v1 Euler block's rates as the spacecraft's rate in its own axes, rad/s.
+
+    The rates are the angles' derivatives in sequence order, as Orekit reads them; the angles
+    are the block's or, when it has none, those of the attitude already known (``sc_from_ref``).
+    """
+    b = apm.blocks['euler']
+    fa, fb, direction = _frames(apm, b, 'euler')
+    seq = euler_sequence(str(b['EULER_ROT_SEQ']))
+    end = fb if direction == 'A2B' else fa
+    end_is_sc = frame_kind(end) == 'spacecraft'
+    end_from_start = sc_from_ref if end_is_sc else sc_from_ref.inv()
+    angles = (
+        np.asarray(b['_angles'])
+        if '_angles' in b
+        else np.degrees(end_from_start.inv().as_euler(seq))
+    )
+    omega_end = euler_rates_to_omega(seq, np.radians(angles)[None], np.radians(b['_rates'])[None])[
+        0
+    ]
+    return omega_end if end_is_sc else -sc_from_ref.apply(omega_end)
 
 
 def _value(path, key: str, text: str, line: int) -> _Entry:
@@ -341,9 +358,18 @@ def _finish(
         rates = [(k, e) for k, e in ordered_euler if k.endswith('_RATE')]
         seen = set()
         for k, e in rates:
-            if k in seen:
+            if k in seen and len(set(seq)) == 3:
                 raise fail(path, e.line, f'{k}: repeated')
             seen.add(k)
+        if len(rates) == 3:
+            for pos, (k, e) in enumerate(rates):
+                if k[0] != seq[pos]:
+                    raise fail(
+                        path,
+                        e.line,
+                        f'{k}: expected {seq[pos]}_RATE as rate {pos + 1} of the sequence {seq}',
+                    )
+            blocks['euler']['_rates'] = [e.number for _, e in rates]  # type: ignore[assignment]
         if angles is None:
             if 'quaternion' not in blocks:
                 raise fail(path, first_data_line, 'Euler block: angles missing')

@@ -60,6 +60,30 @@ def test_apm02_inertia_and_maneuver():
         )
 
 
+def test_apm04_and_apm05_rates_as_orekit_reads_them():
+    # Orekit: |spin| = 8.63363e-2 rad/s (quaternion derivative), 2.0137e-3 rad/s (v1 Euler
+    # rates without angles: derivatives of the angles of the quaternion's attitude)
+    assert np.linalg.norm(read_apm(APM / 'APMExample04.txt').attitude()[1]) == pytest.approx(
+        8.63363e-2, abs=1e-7
+    )
+    assert np.linalg.norm(read_apm(APM / 'APMExample05.txt').attitude()[1]) == pytest.approx(
+        2.0137e-3, abs=1e-7
+    )
+    q = read_apm(APM / 'APMExample05.txt').blocks['quaternion']
+    assert (q['QC'], q['Q1'], q['Q2'], q['Q3']) == (0.47832, 0.03123, 0.78543, 0.39158)
+
+
+def test_apm03_spin_block():
+    b = read_apm(APM / 'APMExample03.txt').blocks['spin']
+    assert (b['SPIN_ALPHA'], b['SPIN_DELTA'], b['SPIN_ANGLE'], b['SPIN_ANGLE_VEL']) == (
+        24.8,
+        33.7,
+        42.5,
+        -135.9,
+    )
+    assert (b['NUTATION'], b['NUTATION_PHASE'], b['NUTATION_PER']) == (89.3, -90.7, 64.0)
+
+
 def test_apm09_version_2_units_are_dropped():
     apm = read_apm(APM / 'APMExample09.txt')
     assert apm.blocks['spin']['SPIN_ANGLE_VEL'] == 1.0

@@ -105,3 +105,18 @@ def test_fourier_sun_torque_depends_on_the_sun_azimuth():
     for s in (0.3, 1.0):
         q = Rotation.from_rotvec([0, 0, s]).as_quat()
         assert torque(0.0, q, np.zeros(3))[0] == pytest.approx(2.0 * np.sin(s))
+
+
+def test_propagation_as_a_provider_agrees_with_the_closed_form():
+    from replay.attitude_dynamics import DynamicsAttitude
+
+    provider = DynamicsAttitude(
+        RigidBody(np.diag([1.0, 1.6, 2.3])), 0, (0.0, 0.0, 0.0, 1.0), (0.4, 0.1, 1.1)
+    )
+    closed = FreeRigidBody((1.0, 1.6, 2.3), 0, Rotation.identity(), (0.4, 0.1, 1.1))
+    t = np.array([5, -1, 3, 10], dtype=np.int64) * 10**9  # unsorted, one before t0
+    state = provider.attitude(t)
+    assert state.valid.tolist() == [True, False, True, True]
+    ref = closed.attitude(t[state.valid])
+    got = Rotation.from_quat(state.body_from_gcrf_xyzw[state.valid])
+    assert np.max((got * ref.body_from_gcrf.inv()).magnitude()) < 1e-10
