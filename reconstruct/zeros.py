@@ -54,11 +54,20 @@ def _refine_many(fun, a, b, fa, da, fb, db, threshold, max_iter=100):
     a, b, fa, da, fb, db = (np.array(x, dtype=np.float64) for x in (a, b, fa, da, fb, db))
     out = np.full(a.shape, np.nan)
     active = np.ones(a.shape, dtype=bool)
+    # Safeguard (as Brent's): a bracket that has not halved in two iterations is bisected —
+    # the cubic steps crawl when an extremum inside the bracket bends f away (H.2.1 lets a
+    # piece with an extremum and ends of opposite signs go to refinement as it is).
+    width_before = np.full(a.shape, np.inf)
+    width_last = b - a
     for _ in range(max_iter):
         if not active.any():
             break
         idx = np.flatnonzero(active)
         t = _hermite_steps(a[idx], b[idx], fa[idx], fb[idx], da[idx], db[idx])
+        slow = (b[idx] - a[idx]) > 0.5 * width_before[idx]
+        t = np.where(slow, 0.5 * (a[idx] + b[idx]), t)
+        width_before[idx] = np.where(slow, np.inf, width_last[idx])
+        width_last[idx] = b[idx] - a[idx]
         f, fp = fun(t)
         f, fp = np.asarray(f, dtype=np.float64), np.asarray(fp, dtype=np.float64)
         done = np.abs(f) <= threshold
@@ -69,7 +78,9 @@ def _refine_many(fun, a, b, fa, da, fb, db, threshold, max_iter=100):
         b[idx] = np.where(left, b[idx], t)
         fb[idx] = np.where(left, fb[idx], f)
         db[idx] = np.where(left, db[idx], fp)
-        collapsed = b[idx] - a[idx] <= 4e-14 * np.maximum(1.0, np.abs(t))
+        # a bracket a few ulps wide cannot narrow further; wider ones keep iterating, since on
+        # a steep branch (near a family's singular end) |f| still exceeds the threshold there
+        collapsed = b[idx] - a[idx] <= 4 * np.spacing(np.maximum(1.0, np.abs(t)))
         finish = done | collapsed | ~np.isfinite(f)
         out[idx[finish]] = t[finish]
         active[idx[finish]] = False
@@ -109,11 +120,11 @@ def _extrema_many(fun, a, b, da, db, max_iter=80):
         b[idx] = np.where(left, b[idx], t)
         db[idx] = np.where(left, db[idx], fp)
         side[idx] = np.where(left, 1, -1)
-        # The extremum only splits the piece; near it f is quadratic, so 1e-8 in abscissa puts
-        # f within ~1e-16·f'' of its extreme value, far below any convergence threshold.
+        # The extremum only splits the piece; near it f is quadratic, so 1e-10 in abscissa puts
+        # f within ~1e-20·f'' of its extreme value, far below any convergence threshold.
         finish = (
             (np.abs(fp) < 1e-13)
-            | (b[idx] - a[idx] <= 1e-8 * np.maximum(1.0, np.abs(t)))
+            | (b[idx] - a[idx] <= 1e-10 * np.maximum(1.0, np.abs(t)))
             | ~np.isfinite(fp)
         )
         out[idx[finish]] = t[finish]

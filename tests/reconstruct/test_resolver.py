@@ -354,3 +354,22 @@ def test_a_dihedral_half_plane_cuts_the_theta_domain():
         kept_total += len(cut.candidates)
         full_total += len(full.candidates)
     assert kept_total < full_total  # the mirrored half-plane's solutions are gone
+
+
+def test_zero_on_a_steep_branch_near_a_family_end_is_refined_to_the_threshold():
+    """Regression (a random KGG case): the true attitude sits 3e-4 rad from the end of a
+    family's θ interval, where the rate error is steep (≈ 800 per radian of θ). The bracket
+    must narrow to a few ulps, not 1e-13, for the zero to meet the 1e-12 rad/s threshold."""
+    truth, sps, prev = _case(4004297, 'KGG')
+    sol = RESOLVER.solve(sps, prev)
+    assert min((c * truth.inv()).magnitude() for c in sol.candidates) < 1e-9
+    assert sol.status == SolutionStatus.AMBIGUOUS  # two attitudes meet the three setpoints
+
+
+def test_zero_in_a_bracket_bent_by_an_extremum_is_refined():
+    """Regression (a random GGK case): two zeros 0.006 rad apart in θ, one of them in a scan
+    piece with an extremum and ends of opposite signs; the cubic steps crawled there until the
+    bisection safeguard."""
+    truth, sps, prev = _case(536870913, 'GGK')
+    sol = RESOLVER.solve(sps, prev)
+    assert min((c * truth.inv()).magnitude() for c in sol.candidates) < 1e-9

@@ -1,0 +1,77 @@
+"""Rauch–Tung–Striebel smoothing of an MEKF pass (post-pass analysis may use the future).
+
+With the forward record (filtered state and covariance, predicted state and covariance, the
+transition of each step), the backward pass gives, for k = N−2 … 0,
+  C_k = P_f(k) Φ_{k+1}ᵀ P_p(k+1)⁻¹,
+  δx_s(k) = C_k [ −rotvec(q_s(k+1) ⊗ q_p(k+1)⁻¹), b_s(k+1) − b_p(k+1) ],
+  q_s(k) = exp(−δθ_s) ⊗ q_f(k),  b_s(k) = b_f(k) + δb_s,
+  P_s(k) = P_f(k) + C_k (P_s(k+1) − P_p(k+1)) C_kᵀ,
+in the error coordinates of the filter (R_true = (I − [δθ]×) R). The gains are computed for
+all steps at once (batched solves); only the short recursion runs step by step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from reconstruct.attitude_filter import FilterRecord
+from sensors.quaternions import compose_xyzw, rotvec_from_xyzw, xyzw_from_rotvec
+
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class SmoothedPass:
+    """Smoothed attitude, bias and covariance (arrays over N steps)."""
+
+    t_ns: NDArray[np.int64]
+    q: NDArray[np.float64]
+    bias: NDArray[np.float64]
+    p: NDArray[np.float64]
+
+    @property
+    def attitude_sigma(self) -> NDArray[np.float64]:
+        """1σ of the attitude error about each body axis, rad (N, 3)."""
+        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, :3])
+
+    @property
+    def bias_sigma(self) -> NDArray[np.float64]:
+        """1σ of the bias, rad/s (N, 3)."""
+        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, 3:])
+
+
+def rts_smooth(rec: FilterRecord, *, backend: str = 'compiled') -> SmoothedPass:
+    """The RTS smoother of a forward MEKF record (``backend``: ``compiled`` or ``numpy``)."""
+    n = len(rec.t_ns)
+    q_s = rec.q.copy()
+    b_s = rec.bias.copy()
+    p_s = rec.p.copy()
+    if n < 2:
+        return SmoothedPass(rec.t_ns, q_s, b_s, p_s)
+    # C_kᵀ = P_p(k+1)⁻¹ Φ_{k+1} P_f(k), all k at once
+    gains = np.ascontiguousarray(
+        np.transpose(np.linalg.solve(rec.p_pred[1:], rec.phi[1:] @ rec.p[:-1]), (0, 2, 1))
+    )
+    if backend == 'compiled':
+        from reconstruct.mekf_kernel import rts_loop
+
+        q_s, b_s, p_s = rts_loop(
+            rec.q, rec.bias, rec.p, rec.q_pred, rec.bias_pred, rec.p_pred, gains
+        )
+        return SmoothedPass(rec.t_ns, q_s, b_s, p_s)
+    for k in range(n - 2, -1, -1):
+        c = gains[k]
+        dtheta = -rotvec_from_xyzw(compose_xyzw(q_s[k + 1], rec.q_pred[k + 1] * _CONJ))
+        d = np.concatenate([dtheta, b_s[k + 1] - rec.bias_pred[k + 1]])
+        dx = c @ d
+        q = compose_xyzw(xyzw_from_rotvec(-dx[:3]), rec.q[k])
+        q_s[k] = q / np.linalg.norm(q)
+        b_s[k] = rec.bias[k] + dx[3:]
+        p_s[k] = rec.p[k] + c @ (p_s[k + 1] - rec.p_pred[k + 1]) @ c.T
+    return SmoothedPass(rec.t_ns, q_s, b_s, p_s)
+
+
+__all__ = ['SmoothedPass', 'rts_smooth']

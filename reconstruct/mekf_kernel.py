@@ -1,0 +1,169 @@
+"""The MEKF's step loop and the RTS recursion, compiled with numba.
+
+The same equations as ``attitude_filter``'s ``_propagate`` and ``_update`` (which ``tests/``
+checks against filterpy) and ``attitude_smoother``, without Python's per-step overhead (a few
+microseconds per step instead of a few hundred). Compiled once and cached (``cache=True``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _qmul(a, b):
+    ax, ay, az, aw = a[0], a[1], a[2], a[3]
+    bx, by, bz, bw = b[0], b[1], b[2], b[3]
+    out = np.empty(4)
+    out[0] = aw * bx + bw * ax + ay * bz - az * by
+    out[1] = aw * by + bw * ay + az * bx - ax * bz
+    out[2] = aw * bz + bw * az + ax * by - ay * bx
+    out[3] = aw * bw - ax * bx - ay * by - az * bz
+    return out
+
+
+@njit(cache=True)
+def _qexp(rv):
+    angle = np.sqrt(rv[0] ** 2 + rv[1] ** 2 + rv[2] ** 2)
+    out = np.empty(4)
+    k = 0.5 - angle * angle / 48.0 if angle < 1e-6 else np.sin(0.5 * angle) / angle
+    out[0], out[1], out[2] = rv[0] * k, rv[1] * k, rv[2] * k
+    out[3] = np.cos(0.5 * angle)
+    return out
+
+
+@njit(cache=True)
+def _qmat(q):
+    x, y, z, w = q[0], q[1], q[2], q[3]
+    m = np.empty((3, 3))
+    m[0, 0] = 1 - 2 * (y * y + z * z)
+    m[0, 1] = 2 * (x * y - z * w)
+    m[0, 2] = 2 * (x * z + y * w)
+    m[1, 0] = 2 * (x * y + z * w)
+    m[1, 1] = 1 - 2 * (x * x + z * z)
+    m[1, 2] = 2 * (y * z - x * w)
+    m[2, 0] = 2 * (x * z - y * w)
+    m[2, 1] = 2 * (y * z + x * w)
+    m[2, 2] = 1 - 2 * (x * x + y * y)
+    return m
+
+
+@njit(cache=True)
+def mekf_loop(
+    dts, gyro, units, refs, usable, sigmas, heading_only, vertical, gate, g2, b2, q0, b0, p0
+):
+    """The filter over N steps and S vector sensors; see ``attitude_filter.run_mekf``."""
+    n = gyro.shape[0]
+    ns = units.shape[0]
+    q_out = np.empty((n, 4))
+    b_out = np.empty((n, 3))
+    p_out = np.empty((n, 6, 6))
+    qp_out = np.empty((n, 4))
+    bp_out = np.empty((n, 3))
+    pp_out = np.empty((n, 6, 6))
+    phi_out = np.empty((n, 6, 6))
+    innov = np.full((ns, n, 3), np.nan)
+    nis_out = np.full((ns, n), np.nan)
+    decision = np.full((ns, n), -1, dtype=np.int8)
+    q = q0.copy()
+    b = b0.copy()
+    p = p0.copy()
+    eye6 = np.eye(6)
+    phi = np.eye(6)
+    for k in range(n):
+        if k > 0:
+            dt = dts[k - 1]
+            w = gyro[k - 1] - b
+            dq = _qexp(-w * dt)
+            q = _qmul(dq, q)
+            q /= np.sqrt(np.sum(q * q))
+            rot = _qmat(dq)
+            phi = np.eye(6)
+            phi[:3, :3] = rot
+            # −dt (I − ½[ω]× dt)
+            phi[0, 3], phi[0, 4], phi[0, 5] = -dt, -0.5 * dt * dt * w[2], 0.5 * dt * dt * w[1]
+            phi[1, 3], phi[1, 4], phi[1, 5] = 0.5 * dt * dt * w[2], -dt, -0.5 * dt * dt * w[0]
+            phi[2, 3], phi[2, 4], phi[2, 5] = -0.5 * dt * dt * w[1], 0.5 * dt * dt * w[0], -dt
+            qd = np.zeros((6, 6))
+            for i in range(3):
+                qd[i, i] = g2 * dt + b2 * dt**3 / 3
+                qd[i, 3 + i] = -b2 * dt**2 / 2
+                qd[3 + i, i] = -b2 * dt**2 / 2
+                qd[3 + i, 3 + i] = b2 * dt
+            p = phi @ p @ phi.T + qd
+        qp_out[k] = q
+        bp_out[k] = b
+        pp_out[k] = p
+        phi_out[k] = phi
+        for s in range(ns):
+            if usable[s, k] < 0:
+                continue
+            if usable[s, k] == 2:
+                decision[s, k] = 2
+                continue
+            z = units[s, k]
+            h = _qmat(q) @ refs[s, k]
+            hm = np.zeros((3, 6))
+            hm[0, 1], hm[0, 2] = -h[2], h[1]
+            hm[1, 0], hm[1, 2] = h[2], -h[0]
+            hm[2, 0], hm[2, 1] = -h[1], h[0]
+            if heading_only[s]:
+                # only the rotation about the vertical (seen in body axes) is observed
+                v = _qmat(q) @ vertical
+                hm[:, :3] = hm[:, :3] @ np.outer(v, v)
+            y = z - h
+            ph = p @ hm.T
+            smat = hm @ ph
+            for i in range(3):
+                smat[i, i] += sigmas[s] ** 2
+            sinv = np.linalg.inv(smat)
+            nis = y @ (sinv @ y)
+            innov[s, k] = y
+            nis_out[s, k] = nis
+            if nis > gate:
+                decision[s, k] = 1
+                continue
+            decision[s, k] = 0
+            kg = ph @ sinv
+            dx = kg @ y
+            ikh = eye6 - kg @ hm
+            p = ikh @ p @ ikh.T + (kg @ kg.T) * sigmas[s] ** 2
+            q = _qmul(_qexp(-dx[:3]), q)
+            q /= np.sqrt(np.sum(q * q))
+            b = b + dx[3:]
+        q_out[k] = q
+        b_out[k] = b
+        p_out[k] = p
+    return q_out, b_out, p_out, qp_out, bp_out, pp_out, phi_out, innov, nis_out, decision
+
+
+@njit(cache=True)
+def rts_loop(q_f, b_f, p_f, q_p, b_p, p_p, gains):
+    """The RTS backward recursion; see ``attitude_smoother.rts_smooth``."""
+    n = q_f.shape[0]
+    q_s = q_f.copy()
+    b_s = b_f.copy()
+    p_s = p_f.copy()
+    for k in range(n - 2, -1, -1):
+        c = gains[k]
+        # δθ = −rotvec(q_s(k+1) ⊗ q_p(k+1)⁻¹)
+        qc = q_p[k + 1].copy()
+        qc[:3] = -qc[:3]
+        e = _qmul(q_s[k + 1], qc)
+        if e[3] < 0:
+            e = -e
+        sn = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+        d = np.empty(6)
+        f = 2.0 if sn < 1e-12 else 2.0 * np.arctan2(sn, e[3]) / sn
+        d[0], d[1], d[2] = -e[0] * f, -e[1] * f, -e[2] * f
+        d[3:] = b_s[k + 1] - b_p[k + 1]
+        dx = c @ d
+        q = _qmul(_qexp(-dx[:3]), q_f[k])
+        q_s[k] = q / np.sqrt(np.sum(q * q))
+        b_s[k] = b_f[k] + dx[3:]
+        p_s[k] = p_f[k] + c @ (p_s[k + 1] - p_p[k + 1]) @ c.T
+    return q_s, b_s, p_s
+
+
+__all__ = ['mekf_loop', 'rts_loop']

@@ -1,0 +1,90 @@
+"""Benchmark: filter and smoother over a 90-minute pass at 10 Hz (gyro + two vector sensors).
+
+Ours: the MEKF (compiled loop, compiled once and cached beforehand) and the RTS smoother over
+54,000 steps. Peer, same data: a straightforward filterpy ``UnscentedKalmanFilter`` loop
+(rotation-vector state, additive), timed on the first 3,000 steps, as steps per second.
+
+Run: python tests/bench/bench_filter.py [--runs 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument('--runs', type=int, default=5)
+    args = parser.parse_args()
+    from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
+
+    from reconstruct.attitude_filter import FilterSettings, VectorMeasurements, run_mekf
+    from reconstruct.attitude_smoother import rts_smooth
+
+    rng = np.random.default_rng(0)
+    n, dt = 54_000, 0.1
+    t = np.arange(n, dtype=np.int64) * 10**8
+    angle = np.outer(np.arange(n) * dt, [1e-3, -5e-4, 1.1e-3])
+    truth = Rotation.from_rotvec(angle)
+    rate = np.vstack([-(truth[1:] * truth[:-1].inv()).as_rotvec() / dt, np.zeros((1, 3))])
+    gyro = rate + [2e-4, -1e-4, 3e-4] + rng.normal(size=(n, 3)) * 2e-4 / np.sqrt(dt)
+    r1, r2 = np.array([1.0, 0, 0]), np.array([0, 0.6, 0.8])
+    v1 = truth.apply(r1) + rng.normal(size=(n, 3)) * 2e-3
+    v2 = truth.apply(r2) + rng.normal(size=(n, 3)) * 5e-3
+    meas = [VectorMeasurements('sun', r1, v1, 2e-3), VectorMeasurements('mag', r2, v2, 5e-3)]
+    settings = FilterSettings(gyro_noise=2e-4, bias_walk=1e-6)
+    run_mekf(
+        t[:10],
+        gyro[:10],
+        [VectorMeasurements(m.name, m.reference, m.body[:10], m.sigma) for m in meas],
+        truth[0].as_quat(),
+        settings=settings,
+    )
+    times = []
+    for _ in range(args.runs):
+        a = time.perf_counter()
+        rec = run_mekf(t, gyro, meas, truth[0].as_quat(), settings=settings)
+        rts_smooth(rec)
+        times.append(time.perf_counter() - a)
+    ours = statistics.median(times)
+
+    def fx(x, dt_, u):
+        q = Rotation.from_rotvec(x[:3])
+        q = Rotation.from_rotvec(-(u - x[3:]) * dt_) * q
+        return np.concatenate([q.as_rotvec(), x[3:]])
+
+    def hx(x):
+        q = Rotation.from_rotvec(x[:3])
+        return np.concatenate([q.apply(r1), q.apply(r2)])
+
+    points = MerweScaledSigmaPoints(6, alpha=1e-3, beta=2.0, kappa=0.0)
+    ukf = UnscentedKalmanFilter(dim_x=6, dim_z=6, dt=dt, hx=hx, fx=fx, points=points)
+    ukf.x = np.concatenate([truth[0].as_rotvec(), np.zeros(3)])
+    ukf.P = np.diag([1e-2] * 3 + [1e-5] * 3)
+    ukf.Q = np.diag([4e-9] * 3 + [1e-13] * 3)
+    ukf.R = np.diag([4e-6] * 3 + [2.5e-5] * 3)
+    m = 3000
+    a = time.perf_counter()
+    for k in range(1, m):
+        ukf.predict(u=gyro[k - 1])
+        ukf.update(np.concatenate([v1[k], v2[k]]))
+    peer_rate = (m - 1) / (time.perf_counter() - a)
+    print(
+        f'filter + smoother over {n:,} steps (90 min at 10 Hz, gyro + 2 vector sensors): {ours:.2f} s = {n / ours:,.0f} steps/s (median of {args.runs})'
+    )
+    print(
+        f'filterpy UnscentedKalmanFilter loop, same data: {peer_rate:,.0f} steps/s (filter only); ratio {n / ours / peer_rate:.0f}x'
+    )
+
+
+if __name__ == '__main__':
+    main()
