@@ -371,6 +371,31 @@ class McapReader(LinearReading, LogReader):
             info = inv.info(cid)
             if info is None or (wanted is not None and info.topic not in wanted):
                 continue
+            # A message index may point outside its chunk (damage): keep what lies inside,
+            # report the rest.
+            inside = (offs >= 0) & (offs + _MESSAGE_DATA_OFFSET <= len(data))
+            if inside.any():
+                ends = (
+                    offs[inside]
+                    + 9
+                    + gather_u64(np.frombuffer(data, dtype=np.uint8), offs[inside] + 1).astype(
+                        np.int64
+                    )
+                )
+                whole = np.zeros_like(inside)
+                whole[np.flatnonzero(inside)] = (ends >= offs[inside] + _MESSAGE_DATA_OFFSET) & (
+                    ends <= len(data)
+                )
+                inside = whole
+            if not inside.all():
+                self._damage(
+                    ci.chunk_start_offset,
+                    f'the message index of channel {cid} points outside its chunk ({int((~inside).sum())} of {inside.size} entries)',
+                    'those messages',
+                )
+                offs = offs[inside]
+                if not offs.size:
+                    continue
             batch = self._batch_from_offsets(info, data, offs)
             yield from window(batch, start_ns, stop_ns)
 
@@ -421,7 +446,7 @@ class McapReader(LinearReading, LogReader):
     def _decompress_chunk(self, chunk: Chunk, offset: int) -> bytes | None:
         try:
             data = decompress(chunk.compression, chunk.records, chunk.uncompressed_size)
-        except (zstandard.ZstdError, RuntimeError, ValueError) as err:
+        except (zstandard.ZstdError, RuntimeError, ValueError, OverflowError, MemoryError) as err:
             self._damage(
                 offset,
                 f'chunk ({chunk.compression or "uncompressed"}) cannot be decompressed: {err}',

@@ -50,6 +50,14 @@ def _parse_header(raw: bytes) -> dict[str, bytes]:
     return fields
 
 
+#: What rosbags raises on a damaged bag: its own errors, and plain ones from inside its parser
+#: (asserts, short reads, bad indices or text) — all mean "this part of the bag is damaged".
+_BAG_FAILURES = (
+    Rosbags1Error, struct.error, ValueError, OSError, EOFError, AssertionError, IndexError,
+    KeyError, UnicodeDecodeError, OverflowError,
+)  # fmt: skip
+
+
 class Rosbag1Reader(LogReader):
     """Reader of one ROS 1 bag.
 
@@ -78,7 +86,7 @@ class Rosbag1Reader(LogReader):
         self._channels: dict[int, ChannelInfo] = {}
         try:
             self._bag.open()
-        except (Rosbags1Error, struct.error, ValueError, OSError, EOFError) as err:
+        except _BAG_FAILURES as err:
             self._bag = None
             if strict:
                 raise TruncatedError(self.path, None, 'a readable bag index', str(err)) from err
@@ -170,7 +178,7 @@ class Rosbag1Reader(LogReader):
                     connections=conns, start=start_ns, stop=stop_ns
                 ):
                     yield conn.id, int(t_ns), bytes(data)
-            except (Rosbags1Error, struct.error, ValueError, OSError, EOFError) as err:
+            except _BAG_FAILURES as err:
                 if self.strict:
                     raise FormatError(self.path, None, 'readable chunks', str(err)) from err
                 self.warnings.append(

@@ -216,7 +216,7 @@ class Rosbag2Reader(LogReader):
                     self._storage_counts[name] = self._storage_counts.get(name, 0) + int(
                         counts.get(tid, 0)
                     )
-        except sqlite3.DatabaseError as err:
+        except (sqlite3.Error, UnicodeDecodeError, ValueError, OverflowError) as err:
             raise FormatError(file, None, 'an sqlite3 rosbag2 storage file', str(err)) from err
 
     def _check_serialization(self) -> None:
@@ -340,7 +340,7 @@ class Rosbag2Reader(LogReader):
                     datas.append(bytes(data))
                     if len(times) >= _BATCH:
                         yield flush(cid)
-        except sqlite3.DatabaseError as err:
+        except (sqlite3.Error, UnicodeDecodeError, ValueError, OverflowError) as err:
             if self.strict:
                 raise FormatError(file, None, 'readable sqlite3 messages', str(err)) from err
             self.warnings.append(

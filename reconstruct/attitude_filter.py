@@ -84,7 +84,8 @@ class FilterRecord:
         phi: Transition of the step, (N, 6, 6).
         innovations: Per sensor: (N, 3) innovations (NaN when no measurement).
         nis: Per sensor: (N,) normalized innovation squared.
-        decision: Per sensor: (N,) REASON_* code (−1: no measurement).
+        decision: Per sensor: (N,) REASON_* code (−1: no measurement, 0 accepted, 1 rejected
+            by the χ² gate, 2 rejected as disturbed).
     """
 
     t_ns: NDArray[np.int64]
@@ -108,6 +109,49 @@ class FilterRecord:
     def bias_sigma(self) -> NDArray[np.float64]:
         """1σ of the bias, rad/s (N, 3)."""
         return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, 3:])
+
+    def streams(self, prefix: str = '/filter') -> dict:
+        """The record as ``ingest`` streams, for the report and the console.
+
+        The state with its 3σ envelopes, and per sensor the innovations, their normalized
+        squares and the gating decisions.
+        """
+        from pathlib import Path
+
+        from ingest.stream import Stream, StreamSource
+
+        def source(topic):
+            return StreamSource(Path('filter'), 'derived', topic, 'marmotte/FilterRecord', 'none')
+
+        out = {
+            f'{prefix}/state': Stream.from_columns(
+                f'{prefix}/state',
+                self.t_ns,
+                {
+                    'body_from_ref': self.q,
+                    'gyro_bias': self.bias,
+                    'attitude_3sigma': 3 * self.attitude_sigma,
+                    'bias_3sigma': 3 * self.bias_sigma,
+                },
+                source(f'{prefix}/state'),
+                units={'gyro_bias': 'rad/s', 'attitude_3sigma': 'rad', 'bias_3sigma': 'rad/s'},
+                frame='body',
+            )
+        }
+        for name in self.innovations:
+            topic = f'{prefix}/innovation/{name}'
+            out[topic] = Stream.from_columns(
+                topic,
+                self.t_ns,
+                {
+                    'innovation': self.innovations[name],
+                    'nis': self.nis[name],
+                    'decision': self.decision[name],
+                },
+                source(topic),
+                frame='body',
+            )
+        return out
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,7 @@ MIN_JUMP = 2e-3
 #: Rate changes (× step) below this never count as a kink, rad.
 MIN_KINK = 1e-7
 #: Stride of the coarse level of the block refinement, epochs.
-COARSE_STRIDE = 16
+COARSE_STRIDE = 32
 #: Leading epochs of a block always predicted with the last step's rate.
 LAST_RATE_EPOCHS = 32
 #: Epochs whose constraints are worse conditioned go to the full scan, which reports ambiguity.
@@ -53,6 +53,7 @@ def refine_geometric(
     *,
     tolerance: float = 1e-13,
     iterations: int = 6,
+    backend: str = 'compiled',
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Gauss–Newton on three cone residuals at K epochs at once.
 
@@ -63,11 +64,24 @@ def refine_geometric(
         half_angles: Half-angles, (K, 3).
         tolerance: Stop when every residual is below this, radians.
         iterations: At most this many Gauss–Newton steps.
+        backend: ``compiled`` (``refine_kernel``, each epoch to its own convergence) or
+            ``numpy`` (all epochs in lockstep, vectorized: the reference).
 
     Returns:
         (corrected quaternions (K, 4), residuals (K, 3) rad, total correction angle (K,) rad,
         condition number of the constraints' Jacobian (K,)).
     """
+    if backend == 'compiled':
+        from reconstruct.refine_kernel import refine_loop
+
+        return refine_loop(
+            np.ascontiguousarray(predicted_xyzw, dtype=np.float64),
+            np.ascontiguousarray(targets_gcrf, dtype=np.float64),
+            np.ascontiguousarray(axes_body, dtype=np.float64),
+            np.ascontiguousarray(half_angles, dtype=np.float64),
+            float(tolerance),
+            int(iterations),
+        )
     # Structure of arrays: each component a contiguous (3 setpoints, K) or (K,) array, so every
     # operation below is one flat ufunc pass (the (K, 3, 3) layout spent most of its time in
     # strided slicing).

@@ -141,3 +141,22 @@ def test_compiled_and_numpy_backends_agree():
     assert all(np.array_equal(a.decision[k], b.decision[k]) for k in a.decision)
     sa, sb = rts_smooth(a, backend='numpy'), rts_smooth(b)
     assert np.allclose(sa.q, sb.q, atol=1e-13) and np.allclose(sa.p, sb.p, atol=1e-15)
+
+
+def test_record_as_streams():
+    n = 50
+    t = np.arange(n, dtype=np.int64) * 10**8
+    acc = np.tile([0.0, 0.0, 1.0], (n, 1))
+    acc[10] = np.nan  # no reading
+    rec = run_mekf(
+        t,
+        np.zeros((n, 3)),
+        [VectorMeasurements('acc', np.array([0, 0, 1.0]), acc, 0.01)],
+        np.array([0, 0, 0, 1.0]),
+    )
+    streams = rec.streams()
+    state = streams['/filter/state']
+    assert state.columns['attitude_3sigma'].shape == (n, 3) and state.units['gyro_bias'] == 'rad/s'
+    inn = streams['/filter/innovation/acc']
+    assert inn.columns['decision'][10] == -1 and np.isnan(inn.columns['nis'][10])
+    assert np.all(inn.columns['decision'][np.arange(n) != 10] == 0)

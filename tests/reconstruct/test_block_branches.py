@@ -97,3 +97,25 @@ def test_coarse_stride_does_not_change_the_solution(monkeypatch, stride):
     series = resolve_pass(sensors, values, scene, initial=truth[0])
     assert series.solved.all()
     assert _errors(series, truth).max() < 1e-7
+
+
+def test_compiled_refinement_agrees_with_the_numpy_reference():
+    rng = np.random.default_rng(0)
+    k = 2000
+    truth = Rotation.random(k, random_state=1)
+    start = (Rotation.from_rotvec(rng.normal(size=(k, 3)) * 0.02) * truth).as_quat()
+    targets = rng.normal(size=(k, 3, 3))
+    targets /= np.linalg.norm(targets, axis=2, keepdims=True)
+    axes = rng.normal(size=(k, 3, 3))
+    axes /= np.linalg.norm(axes, axis=2, keepdims=True)
+    seen = np.stack([truth.apply(targets[:, j]) for j in range(3)], axis=1)
+    halves = np.arccos(np.clip(np.einsum('kji,kji->kj', seen, axes), -1, 1))
+    ref = block_shortcut.refine_geometric(start, targets, axes, halves, backend='numpy')
+    got = block_shortcut.refine_geometric(start, targets, axes, halves)
+    ok = ref[3] < block_shortcut.MAX_CONDITION
+    assert ok.mean() > 0.9
+    for a, b in zip(ref[:3], got[:3], strict=True):
+        assert np.max(np.abs(a[ok] - b[ok])) < 1e-10
+    # nearly all converge within the iterations (random cones: a few start too far; the
+    # shortcut then hands those epochs to the full scan, as its residual check says)
+    assert np.mean(np.max(np.abs(got[1][ok]), axis=1) < 1e-12) > 0.95

@@ -1,0 +1,85 @@
+"""The block shortcut's Gauss–Newton, compiled with numba, one epoch at a time.
+
+The same step as ``block_shortcut.refine_geometric`` (the numpy reference the tests compare
+with): residuals arccos(v·a) − μ of the three cones at the rotated targets, rows (v ∧ a)/sin,
+the 3×3 system solved by Cramer's rule, the correction applied as exp(δ) on the left. Each
+epoch stops at its own convergence.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def refine_loop(q_in, targets, axes, halves, tolerance, iterations):
+    """Gauss–Newton per epoch; returns (q, residuals, correction angle, condition)."""
+    k_count = q_in.shape[0]
+    q_out = np.empty((k_count, 4))
+    res_out = np.empty((k_count, 3))
+    corr = np.empty(k_count)
+    cond = np.empty(k_count)
+    rows = np.empty((3, 3))
+    res = np.empty(3)
+    for k in range(k_count):
+        qx, qy, qz, qw = q_in[k, 0], q_in[k, 1], q_in[k, 2], q_in[k, 3]
+        tot0 = tot1 = tot2 = 0.0
+        det = 0.0
+        for step in range(iterations + 1):
+            worst = 0.0
+            for j in range(3):
+                tx, ty, tz = targets[k, j, 0], targets[k, j, 1], targets[k, j, 2]
+                ux = 2.0 * (qy * tz - qz * ty)
+                uy = 2.0 * (qz * tx - qx * tz)
+                uz = 2.0 * (qx * ty - qy * tx)
+                vx = tx + qw * ux + (qy * uz - qz * uy)
+                vy = ty + qw * uy + (qz * ux - qx * uz)
+                vz = tz + qw * uz + (qx * uy - qy * ux)
+                ax, ay, az = axes[k, j, 0], axes[k, j, 1], axes[k, j, 2]
+                cx = vy * az - vz * ay
+                cy = vz * ax - vx * az
+                cz = vx * ay - vy * ax
+                s = np.sqrt(cx * cx + cy * cy + cz * cz)
+                r = np.arctan2(s, vx * ax + vy * ay + vz * az) - halves[k, j]
+                inv = 1.0 / max(s, 1e-300)
+                rows[j, 0], rows[j, 1], rows[j, 2] = cx * inv, cy * inv, cz * inv
+                res[j] = r
+                worst = max(worst, abs(r))
+            # cofactors and determinant of the rows
+            c00 = rows[1, 1] * rows[2, 2] - rows[1, 2] * rows[2, 1]
+            c01 = rows[1, 2] * rows[2, 0] - rows[1, 0] * rows[2, 2]
+            c02 = rows[1, 0] * rows[2, 1] - rows[1, 1] * rows[2, 0]
+            det = rows[0, 0] * c00 + rows[0, 1] * c01 + rows[0, 2] * c02
+            if step == iterations or worst <= tolerance or det == 0.0:
+                break
+            c10 = rows[2, 1] * rows[0, 2] - rows[2, 2] * rows[0, 1]
+            c11 = rows[2, 2] * rows[0, 0] - rows[2, 0] * rows[0, 2]
+            c12 = rows[2, 0] * rows[0, 1] - rows[2, 1] * rows[0, 0]
+            c20 = rows[0, 1] * rows[1, 2] - rows[0, 2] * rows[1, 1]
+            c21 = rows[0, 2] * rows[1, 0] - rows[0, 0] * rows[1, 2]
+            c22 = rows[0, 0] * rows[1, 1] - rows[0, 1] * rows[1, 0]
+            inv_det = 1.0 / det
+            d0 = (res[0] * c00 + res[1] * c10 + res[2] * c20) * inv_det
+            d1 = (res[0] * c01 + res[1] * c11 + res[2] * c21) * inv_det
+            d2 = (res[0] * c02 + res[1] * c12 + res[2] * c22) * inv_det
+            angle = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            f = 0.5 - angle * angle / 48.0 if angle < 1e-6 else np.sin(0.5 * angle) / angle
+            dx, dy, dz, dw = d0 * f, d1 * f, d2 * f, np.cos(0.5 * angle)
+            nx = dw * qx + qw * dx + (dy * qz - dz * qy)
+            ny = dw * qy + qw * dy + (dz * qx - dx * qz)
+            nz = dw * qz + qw * dz + (dx * qy - dy * qx)
+            nw = dw * qw - (dx * qx + dy * qy + dz * qz)
+            n_inv = 1.0 / np.sqrt(nx * nx + ny * ny + nz * nz + nw * nw)
+            qx, qy, qz, qw = nx * n_inv, ny * n_inv, nz * n_inv, nw * n_inv
+            tot0 += d0
+            tot1 += d1
+            tot2 += d2
+        q_out[k, 0], q_out[k, 1], q_out[k, 2], q_out[k, 3] = qx, qy, qz, qw
+        res_out[k, 0], res_out[k, 1], res_out[k, 2] = res[0], res[1], res[2]
+        corr[k] = np.sqrt(tot0 * tot0 + tot1 * tot1 + tot2 * tot2)
+        cond[k] = 1.0 / abs(det) if det != 0.0 else np.inf
+    return q_out, res_out, corr, cond
+
+
+__all__ = ['refine_loop']
