@@ -29,13 +29,14 @@ from replay.ccsds_attitude import (
     scalar_first,
 )
 from replay.ccsds_kvn import (
-    AdmError,
     euler_sequence,
     fail,
     format_epoch,
     is_spacecraft_frame,
     kvn_lines,
+    kvn_version,
     parse_epoch,
+    read_message_text,
     utc_ns,
 )
 
@@ -185,22 +186,7 @@ def _check_metadata(
 
 def _read_kvn(path: Path, text: str) -> Aem:
     lines = kvn_lines(text)
-    if not lines or lines[0].key != 'CCSDS_AEM_VERS':
-        raise fail(
-            path,
-            lines[0].number if lines else 1,
-            'expected CCSDS_AEM_VERS on the first line (not an AEM)',
-        )
-    try:
-        version = float(lines[0].value)
-    except ValueError:
-        raise fail(
-            path, lines[0].number, f'CCSDS_AEM_VERS: expected 1.0 or 2.0, found {lines[0].value!r}'
-        ) from None
-    if version not in (1.0, 2.0):
-        raise fail(
-            path, lines[0].number, f'CCSDS_AEM_VERS: expected 1.0 or 2.0, found {lines[0].value!r}'
-        )
+    version = kvn_version(path, lines, 'CCSDS_AEM_VERS', 'AEM')
     header: dict[str, str] = {'CCSDS_AEM_VERS': lines[0].value}
     header_comments: list[str] = []
     segments: list[AemSegment] = []
@@ -489,14 +475,7 @@ def read_aem(path: Path | str) -> Aem:
         AdmError: Naming the file, the line and what was expected.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding='utf-8')
-    except OSError as exc:
-        msg = f'{path}: cannot read ({exc.strerror})'
-        raise AdmError(msg) from None
-    except UnicodeDecodeError as exc:
-        msg = f'{path}: byte {exc.start}: expected UTF-8 text'
-        raise AdmError(msg) from None
+    text = read_message_text(path)
     if text.lstrip().startswith('<'):
         return _read_xml(path, text)
     return _read_kvn(path, text)

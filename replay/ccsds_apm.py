@@ -32,7 +32,9 @@ from replay.ccsds_kvn import (
     fail,
     frame_kind,
     kvn_lines,
+    kvn_version,
     parse_epoch,
+    read_message_text,
     utc_ns,
 )
 
@@ -380,18 +382,7 @@ def _finish(
 
 def _read_kvn(path: Path, text: str) -> Apm:
     lines = kvn_lines(text)
-    if not lines or lines[0].key != 'CCSDS_APM_VERS':
-        raise fail(
-            path,
-            lines[0].number if lines else 1,
-            'expected CCSDS_APM_VERS on the first line (not an APM)',
-        )
-    try:
-        version = float(lines[0].value)
-    except ValueError:
-        raise fail(
-            path, lines[0].number, f'CCSDS_APM_VERS: expected 1.0 or 2.0, found {lines[0].value!r}'
-        ) from None
+    version = kvn_version(path, lines, 'CCSDS_APM_VERS', 'APM')
     header, metadata, meta_lines, comments = {'CCSDS_APM_VERS': lines[0].value}, {}, {}, []
     blocks: dict[str, dict[str, _Entry]] = {}
     maneuvers: list[dict] = []
@@ -581,11 +572,7 @@ def read_apm(path: Path | str) -> Apm:
         AdmError: Naming the file, the line and what was expected.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding='utf-8')
-    except OSError as exc:
-        msg = f'{path}: cannot read ({exc.strerror})'
-        raise AdmError(msg) from None
+    text = read_message_text(path)
     return _read_xml(path, text) if text.lstrip().startswith('<') else _read_kvn(path, text)
 
 

@@ -99,6 +99,38 @@ def kvn_lines(text: str) -> list[KvnLine]:
     return out
 
 
+def kvn_version(path: Path | str, lines: list[KvnLine], key: str, kind: str) -> float:
+    """The version on a KVN message's first line (``CCSDS_AEM_VERS = 2.0``), checked."""
+    if not lines or lines[0].key != key:
+        raise fail(
+            path,
+            lines[0].number if lines else 1,
+            f'expected {key} on the first line (not an {kind})',
+        )
+    try:
+        version = float(lines[0].value)
+    except ValueError:
+        raise fail(
+            path, lines[0].number, f'{key}: expected 1.0 or 2.0, found {lines[0].value!r}'
+        ) from None
+    if version not in (1.0, 2.0):
+        raise fail(path, lines[0].number, f'{key}: expected 1.0 or 2.0, found {lines[0].value!r}')
+    return version
+
+
+def read_message_text(path: Path | str) -> str:
+    """A message file's text; unreadable or non-UTF-8 files raise ``AdmError`` naming them."""
+    path = Path(path)
+    try:
+        return path.read_text(encoding='utf-8')
+    except OSError as exc:
+        msg = f'{path}: cannot read ({exc.strerror})'
+        raise AdmError(msg) from None
+    except UnicodeDecodeError as exc:
+        msg = f'{path}: byte {exc.start}: expected UTF-8 text'
+        raise AdmError(msg) from None
+
+
 _EPOCH = re.compile(r'^(\d{4})-(?:(\d{2})-(\d{2})|(\d{3}))T(\d{2}):(\d{2}):(\d{2})(?:\.(\d+))?Z?$')
 
 
@@ -260,6 +292,8 @@ __all__ = [
     'frame_transform',
     'is_spacecraft_frame',
     'kvn_lines',
+    'kvn_version',
     'parse_epoch',
+    'read_message_text',
     'utc_ns',
 ]

@@ -31,7 +31,7 @@ def main() -> None:
     args = parser.parse_args()
     import replay.impulse_planning as planning
     from replay.plan_comparison import propagate_plan
-    from tests.replay.cases import atv
+    from tests.replay.cases import atv, tschauner_hempel_rhs
 
     problem = atv()
     ours, simplex, ipm = [], [], []
@@ -58,18 +58,7 @@ def main() -> None:
     t = np.linspace(problem.t1_s, problem.tf_s, 100_000)
     orbit = problem.orbit
 
-    def rhs(time_s, y):
-        r, nd, ndd = (float(v[()]) for v in orbit.radius_and_rates(time_s))
-        k = orbit.mu / r**3
-        x, yy, z, vx, vy, vz = y
-        return [
-            vx,
-            vy,
-            vz,
-            2 * nd * vz + ndd * z + (nd**2 - k) * x,
-            -k * yy,
-            -2 * nd * vx - ndd * x + (nd**2 + 2 * k) * z,
-        ]
+    rhs = tschauner_hempel_rhs(orbit)
 
     ours, peer = [], []
     for _ in range(args.runs):

@@ -30,47 +30,12 @@ def main() -> None:
     args = parser.parse_args()
     from reconstruct.pass_resolution import resolve_pass
     from reconstruct.resolver import Geometric, Kinematic, PreviousState, ThreeSetpointResolver
-    from sensors.dihedral import DihedralSensor
-    from sensors.frames import lvlh_ccsds_from_gcrf
-    from sensors.orbit import KeplerJ2Orbit
-    from sensors.scene import Scene
     from sensors.targets import CANOPUS, SunTarget
-    from sensors.timescales import utc_ns_from_iso
-    from sensors.vector import VectorSensor
+    from tests.reconstruct.test_block_branches import _case
 
     n = args.epochs
-    t0 = utc_ns_from_iso('2026-06-21T06:00:00')
-    sun0 = Scene(np.array([t0]), np.zeros((1, 3)), np.zeros((1, 3))).sun_gcrf[0]
-    orbit = KeplerJ2Orbit.from_elements(
-        t0, 7_078e3, 0.001, np.radians(98.2), np.arctan2(sun0[1], sun0[0]) - np.pi / 2, 0.0, 0.0
-    )
-    t = t0 + np.arange(n, dtype=np.int64) * 100_000_000
-    scene = Scene.from_orbit(orbit, t)
-    yaw = np.radians(3.0) * np.sin(2 * np.pi * (t - t0) * 1e-9 / 60.0)
-    truth = Rotation.from_rotvec(np.outer(yaw, [0, 0, 1.0])) * lvlh_ccsds_from_gcrf(
-        scene.r_gcrf, scene.v_gcrf
-    )
-    sensors = [
-        # The Sun stays near −y (the orbit normal side): a 45° aspect cone and a dihedral about z
-        # cross at a healthy angle; Canopus gives the rotation about the Sun line.
-        VectorSensor(
-            'sun_aspect',
-            reference=np.array([0.0, -1.0, 1.0]) / np.sqrt(2),
-            target=SunTarget(),
-            precision=1e-9,
-        ),
-        VectorSensor(
-            'canopus', reference=np.array([1.0, 0.0, 0.0]), target=CANOPUS, precision=1e-9
-        ),
-        DihedralSensor(
-            'sun_dihedral',
-            sensitive=np.array([0.0, 0.0, 1.0]),
-            zero_reference=np.array([1.0, 0.0, 0.0]),
-            target=SunTarget(),
-            precision=1e-9,
-        ),
-    ]
-    values = np.column_stack([s.measure(scene, truth) for s in sensors])
+    # the pass of the block-shortcut tests (Earth pointing, dawn–dusk orbit, 3° yaw wobble)
+    sensors, values, scene, truth, _ = _case(0, n)
     sun_in = SunTarget().direction_gcrf(scene)
     star_in = CANOPUS.direction_gcrf(scene)
     sun_b, star_b = truth.apply(sun_in), truth.apply(star_in)

@@ -11,6 +11,26 @@ from replay.relative_motion import TargetOrbit
 MU_THESIS = 3.986e14
 
 
+def tschauner_hempel_rhs(orbit: TargetOrbit):
+    """The linearized relative motion in LVLH with time as variable (an independent check of
+    the transition matrices): d/dt [x, y, z, vx, vy, vz] from the target's r, ν̇, ν̈."""
+
+    def rhs(time_s, y):
+        r, nd, ndd = (float(v[()]) for v in orbit.radius_and_rates(time_s))
+        k = orbit.mu / r**3
+        x, yy, z, vx, vy, vz = y
+        return [
+            vx,
+            vy,
+            vz,
+            2 * nd * vz + ndd * z + (nd**2 - k) * x,
+            -k * yy,
+            -2 * nd * vx - ndd * x + (nd**2 + 2 * k) * z,
+        ]
+
+    return rhs
+
+
 def lvlh(x: float, z: float, vx: float, vz: float) -> np.ndarray:
     """An in-plane LVLH state [x, 0, z, vx, 0, vz] (m, m/s)."""
     return np.array([x, 0.0, z, vx, 0.0, vz])

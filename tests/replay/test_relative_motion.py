@@ -21,7 +21,7 @@ from replay.relative_motion import (
 )
 from replay.relative_propagation import propagate_relative, target_state_gcrf
 from sensors.frames import lvlh_ccsds_from_gcrf, qsw_from_gcrf
-from tests.replay.cases import MU_THESIS, atv, prisma
+from tests.replay.cases import MU_THESIS, atv, prisma, tschauner_hempel_rhs
 
 ORBITS = {
     0.0: TargetOrbit(7011e3, 0.0, 0.3, MU_THESIS),
@@ -34,19 +34,7 @@ ORBITS = {
 def _integrate_tschauner_hempel(orbit: TargetOrbit, x0: np.ndarray, t: np.ndarray) -> np.ndarray:
     """The linearized relative motion (TH equations in LVLH, time as variable), DOP853."""
 
-    def rhs(time, y):
-        r, nd, ndd = (float(v[()]) for v in orbit.radius_and_rates(time))
-        k = orbit.mu / r**3
-        x, yy, z, vx, vy, vz = y
-        return [
-            vx,
-            vy,
-            vz,
-            2 * nd * vz + ndd * z + (nd**2 - k) * x,
-            -k * yy,
-            -2 * nd * vx - ndd * x + (nd**2 + 2 * k) * z,
-        ]
-
+    rhs = tschauner_hempel_rhs(orbit)
     sol = solve_ivp(rhs, (0, t[-1]), x0, method='DOP853', rtol=1e-13, atol=1e-10, t_eval=t)
     return sol.y.T
 
