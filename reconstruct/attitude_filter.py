@@ -183,7 +183,6 @@ class VectorMeasurements:
 
 def _propagate(q, b, p, w_meas, dt, s: FilterSettings):
     w = w_meas - b
-    angle = np.linalg.norm(w) * dt
     # body-frame increment: body_{k+1} = exp(−ω dt) body_k for body_from_ref
     dq = xyzw_from_rotvec(-w * dt)
     q = compose_xyzw(dq, q)
@@ -198,7 +197,6 @@ def _propagate(q, b, p, w_meas, dt, s: FilterSettings):
     qd[:3, 3:] = qd[3:, :3] = -np.eye(3) * (b2 * dt**2 / 2)
     qd[3:, 3:] = np.eye(3) * (b2 * dt)
     p = phi @ p @ phi.T + qd
-    _ = angle
     return q, b, p, phi
 
 

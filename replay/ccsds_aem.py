@@ -400,31 +400,55 @@ def _xml_row(
     return t, row, epoch_node.line
 
 
-def _read_xml(path: Path, text: str) -> Aem:
-    root = _parse_xml(path, text)
-    if root.tag != 'aem':
-        raise fail(path, root.line, f'expected an <aem> root element, found <{root.tag}>')
+def xml_message_header(
+    path: Path,
+    root: _Node,
+    kind: str,
+    header_keys: set[str] | frozenset[str],
+    *,
+    default_version: str | None,
+) -> tuple[float, dict[str, str], list[str], _Node]:
+    """Check an ADM XML root and read its header.
+
+    Returns:
+        The message version, the header keywords (with ``CCSDS_<KIND>_VERS``), the header
+        comments and the ``<body>`` node.
+
+    Raises:
+        AdmError: For another root element, a version that is not a number, a missing
+            ``<header>`` or ``<body>``, or an unknown header element.
+    """
+    if root.tag != kind:
+        raise fail(path, root.line, f'expected an <{kind}> root element, found <{root.tag}>')
+    version_text = root.attrs.get('version', default_version)
     try:
-        version = float(root.attrs.get('version', ''))
+        version = float(version_text or '')
     except ValueError:
         raise fail(
             path,
             root.line,
-            f'<aem version>: expected 1.0 or 2.0, found {root.attrs.get("version")!r}',
+            f'<{kind} version>: expected 1.0 or 2.0, found {version_text!r}',
         ) from None
-    header_node = root.find('header')
-    body = root.find('body')
+    header_node, body = root.find('header'), root.find('body')
     if header_node is None or body is None:
         raise fail(path, root.line, 'expected <header> and <body>')
-    header = {'CCSDS_AEM_VERS': root.attrs['version']}
-    header_comments = []
+    header = {f'CCSDS_{kind.upper()}_VERS': str(version_text)}
+    comments = []
     for c in header_node.children:
         if c.tag == 'COMMENT':
-            header_comments.append(c.text)
-        elif c.tag in HEADER_KEYS:
+            comments.append(c.text)
+        elif c.tag in header_keys:
             header[c.tag] = c.text
         else:
             raise fail(path, c.line, f'header: unexpected <{c.tag}>')
+    return version, header, comments, body
+
+
+def _read_xml(path: Path, text: str) -> Aem:
+    root = _parse_xml(path, text)
+    version, header, header_comments, body = xml_message_header(
+        path, root, 'aem', HEADER_KEYS, default_version=None
+    )
     segments = []
     meta_keys = META_KEYS_COMMON | (META_KEYS_V2 if version >= 2.0 else META_KEYS_V1)
     for seg in (c for c in body.children if c.tag == 'segment'):

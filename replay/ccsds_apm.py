@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from replay.ccsds_aem import _parse_xml
+from replay.ccsds_aem import _parse_xml, xml_message_header
 from replay.ccsds_attitude import attitude_from_values
 from replay.ccsds_kvn import (
     TIME_SYSTEMS,
@@ -482,21 +482,9 @@ _XML_BLOCKS = {
 
 def _read_xml(path: Path, text: str) -> Apm:
     root = _parse_xml(path, text)
-    if root.tag != 'apm':
-        raise fail(path, root.line, f'expected an <apm> root element, found <{root.tag}>')
-    version = float(root.attrs.get('version', '1.0'))
-    header_node, body = root.find('header'), root.find('body')
-    if header_node is None or body is None:
-        raise fail(path, root.line, 'expected <header> and <body>')
-    header = {'CCSDS_APM_VERS': root.attrs.get('version', '1.0')}
-    comments = []
-    for c in header_node.children:
-        if c.tag == 'COMMENT':
-            comments.append(c.text)
-        elif c.tag in HEADER:
-            header[c.tag] = c.text
-        else:
-            raise fail(path, c.line, f'header: unexpected <{c.tag}>')
+    version, header, comments, body = xml_message_header(
+        path, root, 'apm', HEADER, default_version='1.0'
+    )
     segments = [c for c in body.children if c.tag == 'segment']
     if len(segments) != 1:
         raise fail(path, body.line, f'body: expected one <segment>, found {len(segments)}')

@@ -25,8 +25,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from replay.ccsds_aem import Aem, AemSegment
+from replay.ccsds_kvn import parse_epoch, utc_ns
 from sensors.quaternions import compose_xyzw, make_continuous, rotvec_from_xyzw, xyzw_from_rotvec
-from sensors.timescales import tt_jd2_from_utc_ns
 
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 GCRF_LIKE = {'GCRF', 'ICRF', 'EME2000', 'J2000'}
@@ -199,19 +199,19 @@ def _normalized_with_rate(q: NDArray, qdot: NDArray) -> tuple[NDArray, NDArray]:
     return np.column_stack([x, y, z, w]), np.column_stack([wx, wy, wz])
 
 
-def gcrf_from_reference(name: str, t_utc_ns: NDArray[np.int64]) -> Rotation:
-    """The rotation from an inertial reference frame of the file to GCRF.
+def gcrf_from_reference(name: str) -> Rotation:
+    """The rotation from an inertial reference frame of the file to GCRF (constant in time).
 
     Raises:
         ValueError: For frames that need an orbit or the Earth's rotation.
     """
     n = name.upper()
     if n in ('GCRF', 'ICRF'):
-        return Rotation.identity(max(len(t_utc_ns), 1))
+        return Rotation.identity()
     if n in ('EME2000', 'J2000'):
-        tt1, tt2 = tt_jd2_from_utc_ns(t_utc_ns[:1] if len(t_utc_ns) else np.zeros(1, np.int64))
-        rb = erfa.bp00(tt1, tt2)[0][0]  # mean J2000 from GCRS (the bias is constant)
-        return Rotation.from_matrix(np.broadcast_to(rb.T, (max(len(t_utc_ns), 1), 3, 3)))
+        # mean J2000 from GCRS: the frame bias does not depend on the date, J2000.0 TT serves
+        rb = erfa.bp00(2451545.0, 0.0)[0]
+        return Rotation.from_matrix(rb.T)
     msg = f'reference frame {name}: expected an inertial frame ({", ".join(sorted(GCRF_LIKE))}); frames tied to the orbit or the Earth need their provider'
     raise ValueError(msg)
 
@@ -242,10 +242,7 @@ class AemAttitude:
 def _segment_attitude(seg: AemSegment, t: NDArray[np.int64]) -> tuple[NDArray, NDArray]:
     rot, omega = seg.attitude()
     t_nodes = seg.t_utc_ns
-    ref_to_gcrf = gcrf_from_reference(seg.reference_frame, t_nodes)
-    body_from_gcrf = (
-        rot * ref_to_gcrf.inv() if len(ref_to_gcrf) == len(rot) else rot * ref_to_gcrf[0].inv()
-    )
+    body_from_gcrf = rot * gcrf_from_reference(seg.reference_frame).inv()
     method = seg.metadata.get('INTERPOLATION_METHOD', 'LINEAR')
     degree = int(seg.metadata.get('INTERPOLATION_DEGREE', '1'))
     q, w = interpolate_attitude(
@@ -254,8 +251,6 @@ def _segment_attitude(seg: AemSegment, t: NDArray[np.int64]) -> tuple[NDArray, N
     )  # fmt: skip
     lo = seg.metadata.get('USEABLE_START_TIME')
     hi = seg.metadata.get('USEABLE_STOP_TIME')
-    from replay.ccsds_kvn import parse_epoch, utc_ns
-
     if lo is not None:
         q[t < int(utc_ns(parse_epoch(lo), seg.time_system))] = np.nan
     if hi is not None:

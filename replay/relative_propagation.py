@@ -19,6 +19,7 @@ from replay.relative_motion import (
     TargetOrbit,
     chaser_state_gcrf,
     lvlh_axes_gcrf,
+    mean_from_true_anomaly,
     relative_state_lvlh,
 )
 from sensors.orbit import J2_EARTH, R_EARTH, state_from_elements, two_body_j2_acceleration
@@ -58,8 +59,6 @@ def target_state_gcrf(
     arg_perigee_rad: float = 0.0,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The target's GCRF position and velocity at time 0 (true anomaly ν₀)."""
-    from replay.relative_motion import mean_from_true_anomaly
-
     m0 = float(mean_from_true_anomaly(orbit.nu0_rad, orbit.e))
     return state_from_elements(
         orbit.a_m, orbit.e, inclination_rad, raan_rad, arg_perigee_rad, m0, mu=orbit.mu

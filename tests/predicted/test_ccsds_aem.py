@@ -233,7 +233,7 @@ def test_interpolation_returns_the_files_values_at_its_epochs():
     state = provider.attitude(seg.t_utc_ns)
     from replay.predicted_attitude import gcrf_from_reference
 
-    expected = seg.spacecraft_from_reference * gcrf_from_reference('EME2000', seg.t_utc_ns).inv()
+    expected = seg.spacecraft_from_reference * gcrf_from_reference('EME2000').inv()
     useable = state.valid
     assert useable.sum() == 11  # 00:00:00.5 to 00:00:05.5 of the 13 records
     got = Rotation.from_quat(state.body_from_gcrf_xyzw[useable])

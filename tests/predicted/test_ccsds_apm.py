@@ -139,3 +139,14 @@ def test_malformed_files_are_rejected_naming_the_line(name, text):
         read_apm(APM / name)
     message = str(info.value)
     assert f'{name}: line ' in message and text in message
+
+
+def test_xml_version_that_is_not_a_number_names_the_file_and_line(tmp_path):
+    text = (APM / 'APM-quaternion.xml').read_text()
+    bad = tmp_path / 'bad-version.xml'
+    bad.write_text(text.replace('version="2.0"', 'version="one"', 1))
+    assert 'version="one"' in bad.read_text()
+    with pytest.raises(AdmError) as info:
+        read_apm(bad)
+    message = str(info.value)
+    assert 'bad-version.xml: line ' in message and "expected 1.0 or 2.0, found 'one'" in message
