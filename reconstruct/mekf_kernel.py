@@ -111,7 +111,7 @@ def mekf_loop(
             if heading_only[s]:
                 # only the rotation about the vertical (seen in body axes) is observed
                 v = _qmat(q) @ vertical
-                hm[:, :3] = hm[:, :3] @ np.outer(v, v)
+                hm[:, :3] = np.ascontiguousarray(hm[:, :3]) @ np.outer(v, v)
             y = z - h
             ph = p @ hm.T
             smat = hm @ ph
