@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from replay.attitude_kernels import local_orbital, spin_about_z
 from replay.predicted_attitude import AttitudeState, make_continuous_nan
 from sensors.earth_rotation import itrf_from_gcrf
 from sensors.ephemerides import sun_position_gcrf
@@ -125,30 +126,17 @@ class LocalOrbitalLaw(_Law):
 
     def _quaternions_and_rates(self, t_ns):
         r, v = self.orbit.state_gcrf(t_ns)
-        ax = orbital_axes_gcrf(r, v)
-        local = {
-            'lvlh': lambda: _rows(ax['s'], -ax['w'], -ax['q']),
-            'qsw': lambda: _rows(ax['q'], ax['s'], ax['w']),
-            'tnw': lambda: _rows(ax['t'], ax['n'], ax['w']),
-        }[self.frame]()
-        offset = self.body_from_local.as_matrix()
-        identity = np.allclose(offset, np.eye(3))
-        q = xyzw_from_matrix(local if identity else offset[None] @ local)
         if self.frame == 'tnw':
-            return q, None
+            ax = orbital_axes_gcrf(r, v)
+            local = _rows(ax['t'], ax['n'], ax['w'])
+            return xyzw_from_matrix(self.body_from_local.as_matrix()[None] @ local), None
         # The orbital frame turns at |h|/r² about the orbit normal, and at r (a·ŵ)/|h| about
         # the radius when the acceleration has an out-of-plane part (J2); a from the orbit.
-        acc = two_body_j2_acceleration(r.T).T
-        h = np.linalg.norm(np.cross(r, v), axis=1)
-        rn = np.linalg.norm(r, axis=1)
-        about_normal = h / rn**2
-        about_radius = rn * np.sum(acc * ax['w'], axis=1) / h
-        zero = np.zeros_like(h)
-        if self.frame == 'lvlh':  # x = ŝ, y = −ŵ, z = −q̂
-            w_local = np.column_stack([zero, -about_normal, -about_radius])
-        else:  # qsw
-            w_local = np.column_stack([about_radius, zero, about_normal])
-        return q, (w_local if identity else w_local @ offset.T)
+        acc = np.ascontiguousarray(two_body_j2_acceleration(r.T).T)
+        return local_orbital(
+            np.ascontiguousarray(r), np.ascontiguousarray(v), acc,
+            0 if self.frame == 'lvlh' else 1, self.body_from_local.as_matrix(),
+        )  # fmt: skip
 
     def attitude(self, t_ns: ArrayLike) -> AttitudeState:  # noqa: D102
         t = np.atleast_1d(np.asarray(t_ns, dtype=np.int64))
@@ -302,18 +290,8 @@ class ScanningLaw(_Law):
     def attitude(self, t_ns: ArrayLike) -> AttitudeState:  # noqa: D102
         t = np.atleast_1d(np.asarray(t_ns, dtype=np.int64))
         axis_from_gcrf, w_axis = self._coarse_axis_frame(t)
-        angle = self._spin(t)
-        body_from_axis = xyzw_from_rotvec(np.outer(-angle, [0.0, 0.0, 1.0]))
-        q = compose_xyzw(body_from_axis, axis_from_gcrf)
         # ω_body = R_body_from_axis ω_axis + Ω̇ ẑ (the axis frame's own slow rate, carried in)
-        c, s = np.cos(angle), np.sin(angle)
-        w = np.column_stack(
-            [
-                c * w_axis[:, 0] + s * w_axis[:, 1],
-                -s * w_axis[:, 0] + c * w_axis[:, 1],
-                w_axis[:, 2] + 2 * np.pi / self.spin_period_s,
-            ]
-        )
+        q, w = spin_about_z(axis_from_gcrf, w_axis, self._spin(t), 2 * np.pi / self.spin_period_s)
         return AttitudeState(t, make_continuous_nan(q), w)
 
 

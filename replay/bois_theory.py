@@ -31,6 +31,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
+from replay.attitude_kernels import euler_123_attitude, harmonic_tables
 from replay.predicted_attitude import AttitudeState, make_continuous_nan
 from sensors.quaternions import compose_xyzw
 
@@ -162,13 +163,8 @@ def first_order(
 
 
 def _trig(gamma0: NDArray[np.float64], kmax: int) -> tuple[NDArray, NDArray]:
-    """Tables of sin kγ₀ and cos kγ₀, k = 1 … kmax, (kmax, N) each (recurrence e^{ikγ} = e^{iγ} e^{i(k−1)γ})."""
-    z = np.exp(1j * np.asarray(gamma0, dtype=np.float64))
-    powers = np.empty((kmax, z.size), dtype=np.complex128)
-    powers[0] = z
-    for k in range(1, kmax):
-        powers[k] = powers[k - 1] * z
-    return powers.imag, powers.real
+    """Tables of sin kγ₀ and cos kγ₀, k = 1 … kmax, (kmax, N) each (compiled recurrence)."""
+    return harmonic_tables(np.ascontiguousarray(gamma0, dtype=np.float64).ravel(), kmax)
 
 
 def _eval(
@@ -423,18 +419,12 @@ class BoisTheory:
         """``body_from_gcrf`` and the body rate at epochs."""
         t = np.atleast_1d(np.asarray(t_ns, dtype=np.int64))
         ang, rates = self.angles(t)
-        # oxyz_from_body = Rx(α) Ry(β) Rz(γ) (intrinsic, active): its quaternion is the product
-        # of the three elementary ones, written out (scipy's from_euler costs ~3 µs/epoch).
-        c1, c2, c3 = (np.cos(0.5 * ang[:, i]) for i in range(3))
-        s1, s2, s3 = (np.sin(0.5 * ang[:, i]) for i in range(3))
-        ax, ay, az, aw = s1 * c2, c1 * s2, s1 * s2, c1 * c2  # qx(α) ⊗ qy(β)
-        # body_from_oxyz = conj(qx ⊗ qy ⊗ qz(γ))
-        q = np.column_stack(
-            [-(c3 * ax + s3 * ay), -(c3 * ay - s3 * ax), -(c3 * az + s3 * aw), c3 * aw - s3 * az]
-        )
+        # scipy's from_euler costs ~3 µs/epoch; the compiled product of the three elementary
+        # quaternions, with Bois's eq. (1) for the rate (``body_rate``), one pass.
+        q, w = euler_123_attitude(np.ascontiguousarray(ang), np.ascontiguousarray(rates))
         if not np.allclose(self.gcrf_from_oxyz.as_matrix(), np.eye(3)):
             q = compose_xyzw(q, np.broadcast_to(self.gcrf_from_oxyz.inv().as_quat(), q.shape))
-        return AttitudeState(t, make_continuous_nan(q), self.body_rate(ang, rates))
+        return AttitudeState(t, make_continuous_nan(q), w)
 
     def with_model(self, model: FourierTorque) -> BoisTheory:
         """The same theory with another torque model."""

@@ -24,9 +24,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from replay.attitude_kernels import continuous_nan, hermite_eval, lagrange_eval, slerp_eval
 from replay.ccsds_aem import Aem, AemSegment
 from replay.ccsds_kvn import parse_epoch, utc_ns
-from sensors.quaternions import compose_xyzw, make_continuous, rotvec_from_xyzw, xyzw_from_rotvec
+from sensors.quaternions import compose_xyzw, make_continuous, rotvec_from_xyzw
 
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 GCRF_LIKE = {'GCRF', 'ICRF', 'EME2000', 'J2000'}
@@ -117,32 +118,11 @@ def interpolate_attitude(
     m = method.upper()
     has_rates = node_omega is not None and np.all(np.isfinite(node_omega))
     if m == 'LINEAR' or degree <= 1 or (n == 2 and not (m == 'HERMITE' and has_rates)):
-        ql, qr = q_nodes[seg], q_nodes[seg + 1]
-        h = x[seg + 1] - x[seg]
-        a = ((xi - x[seg]) / h)[:, None]
-        rel = rotvec_from_xyzw(compose_xyzw(qr, ql * _CONJ))  # body_r_from_body_l
-        q = compose_xyzw(xyzw_from_rotvec(a * rel), ql)
-        w = -rel / h[:, None]
+        rel = rotvec_from_xyzw(compose_xyzw(q_nodes[1:], q_nodes[:-1] * _CONJ))  # per segment
+        q, w = slerp_eval(x, q_nodes, rel, seg, xi)
     elif m == 'HERMITE' and has_rates:
         qd = quaternion_derivative(q_nodes, node_omega)
-        ql, qr, dl, dr = q_nodes[seg], q_nodes[seg + 1], qd[seg], qd[seg + 1]
-        h = (x[seg + 1] - x[seg])[:, None]
-        s = ((xi - x[seg]) / (x[seg + 1] - x[seg]))[:, None]
-        h00, h10, h01, h11 = (
-            2 * s**3 - 3 * s**2 + 1,
-            s**3 - 2 * s**2 + s,
-            -2 * s**3 + 3 * s**2,
-            s**3 - s**2,
-        )
-        d00, d10, d01, d11 = (
-            6 * s**2 - 6 * s,
-            3 * s**2 - 4 * s + 1,
-            -6 * s**2 + 6 * s,
-            3 * s**2 - 2 * s,
-        )
-        q = h00 * ql + h10 * h * dl + h01 * qr + h11 * h * dr
-        qdot = (d00 * ql + d01 * qr) / h + d10 * dl + d11 * dr
-        q, w = _normalized_with_rate(q, qdot)
+        q, w = hermite_eval(x, q_nodes, qd, seg, xi)
     else:
         deg = min(degree, n - 1)
         first = np.clip(seg - (deg - 1) // 2, 0, n - 1 - deg)
@@ -155,18 +135,7 @@ def interpolate_attitude(
         u_nodes = (x[idx] - centre[:, None]) / scale[:, None]
         vander = u_nodes[:, :, None] ** np.arange(deg + 1)[None, None, :]
         coeff = np.linalg.solve(vander, q_nodes[idx])  # (W, deg + 1, 4), ascending powers
-        # component-major (4, N) arrays: every Horner step is a contiguous pass
-        u = (xi - centre[which]) / scale[which]
-        c = np.ascontiguousarray(coeff.transpose(1, 2, 0))  # (deg + 1, 4, W)
-        q = c[deg][:, which]
-        dq = np.zeros_like(q)
-        for k in range(deg - 1, -1, -1):
-            dq *= u
-            dq += q
-            q *= u
-            q += c[k][:, which]
-        q, qdot = q.T, (dq / scale[which]).T
-        q, w = _normalized_with_rate(q, qdot)
+        q, w = lagrange_eval(coeff, centre, scale, which, xi)
     # the file's own epochs return the file's values
     exact = np.flatnonzero(tn[np.clip(np.searchsorted(tn, ti), 0, n - 1)] == ti)
     if exact.size:
@@ -176,27 +145,6 @@ def interpolate_attitude(
             w[exact] = node_omega[k]
     out_q[inside], out_w[inside] = q, w
     return out_q, out_w
-
-
-def _normalized_with_rate(q: NDArray, qdot: NDArray) -> tuple[NDArray, NDArray]:
-    """Unit quaternions and body rates from an unnormalized interpolant and its derivative."""
-    x, y, z, w = (np.ascontiguousarray(q[:, i]) for i in range(4))
-    dx, dy, dz, dw = (np.ascontiguousarray(qdot[:, i]) for i in range(4))
-    inv = 1.0 / np.sqrt(x * x + y * y + z * z + w * w)
-    x, y, z, w = x * inv, y * inv, z * inv, w * inv
-    # derivative of q/|q|: (q̇ − u (u·q̇)) / |q|
-    dot = x * dx + y * dy + z * dz + w * dw
-    dx, dy, dz, dw = (
-        (dx - x * dot) * inv,
-        (dy - y * dot) * inv,
-        (dz - z * dot) * inv,
-        (dw - w * dot) * inv,
-    )
-    # ω = 2 vec(u ⊗ u̇*), with u̇* = (−dx, −dy, −dz, dw)
-    wx = 2.0 * (w * -dx + dw * x + (y * -dz - z * -dy))
-    wy = 2.0 * (w * -dy + dw * y + (z * -dx - x * -dz))
-    wz = 2.0 * (w * -dz + dw * z + (x * -dy - y * -dx))
-    return np.column_stack([x, y, z, w]), np.column_stack([wx, wy, wz])
 
 
 def gcrf_from_reference(name: str) -> Rotation:
@@ -261,11 +209,7 @@ def _segment_attitude(seg: AemSegment, t: NDArray[np.int64]) -> tuple[NDArray, N
 
 def make_continuous_nan(q: NDArray[np.float64]) -> NDArray[np.float64]:
     """One hemisphere across consecutive valid rows (NaN rows left as they are)."""
-    ok = np.flatnonzero(np.isfinite(q[:, 0]))
-    if ok.size > 1:
-        q = q.copy()
-        q[ok] = make_continuous(q[ok])
-    return q
+    return continuous_nan(np.ascontiguousarray(q, dtype=np.float64))
 
 
 __all__ = [

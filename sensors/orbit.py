@@ -1,7 +1,8 @@
 """Orbit sources: each answers ``state_gcrf(t_ns) -> (r_gcrf m, v_gcrf m/s)`` for many epochs.
 
 - ``KeplerJ2Orbit``: osculating elements at an epoch, propagated numerically under the central
-  term and J2 (scipy DOP853, rtol 1e-11, atol 1e-6 m), evaluated through the dense output.
+  term and J2 (scipy DOP853, rtol 1e-11, atol 1e-6 m), evaluated through the dense output
+  (at many epochs by a compiled loop over the same polynomials).
 - ``InterpolatedOrbit``: position/velocity samples (from telemetry or an ephemeris file),
   interpolated per interval by cubic Hermite polynomials that match both.
 - ``TleOrbit``: a two-line element set through ``sgp4``, converted from TEME to GCRF with
@@ -24,6 +25,7 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 
 from sensors.errors import OutOfRangeError, SensorConfigError
+from sensors.orbit_kernels import dop853_dense
 from sensors.timescales import (
     tt_jd2_from_utc_ns,
     utc_jd2_from_utc_ns,
@@ -159,8 +161,21 @@ class KeplerJ2Orbit:
             sol = solve_ivp(
                 rhs, (0.0, end), y0, method='DOP853', rtol=1e-11, atol=1e-6, dense_output=True
             )
-            out[sel] = sol.sol(dt[sel]).T
+            out[sel] = self._evaluate(sol, dt[sel])
         return out[:, :3], out[:, 3:]
+
+    @staticmethod
+    def _evaluate(sol, dt: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The dense output at dt; at many epochs through the compiled loop (same values)."""
+        steps = sol.sol.interpolants
+        if dt.size < 1000 or not all(hasattr(p, 'F') for p in steps):
+            return sol.sol(dt).T
+        return dop853_dense(
+            np.ascontiguousarray(sol.sol.ts, dtype=np.float64),
+            np.array([p.t_old for p in steps]), np.array([p.h for p in steps]),
+            np.ascontiguousarray([p.y_old for p in steps]), np.ascontiguousarray([p.F for p in steps]),
+            np.ascontiguousarray(dt),
+        )  # fmt: skip
 
 
 @dataclass(frozen=True)
