@@ -231,6 +231,7 @@ def run_mekf(
     *,
     settings: FilterSettings | None = None,
     bias0: NDArray[np.float64] | None = None,
+    bias_kick: NDArray[np.float64] | None = None,
     backend: str = 'compiled',
 ) -> FilterRecord:
     """Run the MEKF over a pass sampled at the gyro's epochs.
@@ -243,6 +244,9 @@ def run_mekf(
         q0_xyzw: Initial ``body_from_ref``.
         settings: Noise model and gating.
         bias0: Initial bias (zero by default).
+        bias_kick: Optional (N,) variance, (rad/s)², added to each bias axis when propagating
+            into step k: a known or detected bias step re-opens the bias covariance there,
+            so the filter follows the step instead of rejecting what shows it.
         backend: ``compiled`` (the numba loop of ``mekf_kernel``) or ``numpy`` (the step
             functions of this module, one Python call per step: the reference).
 
@@ -281,6 +285,7 @@ def run_mekf(
         rec.nis[m.name] = np.full(n, np.nan)
         rec.decision[m.name] = np.full(n, -1, dtype=np.int8)
     dts = np.diff(np.asarray(t_ns, np.int64)) * 1e-9
+    kick = np.zeros(n) if bias_kick is None else np.ascontiguousarray(bias_kick, dtype=np.float64)
     if backend == 'compiled':
         from reconstruct.mekf_kernel import mekf_loop
 
@@ -302,6 +307,7 @@ def run_mekf(
         out = mekf_loop(
             dts, np.ascontiguousarray(gyro_body, dtype=np.float64), np.ascontiguousarray(units),
             refs, usable, sig, heading, vertical, gate, s.gyro_noise**2, s.bias_walk**2, q, b, p,
+            kick,
         )  # fmt: skip
         rec.q, rec.bias, rec.p, rec.q_pred, rec.bias_pred, rec.p_pred, rec.phi = out[:7]
         for i, (m, _, _, _) in enumerate(prepared):
@@ -318,6 +324,7 @@ def run_mekf(
     for k in range(n):
         if k > 0:
             q, b, p, phi = _propagate(q, b, p, gyro_body[k - 1], dts[k - 1], s)
+            p[3:, 3:] += np.eye(3) * kick[k]
         rec.q_pred[k], rec.bias_pred[k], rec.p_pred[k], rec.phi[k] = q, b, p, phi
         for m, unit, disturbed, ref in prepared:
             z = unit[k]

@@ -51,8 +51,9 @@ def _qmat(q):
 
 @njit(cache=True)
 def mekf_loop(
-    dts, gyro, units, refs, usable, sigmas, heading_only, vertical, gate, g2, b2, q0, b0, p0
-):
+    dts, gyro, units, refs, usable, sigmas, heading_only, vertical, gate, g2, b2, q0, b0, p0,
+    bias_kick,
+):  # fmt: skip
     """The filter over N steps and S vector sensors; see ``attitude_filter.run_mekf``."""
     n = gyro.shape[0]
     ns = units.shape[0]
@@ -90,7 +91,7 @@ def mekf_loop(
                 qd[i, i] = g2 * dt + b2 * dt**3 / 3
                 qd[i, 3 + i] = -b2 * dt**2 / 2
                 qd[3 + i, i] = -b2 * dt**2 / 2
-                qd[3 + i, 3 + i] = b2 * dt
+                qd[3 + i, 3 + i] = b2 * dt + bias_kick[k]
             p = phi @ p @ phi.T + qd
         qp_out[k] = q
         bp_out[k] = b

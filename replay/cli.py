@@ -88,12 +88,63 @@ def cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _progress(args: argparse.Namespace):
+    """A step printer on stderr (none with --quiet or --json)."""
+    if getattr(args, 'quiet', False) or getattr(args, 'json', False):
+        return None
+    from rich.console import Console
+
+    console = Console(stderr=True)
+    return lambda msg: console.log(msg)
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
-    """Write a realistic pass, read it back, and report what ingest found."""
+    """Simulate the leo scenario with a planted bias step, replay it, and say where the report is."""
     from replay.demo import run_demo
 
-    for line in run_demo(Path(args.out)):
+    for line in run_demo(Path(args.out), progress=_progress(args)):
         sys.stdout.write(line + '\n')
+    return EXIT_OK
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Write a simulated pass with its mission file and what was planted."""
+    from replay.pass_simulation import write_pass
+
+    planted = (
+        tuple(a for a in (args.plant or '').split(',') if a) if args.plant is not None else None
+    )
+    path, mission, truth = write_pass(
+        args.scenario, Path(args.output), fmt=args.format, planted=planted,
+        duration_s=args.duration, seed=args.seed,
+    )  # fmt: skip
+    sys.stdout.write(f'{path}\n{mission}\n')
+    for kind in truth.anomalies:
+        sys.stdout.write(f'planted: {kind}\n')
+    return EXIT_OK
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Replay a pass against its mission file and write summary, AEM and report."""
+    from replay.pass_replay import load_replay_inputs, run_replay
+    from replay.replay_outputs import summary, write_outputs
+
+    res = run_replay(
+        load_replay_inputs(Path(args.file), Path(args.config)), progress=_progress(args)
+    )
+    written = write_outputs(res, Path(args.out))
+    if args.json:
+        json.dump(summary(res), sys.stdout, indent=2)
+        sys.stdout.write('\n')
+        return EXIT_OK
+    if not args.quiet:
+        t0 = int(res.fi.t_ns[0])
+        for e in res.events:
+            sys.stdout.write(
+                f'[{e.severity.name.lower()}] {e.kind} at {(e.start_ns - t0) * 1e-9:.1f} s: {e.message}\n'
+            )
+        for path in written.values():
+            sys.stdout.write(f'{path}\n')
     return EXIT_OK
 
 
@@ -173,10 +224,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('-o', '--output', required=True, help='plan with impulses (JSON)')
     p.set_defaults(func=cmd_plan)
 
-    p = sub.add_parser('demo', help='write a realistic recorded pass, read it back, report')
+    p = sub.add_parser('simulate', help='write a realistic recorded pass with its mission file')
+    p.add_argument('scenario', choices=('leo',))
+    p.add_argument(
+        '-o', '--output', required=True, help='the pass (.mcap, .bag or a bag directory)'
+    )
+    p.add_argument('--format', choices=('mcap', 'rosbag1', 'rosbag2'), default='mcap')
+    p.add_argument(
+        '--plant',
+        help='anomalies, comma-separated: bias_step, stuck_mag, star_tracker_dropout, time_jump ("" for none)',
+    )
+    p.add_argument('--duration', type=float, help='pass length, s (default 5400)')
+    p.add_argument('--seed', type=int)
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser('replay', help='filter, smooth, predict, compare and find events in a pass')
+    p.add_argument('file', help='the recorded pass')
+    p.add_argument('--config', required=True, help='mission file')
+    p.add_argument('--out', required=True, help='output directory')
+    p.add_argument('--quiet', action='store_true', help='print nothing but errors')
+    p.add_argument('--json', action='store_true', help='print summary.json on stdout')
+    p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser('demo', help='simulate a LEO pass with a gyro bias step, replay it, report')
     p.add_argument(
         '--out', default='marmotte-demo', help='output directory (default: marmotte-demo)'
     )
+    p.add_argument('--quiet', action='store_true')
     p.set_defaults(func=cmd_demo)
     return parser
 

@@ -201,6 +201,13 @@ class MagneticModel:
         return ned[:, :1] * north + ned[:, 1:2] * east + ned[:, 2:3] * down
 
 
+def bundled_wmm() -> MagneticModel:
+    """The World Magnetic Model 2025 shipped with marmotte (``sensors/data``, valid 2025–2030)."""
+    from importlib.resources import files
+
+    return MagneticModel.from_cof(Path(str(files('sensors') / 'data' / 'WMM2025.COF')))
+
+
 def declination_inclination_deg(
     xyz_nT: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -209,4 +216,4 @@ def declination_inclination_deg(
     return np.degrees(np.arctan2(y, x)), np.degrees(np.arctan2(z, np.hypot(x, y)))
 
 
-__all__ = ['WMM_REFERENCE_RADIUS_M', 'MagneticModel', 'declination_inclination_deg']
+__all__ = ['WMM_REFERENCE_RADIUS_M', 'MagneticModel', 'bundled_wmm', 'declination_inclination_deg']

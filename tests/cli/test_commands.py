@@ -172,12 +172,16 @@ def test_export_refuses_to_overwrite_its_input(tmp_path: Path):
     assert path.read_bytes() == before
 
 
-def test_demo_finds_what_it_planted(tmp_path: Path):
-    res = run('demo', '--out', str(tmp_path))
+@pytest.mark.slow
+def test_demo_replays_its_pass_and_finds_the_planted_bias_step(tmp_path: Path):
+    res = run('demo', '--out', str(tmp_path), '--quiet')
     assert res.returncode == 0, res.stderr
-    assert 'gyro dropout planted at 199.9 s: found, 12.1 s gap' in res.stdout
-    assert 'magnetometer clock jump planted at 400.0 s: found' in res.stdout
-    assert (tmp_path / 'demo_pass.mcap').exists()
+    assert 'gyro bias step planted at 2400.0 s; events found:' in res.stdout
+    found = [line for line in res.stdout.splitlines() if '] bias_step at ' in line]
+    assert len(found) == 1
+    assert abs(float(found[0].split(' at ')[1].split(' s')[0]) - 2400.0) <= 1.0
+    assert (tmp_path / 'replay' / 'report.html').exists()
+    assert (tmp_path / 'leo_pass.mission.toml').exists()
 
 
 def test_plan_command_writes_the_impulses(tmp_path):

@@ -1,0 +1,109 @@
+"""Gyro bias steps, found against an attitude sensor and independent of the filter.
+
+Between consecutive quaternion readings (a star tracker's ``body_from_gcrf``) the body turned
+by ``rotvec(q_{k+1} ⊗ q_k⁻¹) = −ω Δt``; the gyro's mean over the same interval minus that rate
+is the bias plus noise. A bias step is a change in the mean of this residual: windowed means
+before and after each sample flag it when they differ by more than the threshold (or six
+times the residual's own noise on the difference of means, whichever is larger), and the
+epoch is the maximum-likelihood change point of the mean within a window around the flag
+(the standard two-segment statistic: with a per-sample noise σ and a step δ its error is
+about (σ/δ)² samples).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from replay.events import intervals
+from sensors.quaternions import compose_xyzw, rotvec_from_xyzw
+
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class BiasStep:
+    """A detected step: epoch (UTC int64 ns), change (rad/s, body axes), and the statistic."""
+
+    t_ns: int
+    step_rad_s: NDArray[np.float64]
+    noise_rad_s: float
+
+
+def rate_residuals(
+    t_gyro: NDArray[np.int64],
+    w_gyro: NDArray[np.float64],
+    t_q: NDArray[np.int64],
+    q: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Gyro mean rate minus the quaternion sensor's rate, per consecutive pair of readings.
+
+    The gyro rate of sample j is held over [t_j, t_{j+1}). Pairs farther apart than 1.5 times
+    the median interval (outages) are skipped. Returns the pairs' start epochs and (M, 3) rad/s.
+    """
+    dt = np.diff(t_q)
+    if dt.size == 0:
+        return np.zeros(0, np.int64), np.zeros((0, 3))
+    ok = dt <= 1.5 * np.median(dt)
+    rel = rotvec_from_xyzw(compose_xyzw(q[1:], q[:-1] * _CONJ))
+    w_sensor = -rel / (dt * 1e-9)[:, None]
+    # ∫ gyro dt by zero-order hold, via cumulative sums at the gyro epochs
+    step = np.diff(t_gyro) * 1e-9
+    integral = np.vstack([np.zeros(3), np.cumsum(w_gyro[:-1] * step[:, None], axis=0)])
+
+    def at(t):
+        j = np.clip(np.searchsorted(t_gyro, t, side='right') - 1, 0, t_gyro.size - 1)
+        return integral[j] + w_gyro[j] * ((t - t_gyro[j]) * 1e-9)[:, None]
+
+    inside = ok & (t_q[:-1] >= t_gyro[0]) & (t_q[1:] <= t_gyro[-1])
+    a, b = t_q[:-1][inside], t_q[1:][inside]
+    w_mean = (at(b) - at(a)) / ((b - a) * 1e-9)[:, None]
+    return a, w_mean - w_sensor[inside]
+
+
+def detect_bias_steps(
+    t_ns: NDArray[np.int64],
+    residual: NDArray[np.float64],
+    *,
+    window_s: float = 60.0,
+    threshold_rad_s: float = 5e-5,
+) -> list[BiasStep]:
+    """Steps in the mean of rate residuals (see the module docstring)."""
+    m = t_ns.size
+    if m < 8:
+        return []
+    s = (t_ns - t_ns[0]) * 1e-9
+    # per-sample noise from the differences (robust: the median absolute deviation)
+    d = np.diff(residual, axis=0)
+    sigma = float(np.median(np.abs(d - np.median(d, axis=0))) * 1.4826 / np.sqrt(2.0))
+    csum = np.vstack([np.zeros(3), np.cumsum(residual, axis=0)])
+    lo = np.searchsorted(s, s - window_s)
+    hi = np.searchsorted(s, s + window_s)
+    k = np.arange(m)
+    n_before, n_after = k - lo, hi - k
+    full = (s - window_s >= 0.0) & (s + window_s <= s[-1])
+    before = (csum[k] - csum[lo]) / np.maximum(n_before, 1)[:, None]
+    after = (csum[hi] - csum[k]) / np.maximum(n_after, 1)[:, None]
+    change = np.where(full, np.linalg.norm(after - before, axis=1), 0.0)
+    noise = sigma * np.sqrt(1.0 / np.maximum(n_before, 1) + 1.0 / np.maximum(n_after, 1))
+    limit = np.maximum(threshold_rad_s, 6.0 * noise)
+    steps = []
+    for a, b in intervals(change > limit):
+        peak = a + int(np.argmax(change[a : b + 1]))
+        i0, i1 = int(lo[peak]), int(hi[peak])
+        seg = residual[i0:i1]
+        n = seg.shape[0]
+        c = np.cumsum(seg, axis=0)
+        j = np.arange(1, n)
+        left = c[:-1] / j[:, None]
+        right = (c[-1] - c[:-1]) / (n - j)[:, None]
+        stat = np.sum((left - right) ** 2, axis=1) * j * (n - j) / n
+        tau = i0 + 1 + int(np.argmax(stat))
+        jb = int(np.argmax(stat)) + 1
+        steps.append(BiasStep(int(t_ns[tau]), right[jb - 1] - left[jb - 1], float(noise[peak])))
+    return steps
+
+
+__all__ = ['BiasStep', 'detect_bias_steps', 'rate_residuals']

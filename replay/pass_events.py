@@ -1,0 +1,264 @@
+"""Events of a replayed pass: what departed from what was expected, and when.
+
+Detectors (thresholds from the mission's ``[events]`` table):
+- ``sensor_dropout``: a stream's gap longer than ``dropout_factor`` nominal periods, unless
+  geometry explains it (a sun sensor in eclipse, a star tracker with the Sun in its exclusion
+  cone): those are listed as expected outages, not events.
+- ``time_jump``: the log time minus the header stamp changes by more than
+  ``time_jump_s`` between consecutive messages (a recorder clock jump), and header stamps
+  that go backwards or repeat.
+- ``stuck_sensor``: ``stuck_samples`` or more consecutive identical readings.
+- ``bias_step``: a step in the gyro bias larger than ``bias_step_rad_s``, found against the
+  quaternion sensor before filtering (``replay.gyro_bias_steps``; the filter then re-opens its
+  bias covariance there).
+- ``outlier_burst``: ``burst_count`` or more measurements of one sensor rejected by the χ²
+  gate within ``burst_window_s``.
+- ``pointing_error``: the reconstructed attitude departs from the prediction by more than
+  ``pointing_error_deg``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from replay.events import Event, Severity, intervals
+from sensors.quaternions import rotate_xyzw
+from sensors.scene import Scene
+from sensors.targets import in_eclipse
+
+if TYPE_CHECKING:
+    from replay.pass_replay import ReplayResult
+
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
+DEFAULTS = {
+    'pointing_error_deg': 0.5,
+    'bias_step_rad_s': 5e-5,
+    'bias_window_s': 60.0,
+    'dropout_factor': 5.0,
+    'time_jump_s': 0.2,
+    'stuck_samples': 10,
+    'burst_count': 5,
+    'burst_window_s': 10.0,
+}
+
+
+def _config(res: ReplayResult) -> dict[str, float]:
+    table = dict(res.inputs.config.get('events') or {})
+    unknown = set(table) - set(DEFAULTS)
+    if unknown:
+        from ingest.errors import MissionConfigError
+
+        key = sorted(unknown)[0]
+        raise MissionConfigError(
+            res.inputs.mission.path, f'[events] {key}', f'one of {sorted(DEFAULTS)}', repr(key)
+        )
+    return {**DEFAULTS, **{k: float(v) for k, v in table.items()}}
+
+
+def _s(res: ReplayResult, t_ns: int) -> float:
+    return (t_ns - int(res.fi.t_ns[0])) * 1e-9
+
+
+def dropouts(res: ReplayResult, cfg: dict) -> tuple[list[Event], list[dict]]:
+    """Gaps of every stream the replay uses; geometric outages set apart."""
+    from replay.pass_replay import sorted_values
+
+    events, expected = [], []
+    specs = {s.name: s for s in res.inputs.sensors}
+    names = [res.inputs.gyro, *specs]
+    for name in names:
+        stream = res.inputs.recorded[name]
+        t, _ = sorted_values(stream)
+        if t.size < 3:
+            continue
+        period = float(np.median(np.diff(t)))
+        for i in np.flatnonzero(np.diff(t) > cfg['dropout_factor'] * period):
+            lo, hi = int(t[i]), int(t[i + 1])
+            why = _explained(res, specs.get(name), lo, hi)
+            entry = {'channel': name, 'start_ns': lo, 'end_ns': hi, 'duration_s': (hi - lo) * 1e-9}
+            if why:
+                expected.append({**entry, 'reason': why})
+                continue
+            events.append(
+                Event(
+                    'sensor_dropout', lo, hi, Severity.WARNING, (stream.source.topic,),
+                    f'{name}: no reading for {(hi - lo) * 1e-9:.1f} s from {_s(res, lo):.1f} s',
+                    {'duration_s': (hi - lo) * 1e-9, 'nominal_period_s': period * 1e-9},
+                )
+            )  # fmt: skip
+    return events, expected
+
+
+def _explained(res: ReplayResult, spec, lo: int, hi: int) -> str | None:
+    """Why a gap is expected (``eclipse``, ``sun in exclusion cone``), or None."""
+    if spec is None:
+        return None
+    inner = np.arange(lo, hi, 1_000_000_000, dtype=np.int64)[1:]
+    if inner.size == 0:
+        return None
+    scene = Scene.from_orbit(res.inputs.orbit, inner)
+    if spec.eclipses and np.mean(in_eclipse(scene)) >= 0.9:
+        return 'eclipse'
+    if spec.boresight is not None and spec.sun_exclusion_deg is not None:
+        q, _ = _attitude_at(res, inner)
+        sun_b = rotate_xyzw(q, scene.sun_gcrf - scene.r_gcrf)
+        bore = np.asarray(spec.boresight) / np.linalg.norm(spec.boresight)
+        ang = np.degrees(np.arccos(np.clip(sun_b @ bore / np.linalg.norm(sun_b, axis=1), -1, 1)))
+        # the margin covers the attitude's uncertainty and the tracker's own hysteresis
+        if np.mean(ang < spec.sun_exclusion_deg + 1.0) >= 0.9:
+            return 'sun in exclusion cone'
+    return None
+
+
+def _attitude_at(res: ReplayResult, t_ns: NDArray[np.int64]):
+    from replay.predicted_attitude import interpolate_attitude
+
+    return interpolate_attitude(res.fi.t_ns, res.smoothed.q, t_ns, method='LINEAR')
+
+
+def time_anomalies(res: ReplayResult, cfg: dict) -> list[Event]:
+    """Recorder clock jumps (log − header offset steps) and header stamps out of order."""
+    events = []
+    for name, stream in res.inputs.recorded.streams.items():
+        if stream.header_stamp_ns is None or len(stream) < 2:
+            continue
+        order = np.argsort(stream.header_stamp_ns, kind='stable')
+        head = stream.header_stamp_ns[order]
+        offset = (stream.log_time_ns[order] - head) * 1e-9
+        jumps = np.flatnonzero(np.abs(np.diff(offset)) > cfg['time_jump_s'])
+        for i in jumps:
+            t = int(head[i + 1])
+            events.append(
+                Event(
+                    'time_jump', t, t, Severity.WARNING, (stream.source.topic,),
+                    f'{name}: recorder clock jumped by {offset[i + 1] - offset[i]:+.3f} s at {_s(res, t):.1f} s '
+                    '(log time against header stamp)',
+                    {'jump_s': float(offset[i + 1] - offset[i])},
+                )
+            )  # fmt: skip
+        dup = int(np.count_nonzero(np.diff(head) == 0))
+        if dup:
+            t = int(head[np.flatnonzero(np.diff(head) == 0)[0]])
+            events.append(
+                Event(
+                    'time_anomaly', t, int(head[-1]), Severity.WARNING, (stream.source.topic,),
+                    f'{name}: {dup} repeated header stamps', {'duplicates': dup},
+                )
+            )  # fmt: skip
+    return events
+
+
+def stuck_sensors(res: ReplayResult, cfg: dict) -> list[Event]:
+    """Runs of identical consecutive readings."""
+    from replay.pass_replay import sorted_values
+
+    events = []
+    for spec in res.inputs.sensors:
+        stream = res.inputs.recorded[spec.name]
+        t, v = sorted_values(stream)
+        if t.size < 2:
+            continue
+        same = np.all(v[1:] == v[:-1], axis=1)
+        for a, b in intervals(same):
+            count = b - a + 2
+            if count >= cfg['stuck_samples']:
+                events.append(
+                    Event(
+                        'stuck_sensor', int(t[a]), int(t[b + 1]), Severity.WARNING, (stream.source.topic,),
+                        f'{spec.name}: {count} identical readings for {(t[b + 1] - t[a]) * 1e-9:.1f} s from {_s(res, int(t[a])):.1f} s',
+                        {'samples': int(count)},
+                    )
+                )  # fmt: skip
+    return events
+
+
+def bias_steps(res: ReplayResult, cfg: dict) -> list[Event]:
+    """The gyro bias steps the replay found (``replay.gyro_bias_steps``) as events."""
+    t0 = int(res.fi.t_ns[0])
+    topic = res.inputs.recorded[res.inputs.gyro].source.topic
+    return [
+        Event(
+            'bias_step', st.t_ns, st.t_ns, Severity.ALARM, (topic,),
+            f'gyro bias step of {np.linalg.norm(st.step_rad_s) * 1e6:.1f} µrad/s at {(st.t_ns - t0) * 1e-9:.1f} s '
+            f'([{", ".join(f"{x * 1e6:.1f}" for x in st.step_rad_s)}] µrad/s, noise {st.noise_rad_s * 1e6:.1f} µrad/s)',
+            {'step_rad_s': st.step_rad_s.tolist(), 'noise_rad_s': st.noise_rad_s},
+        )
+        for st in res.bias_steps
+    ]  # fmt: skip
+
+
+def outlier_bursts(res: ReplayResult, cfg: dict) -> list[Event]:
+    """Bursts of χ²-gated measurements per sensor."""
+    from reconstruct.attitude_filter import REASON_GATED
+
+    events = []
+    t = res.fi.t_ns
+    window = round(cfg['burst_window_s'] * 1e9)
+    for spec in res.inputs.sensors:
+        names = [n for n in res.record.decision if n == spec.name or n.startswith(spec.name + '.')]
+        gated = np.zeros(t.size, bool)
+        for n in names:
+            gated |= res.record.decision[n] == REASON_GATED
+        idx = np.flatnonzero(gated)
+        if idx.size < cfg['burst_count']:
+            continue
+        tg = t[idx]
+        # number of rejections in the window starting at each rejection
+        ends = np.searchsorted(tg, tg + window, side='right')
+        dense = (ends - np.arange(tg.size)) >= cfg['burst_count']
+        flag = np.zeros(t.size, bool)
+        for i in np.flatnonzero(dense):
+            flag[idx[i] : idx[ends[i] - 1] + 1] = True
+        for a, b in intervals(flag):
+            count = int(np.count_nonzero(gated[a : b + 1]))
+            events.append(
+                Event(
+                    'outlier_burst', int(t[a]), int(t[b]), Severity.WARNING,
+                    (res.inputs.recorded[spec.name].source.topic,),
+                    f'{spec.name}: {count} measurements rejected by the χ² gate in {(t[b] - t[a]) * 1e-9:.1f} s',
+                    {'rejected': count},
+                )
+            )  # fmt: skip
+    return events
+
+
+def pointing_errors(res: ReplayResult, cfg: dict) -> list[Event]:
+    """Intervals where the reconstruction departs from the prediction beyond the threshold."""
+    cmp = res.comparisons.get('prediction')
+    if cmp is None:
+        return []
+    limit = np.radians(cfg['pointing_error_deg'])
+    angle = cmp.angle
+    events = []
+    for a, b in intervals(angle > limit):
+        events.append(
+            Event(
+                'pointing_error', int(cmp.t_ns[a]), int(cmp.t_ns[b]), Severity.ALARM, ('reconstructed', 'predicted'),
+                f'attitude {np.degrees(angle[a : b + 1].max()):.3f}° from the {res.prediction_name} prediction '
+                f'(threshold {cfg["pointing_error_deg"]}°)',
+                {'max_deg': float(np.degrees(angle[a : b + 1].max()))},
+            )
+        )  # fmt: skip
+    return events
+
+
+def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
+    """Every detector's events, in time order, and the expected (geometric) outages."""
+    cfg = _config(res)
+    drops, expected = dropouts(res, cfg)
+    events = [
+        *drops,
+        *time_anomalies(res, cfg),
+        *stuck_sensors(res, cfg),
+        *bias_steps(res, cfg),
+        *outlier_bursts(res, cfg),
+        *pointing_errors(res, cfg),
+    ]
+    events.sort(key=lambda e: (e.start_ns, e.kind))
+    return events, expected
+
+
+__all__ = ['DEFAULTS', 'find_events']

@@ -1,0 +1,406 @@
+"""The main job: a recorded pass and its mission file → filtered and smoothed attitude, compared.
+
+Stages (each a function, so tests and the console can use one alone):
+
+1. ``load_replay_inputs``: the mission's streams (ingest), its orbit, its filter sensors.
+2. ``filter_inputs``: the filter's time grid (every gyro epoch and every measurement epoch in
+   the gyro's span; the gyro rate held from its last sample) and, per sensor, the measured
+   directions in body axes with their reference directions in GCRF (Sun with parallax, the
+   World Magnetic Model field at the spacecraft, nadir, a fixed direction). A star tracker's
+   quaternion enters as its three body axes, each a vector measurement with σ√2: per axis of
+   rotation the same information as the quaternion with σ.
+3. ``run_replay``: MEKF (attitude + gyro bias, χ² gating) and RTS smoother, prediction from
+   the mission's law, comparison against truth and onboard estimate when the log has them,
+   events (``replay.pass_events``).
+
+Frames: attitudes are ``body_from_gcrf`` scalar-last quaternions; error vectors are rotation
+vectors in body axes, rad.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ingest.errors import MissionConfigError
+from ingest.mission import Mission, load_mission, read_mission_pass
+from ingest.stream import Pass, Stream
+from reconstruct.attitude_filter import FilterRecord, FilterSettings, VectorMeasurements, run_mekf
+from reconstruct.attitude_smoother import SmoothedPass, rts_smooth
+from reconstruct.wahba import svd_wahba
+from replay.attitude_laws import InertialLaw, LocalOrbitalLaw, nadir_pointing
+from replay.gyro_bias_steps import BiasStep, detect_bias_steps, rate_residuals
+from replay.predicted_attitude import AttitudeProvider, interpolate_attitude
+from sensors.magnetic_field import bundled_wmm
+from sensors.orbit import OrbitSource
+from sensors.orbit_config import orbit_from_table
+from sensors.quaternions import compose_xyzw, rotate_xyzw, rotvec_from_xyzw
+from sensors.scene import Scene
+from sensors.targets import MagneticFieldTarget
+
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
+TARGETS = ('sun', 'magnetic_field', 'nadir', 'direction')
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """One ``[filter.sensors.NAME]`` table.
+
+    Attributes:
+        name: The stream (``[streams.NAME]``) it reads.
+        kind: ``vector`` (a unit direction in body axes) or ``quaternion`` (``body_from_gcrf``).
+        target: For vectors: ``sun``, ``magnetic_field``, ``nadir`` or ``direction``.
+        sigma: 1σ, rad.
+        direction: The GCRF direction for ``target = "direction"``.
+        eclipses: The sensor gives nothing in eclipse (an expected outage).
+        boresight: Body-axes boresight, for a Sun exclusion.
+        sun_exclusion_deg: The sensor is blinded with the Sun this close to its boresight.
+        disturbance_threshold: Reject readings whose norm departs from the median by this.
+    """
+
+    name: str
+    kind: str
+    target: str | None
+    sigma: float
+    direction: tuple[float, float, float] | None = None
+    eclipses: bool = False
+    boresight: tuple[float, float, float] | None = None
+    sun_exclusion_deg: float | None = None
+    disturbance_threshold: float | None = None
+
+
+@dataclass(frozen=True)
+class ReplayInputs:
+    """What the mission file and the log give."""
+
+    mission: Mission
+    recorded: Pass
+    orbit: OrbitSource
+    gyro: str
+    sensors: tuple[SensorSpec, ...]
+    settings: FilterSettings
+    config: dict[str, Any]
+
+
+def _sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterSettings]:
+    table = mission.raw.get('filter')
+    path = mission.path
+    if not isinstance(table, dict):
+        raise MissionConfigError(
+            path, '[filter]', 'a table naming the gyro and the sensors', repr(table)
+        )
+    gyro = table.get('gyro')
+    if gyro not in mission.streams:
+        raise MissionConfigError(
+            path, '[filter] gyro', f'a stream among {sorted(mission.streams)}', repr(gyro)
+        )
+    known = {
+        'gyro_noise',
+        'bias_walk',
+        'initial_attitude_sigma',
+        'initial_bias_sigma',
+        'gate_probability',
+    }
+    for key in table:
+        if key not in known | {'gyro', 'sensors'}:
+            raise MissionConfigError(
+                path, f'[filter] {key}', f'one of {sorted(known | {"gyro", "sensors"})}', repr(key)
+            )
+    settings = FilterSettings(**{k: float(table[k]) for k in known if k in table})
+    specs = []
+    for name, t in (table.get('sensors') or {}).items():
+        where = f'[filter.sensors.{name}]'
+        if name not in mission.streams:
+            raise MissionConfigError(
+                path, where, f'a stream among {sorted(mission.streams)}', repr(name)
+            )
+        kind = t.get('kind')
+        if kind not in ('vector', 'quaternion'):
+            raise MissionConfigError(path, f'{where} kind', '"vector" or "quaternion"', repr(kind))
+        target = t.get('target')
+        if kind == 'vector' and target not in TARGETS:
+            raise MissionConfigError(
+                path, f'{where} target', f'one of {list(TARGETS)}', repr(target)
+            )
+        sigma = t.get('sigma')
+        if not isinstance(sigma, int | float) or sigma <= 0:
+            raise MissionConfigError(path, f'{where} sigma', 'a positive number (rad)', repr(sigma))
+        direction = t.get('direction')
+        if target == 'direction' and not (isinstance(direction, list) and len(direction) == 3):
+            raise MissionConfigError(
+                path, f'{where} direction', 'three GCRF components', repr(direction)
+            )
+        specs.append(
+            SensorSpec(
+                name, kind, target, float(sigma),
+                tuple(float(x) for x in direction) if direction else None,
+                bool(t.get('eclipses', False)),
+                tuple(float(x) for x in t['boresight']) if 'boresight' in t else None,
+                float(t['sun_exclusion_deg']) if 'sun_exclusion_deg' in t else None,
+                float(t['disturbance_threshold']) if 'disturbance_threshold' in t else None,
+            )
+        )  # fmt: skip
+    return str(gyro), tuple(specs), settings
+
+
+def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInputs:
+    """Read the mission file and the streams it names from the log."""
+    mission = load_mission(mission_path)
+    if 'orbit' not in mission.raw:
+        raise MissionConfigError(
+            mission.path, '[orbit]', 'an orbit table (tle, oem or elements)', 'none'
+        )
+    orbit = orbit_from_table(mission.raw['orbit'], mission.path)
+    gyro, sensors, settings = _sensor_specs(mission)
+    recorded = read_mission_pass(log, mission)
+    return ReplayInputs(mission, recorded, orbit, gyro, sensors, settings, mission.raw)
+
+
+def sorted_values(stream: Stream) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """A stream's epochs and its value columns as an (N, k) array, in time order.
+
+    Columns are taken in the order they were decoded (x, y, z[, w]). Rows recorded out of
+    order (a clock jump in the log) are put back in the order of the stream's time basis.
+    """
+    cols = [np.asarray(v, dtype=np.float64) for v in stream.columns.values()]
+    values = np.column_stack(cols) if cols else np.zeros((len(stream), 0))
+    order = np.argsort(stream.t_ns, kind='stable')
+    return stream.t_ns[order], values[order]
+
+
+@dataclass
+class FilterInputs:
+    """The filter's grid and measurements (see the module docstring)."""
+
+    t_ns: NDArray[np.int64]
+    gyro: NDArray[np.float64]
+    measurements: list[VectorMeasurements]
+    sensor_rows: dict[str, NDArray[np.int64]]
+    scene: Scene
+
+
+def _reference(spec: SensorSpec, scene: Scene) -> NDArray[np.float64]:
+    if spec.target == 'sun':
+        v = scene.sun_gcrf - scene.r_gcrf
+    elif spec.target == 'magnetic_field':
+        v = MagneticFieldTarget().field_gcrf(scene)
+    elif spec.target == 'nadir':
+        v = -scene.r_gcrf
+    else:
+        v = np.broadcast_to(np.asarray(spec.direction, float), (len(scene), 3))
+    return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+def filter_inputs(inputs: ReplayInputs) -> FilterInputs:
+    """The filter's grid, gyro rates and vector measurements (with references) on it."""
+    t_g, w_g = sorted_values(inputs.recorded[inputs.gyro])
+    readings = {s.name: sorted_values(inputs.recorded[s.name]) for s in inputs.sensors}
+    lo, hi = t_g[0], t_g[-1]
+    grid = np.unique(
+        np.concatenate([t_g, *[t[(t >= lo) & (t <= hi)] for t, _ in readings.values()]])
+    )
+    gyro = w_g[np.searchsorted(t_g, grid, side='right') - 1]
+    n = grid.size
+    rows = {
+        name: np.searchsorted(grid, t[(t >= lo) & (t <= hi)]) for name, (t, _) in readings.items()
+    }
+    need_field = [s for s in inputs.sensors if s.target == 'magnetic_field']
+    scene_all = Scene.from_orbit(
+        inputs.orbit, grid, magnetic_model=bundled_wmm() if need_field else None
+    )
+    measurements = []
+    for spec in inputs.sensors:
+        t, v = readings[spec.name]
+        inside = (t >= lo) & (t <= hi)
+        v = v[inside]
+        r = rows[spec.name]
+        if spec.kind == 'vector':
+            body = np.full((n, 3), np.nan)
+            body[r] = v[:, :3]
+            ref = np.tile([1.0, 0.0, 0.0], (n, 1))
+            ref[r] = _reference(spec, scene_all.take(r))
+            measurements.append(
+                VectorMeasurements(spec.name, ref, body, spec.sigma, spec.disturbance_threshold)
+            )
+        else:
+            q = v[:, :4] / np.linalg.norm(v[:, :4], axis=1, keepdims=True)
+            for i, axis in enumerate('xyz'):
+                e = np.zeros(3)
+                e[i] = 1.0
+                body = np.full((n, 3), np.nan)
+                body[r] = rotate_xyzw(q, np.broadcast_to(e, (len(q), 3)))
+                measurements.append(
+                    VectorMeasurements(f'{spec.name}.{axis}', e, body, spec.sigma * np.sqrt(2.0))
+                )
+    return FilterInputs(grid, gyro, measurements, rows, scene_all)
+
+
+def initial_attitude(fi: FilterInputs) -> NDArray[np.float64]:
+    """``body_from_gcrf`` at the first epoch with two or more directions (SVD Wahba solution)."""
+    have = np.stack([np.isfinite(m.body[:, 0]) for m in fi.measurements])
+    count = have.sum(axis=0)
+    k = int(np.argmax(count >= 2)) if (count >= 2).any() else -1
+    if k < 0:
+        msg = 'replay: expected an epoch with two directions to start the filter from, found none'
+        raise ValueError(msg)
+    b, r, wts = [], [], []
+    for m in fi.measurements:
+        if np.isfinite(m.body[k, 0]):
+            b.append(m.body[k] / np.linalg.norm(m.body[k]))
+            ref = np.broadcast_to(m.reference, m.body.shape)[k]
+            r.append(ref / np.linalg.norm(ref))
+            wts.append(1.0 / m.sigma**2)
+    return np.asarray(svd_wahba(np.array(b), np.array(r), np.array(wts)).as_quat()).reshape(4)
+
+
+def prediction_provider(inputs: ReplayInputs) -> tuple[str, AttitudeProvider] | None:
+    """The ``[prediction]`` law or file as an attitude provider (``None`` without one)."""
+    table = inputs.config.get('prediction')
+    if not table:
+        return None
+    path = inputs.mission.path
+    law = table.get('law')
+    if law == 'nadir':
+        return 'nadir', nadir_pointing(inputs.orbit)
+    if law in ('lvlh', 'qsw'):
+        return law, LocalOrbitalLaw(inputs.orbit, law)
+    if law == 'inertial':
+        from scipy.spatial.transform import Rotation
+
+        q = table.get('body_from_gcrf')
+        return 'inertial', InertialLaw(Rotation.from_quat(q))
+    if 'aem' in table:
+        from replay.ccsds_aem import read_aem
+        from replay.predicted_attitude import AemAttitude
+
+        return 'aem', AemAttitude(read_aem(path.parent / table['aem']))
+    raise MissionConfigError(
+        path, '[prediction] law', '"nadir", "lvlh", "qsw", "inertial" or aem = FILE', repr(law)
+    )
+
+
+def attitude_error(q_ref: NDArray[np.float64], q_est: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation vector (body axes, rad) of ``q_ref ⊗ q_est⁻¹``: how far the estimate is off."""
+    return rotvec_from_xyzw(compose_xyzw(q_ref, q_est * _CONJ))
+
+
+@dataclass
+class Comparison:
+    """An attitude series compared with the reconstruction at its epochs."""
+
+    name: str
+    t_ns: NDArray[np.int64]
+    error: NDArray[np.float64]  # rad, body axes, (N, 3)
+    sigma: NDArray[np.float64]  # smoother 1σ at the same epochs, (N, 3)
+
+    @property
+    def angle(self) -> NDArray[np.float64]:
+        """Total error angle, rad."""
+        return np.linalg.norm(self.error, axis=1)
+
+    @property
+    def inside_3sigma(self) -> float:
+        """Fraction of epochs whose error is inside 3σ about every body axis."""
+        ok = np.all(np.abs(self.error) <= 3 * self.sigma, axis=1)
+        return float(ok.mean()) if ok.size else float('nan')
+
+
+@dataclass
+class ReplayResult:
+    """Everything the outputs are written from."""
+
+    inputs: ReplayInputs
+    fi: FilterInputs
+    record: FilterRecord
+    smoothed: SmoothedPass
+    prediction_name: str | None
+    predicted_q: NDArray[np.float64] | None
+    bias_steps: list[BiasStep] = field(default_factory=list)
+    comparisons: dict[str, Comparison] = field(default_factory=dict)
+    events: list = field(default_factory=list)
+    expected_outages: list[dict] = field(default_factory=list)
+
+
+def find_bias_steps(inputs: ReplayInputs) -> list[BiasStep]:
+    """Gyro bias steps against the first quaternion sensor (none without one)."""
+    quat = [s for s in inputs.sensors if s.kind == 'quaternion']
+    if not quat:
+        return []
+    from replay.pass_events import DEFAULTS
+
+    cfg = {**DEFAULTS, **(inputs.config.get('events') or {})}
+    t_g, w_g = sorted_values(inputs.recorded[inputs.gyro])
+    t_q, q = sorted_values(inputs.recorded[quat[0].name])
+    t_r, r = rate_residuals(t_g, w_g, t_q, q[:, :4])
+    return detect_bias_steps(
+        t_r, r, window_s=float(cfg['bias_window_s']), threshold_rad_s=float(cfg['bias_step_rad_s'])
+    )
+
+
+def _compare(name: str, stream: Stream, res_t, q_s, sigma) -> Comparison:
+    t, v = sorted_values(stream)
+    inside = (t >= res_t[0]) & (t <= res_t[-1])
+    t, q = t[inside], v[inside, :4]
+    est, _ = interpolate_attitude(res_t, q_s, t, method='LINEAR')
+    k = np.clip(np.searchsorted(res_t, t), 0, len(res_t) - 1)
+    return Comparison(name, t, attitude_error(q, est), sigma[k])
+
+
+def run_replay(inputs: ReplayInputs, progress=None) -> ReplayResult:
+    """Filter, smooth, predict, compare and find events (see the module docstring)."""
+    from replay.pass_events import find_events
+
+    step = progress or (lambda _msg: None)
+    step('filter inputs')
+    fi = filter_inputs(inputs)
+    q0 = initial_attitude(fi)
+    step('bias steps')
+    steps = find_bias_steps(inputs)
+    kick = np.zeros(fi.t_ns.size)
+    for st in steps:  # re-open the bias covariance at each step: the filter follows it
+        k = min(int(np.searchsorted(fi.t_ns, st.t_ns)), fi.t_ns.size - 1)
+        kick[k] += float(np.sum(st.step_rad_s**2)) + 9 * st.noise_rad_s**2
+    step('filter')
+    rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
+    step('smoother')
+    sm = rts_smooth(rec)
+    pred = prediction_provider(inputs)
+    pred_q = None
+    if pred is not None:
+        step('prediction')
+        pred_q = pred[1].attitude(fi.t_ns).body_from_gcrf_xyzw
+    res = ReplayResult(inputs, fi, rec, sm, pred[0] if pred else None, pred_q, steps)
+    if pred_q is not None:
+        res.comparisons['prediction'] = Comparison(
+            'prediction', fi.t_ns, attitude_error(pred_q, sm.q), sm.attitude_sigma
+        )
+    for key in ('truth', 'onboard'):
+        name = (inputs.config.get('compare') or {}).get(key)
+        if name and name in inputs.recorded:
+            res.comparisons[key] = _compare(
+                name, inputs.recorded[name], fi.t_ns, sm.q, sm.attitude_sigma
+            )
+    step('events')
+    res.events, res.expected_outages = find_events(res)
+    return res
+
+
+__all__ = [
+    'Comparison',
+    'FilterInputs',
+    'ReplayInputs',
+    'ReplayResult',
+    'SensorSpec',
+    'attitude_error',
+    'filter_inputs',
+    'find_bias_steps',
+    'initial_attitude',
+    'load_replay_inputs',
+    'prediction_provider',
+    'run_replay',
+    'sorted_values',
+]

@@ -1,0 +1,472 @@
+"""Realistic recorded passes with truth kept in separate channels: the ``leo`` scenario.
+
+An Earth-pointing spacecraft on a near-polar low orbit (nadir law plus a slow limit cycle of
+a few hundredths of a degree), seen by
+- a gyro (``/imu/data``, ``sensor_msgs/Imu``, 10 Hz): the body rate plus a bias with a random
+  walk, angle random walk and a planted bias step;
+- a magnetometer (``/mag``, ``sensor_msgs/MagneticField``, 5 Hz): the World Magnetic Model
+  field in body axes plus white noise;
+- coarse sun sensors (``/sun_sensor``, ``geometry_msgs/Vector3Stamped``, 2 Hz): the unit Sun
+  direction in body axes, nothing in eclipse;
+- an Earth sensor (``/earth_sensor``, ``geometry_msgs/Vector3Stamped``, 2 Hz): the unit nadir
+  direction in body axes;
+- a star tracker (``/star_tracker``, ``geometry_msgs/QuaternionStamped``, 2 Hz):
+  ``body_from_gcrf``, blinded when the Sun is within its exclusion angle of the boresight;
+- the onboard estimate (``/onboard/body_from_gcrf``, 1 Hz);
+- truth: ``/truth/body_from_gcrf`` (10 Hz) and ``/truth/gyro_bias`` (1 Hz).
+
+Quaternions are scalar last (x, y, z, w), ``body_from_gcrf``. Anomalies can be planted: a gyro
+bias step, a stuck magnetometer, a star-tracker dropout, a time jump in the log. The writer
+also puts the scenario's mission file beside the pass and what was planted in a JSON file.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from rosbags.typesys import Stores, get_typestore
+
+from ingest.atomic import atomic_output
+from ingest.fixed_encoding import encode_fixed
+from ingest.fixed_layout import Serialization, plan_layout
+from replay.attitude_laws import nadir_pointing
+from sensors.magnetic_field import bundled_wmm
+from sensors.orbit import KeplerJ2Orbit
+from sensors.quaternions import compose_xyzw, rotate_xyzw, xyzw_from_rotvec
+from sensors.scene import Scene
+from sensors.targets import MagneticFieldTarget, in_eclipse
+from sensors.timescales import utc_ns_from_iso
+
+ANOMALIES = ('bias_step', 'stuck_mag', 'star_tracker_dropout', 'time_jump')
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class LeoScenario:
+    """The ``leo`` scenario's parameters (SI units; epochs as ISO UTC).
+
+    The noise figures are those of a small Earth-observation spacecraft: a MEMS-class
+    fibre-optic gyro, a fluxgate magnetometer, coarse sun sensors, a static Earth sensor and
+    a star tracker.
+    """
+
+    start: str = '2026-06-21T06:00:00Z'
+    duration_s: float = 5400.0
+    a_m: float = 7_078e3
+    e: float = 0.001
+    i_deg: float = 98.2
+    raan_deg: float = 90.0  # β ≈ −3°: eclipses of ~35 min per orbit
+    gyro_rate_hz: float = 10.0
+    gyro_arw: float = 2e-5  # rad/√s
+    gyro_bias: tuple[float, float, float] = (4e-5, -2.5e-5, 1.5e-5)  # rad/s
+    gyro_bias_walk: float = 2e-8  # rad/s/√s
+    mag_rate_hz: float = 5.0
+    mag_noise_t: float = 1.5e-7
+    sun_rate_hz: float = 2.0
+    sun_noise: float = 5e-3  # rad
+    earth_rate_hz: float = 2.0
+    earth_noise: float = 1.5e-3  # rad
+    star_rate_hz: float = 2.0
+    star_noise: float = 3e-5  # rad
+    star_boresight: tuple[float, float, float] = (-0.7071067811865476, 0.0, -0.7071067811865476)
+    star_sun_exclusion_deg: float = 25.0
+    onboard_rate_hz: float = 1.0
+    limit_cycle_deg: float = 0.05
+    # planted anomalies, in seconds from the start
+    bias_step_s: float = 2400.0
+    bias_step: tuple[float, float, float] = (1.5e-4, -1.0e-4, 0.0)  # rad/s
+    stuck_mag_s: tuple[float, float] = (3300.0, 3420.0)
+    star_dropout_s: tuple[float, float] = (3800.0, 3920.0)  # outside the Sun blinding
+    time_jump_s: float = 4200.0
+    time_jump: float = -0.8  # s, on the magnetometer's log times
+    planted: tuple[str, ...] = ('bias_step',)
+    seed: int = 7
+
+    @property
+    def t0_ns(self) -> int:
+        """The start, UTC int64 ns."""
+        return int(utc_ns_from_iso(self.start))
+
+    def orbit(self) -> KeplerJ2Orbit:
+        """The orbit (osculating elements at the start, J2)."""
+        return KeplerJ2Orbit.from_elements(
+            self.t0_ns,
+            self.a_m,
+            self.e,
+            np.radians(self.i_deg),
+            np.radians(self.raan_deg),
+            0.0,
+            0.0,
+        )
+
+
+@dataclass
+class PlantedTruth:
+    """What the simulator planted, for the tests and the demo to check the replay against."""
+
+    scenario: str
+    t0_ns: int
+    anomalies: dict[str, dict] = field(default_factory=dict)
+
+
+def _grid(t0_ns: int, duration_s: float, rate_hz: float) -> NDArray[np.int64]:
+    step = round(1e9 / rate_hz)
+    return t0_ns + np.arange(0, round(duration_s * 1e9), step, dtype=np.int64)
+
+
+def _true_attitude(
+    sc: LeoScenario, t_ns: NDArray[np.int64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``body_from_gcrf`` (N, 4) and the body rate (N, 3) rad/s: nadir law ∘ limit cycle."""
+    law = nadir_pointing(sc.orbit())
+    nominal = law.attitude(t_ns)
+    s = (t_ns - sc.t0_ns) * 1e-9
+    amp = np.radians(sc.limit_cycle_deg)
+    periods = np.array([310.0, 430.0, 570.0])
+    phases = np.array([0.3, 1.1, 2.0])
+    arg = 2 * np.pi * s[:, None] / periods + phases
+    theta = amp * np.sin(arg)  # body_from_lvlh small rotation vector
+    theta_dot = amp * 2 * np.pi / periods * np.cos(arg)
+    offset = xyzw_from_rotvec(theta)
+    q = compose_xyzw(offset, nominal.body_from_gcrf_xyzw)
+    # ω_body = R_offset ω_nominal + ω_offset. With R = body_from_gcrf, Ṙ = −[ω]× R, and for
+    # the offset exp([θ]×) the rate is −θ̇ to first order in θ (1e-3 rad: errors of 1e-10 rad/s).
+    w = rotate_xyzw(offset, nominal.omega_body) - theta_dot
+    return q, w
+
+
+def _stamps(t_ns: NDArray[np.int64]) -> dict[str, NDArray[np.int64]]:
+    return {'header.stamp.sec': t_ns // 1_000_000_000, 'header.stamp.nanosec': t_ns % 1_000_000_000}
+
+
+def simulate_leo(
+    sc: LeoScenario,
+) -> tuple[list[tuple[str, str, NDArray, NDArray, str]], PlantedTruth]:
+    """Simulate the pass: per channel (topic, type, log times, (N, size) CDR rows, frame id)."""
+    rng = np.random.default_rng(sc.seed)
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    t0 = sc.t0_ns
+    orbit = sc.orbit()
+    truth = PlantedTruth('leo', t0)
+    channels: list[tuple[str, str, NDArray, NDArray, str]] = []
+
+    def add(topic, msgtype, log_ns, cols, frame, header_ns=None):
+        layout = plan_layout(store.fielddefs, msgtype, Serialization.CDR)
+        stamps = _stamps(log_ns if header_ns is None else header_ns)
+        rows = encode_fixed(layout, {**stamps, **cols}, len(log_ns), frame)
+        channels.append((topic, msgtype, np.asarray(log_ns, np.int64), rows, frame))
+
+    # gyro: rate + bias (random walk, planted step) + angle random walk
+    t_g = _grid(t0, sc.duration_s, sc.gyro_rate_hz)
+    dt = 1.0 / sc.gyro_rate_hz
+    _, w = _true_attitude(sc, t_g)
+    walk = np.cumsum(rng.normal(0.0, sc.gyro_bias_walk * np.sqrt(dt), (t_g.size, 3)), axis=0)
+    bias = np.asarray(sc.gyro_bias) + walk
+    if 'bias_step' in sc.planted:
+        step_ns = t0 + round(sc.bias_step_s * 1e9)
+        bias[t_g >= step_ns] += np.asarray(sc.bias_step)
+        truth.anomalies['bias_step'] = {'t_ns': step_ns, 'step_rad_s': list(sc.bias_step)}
+    gyro = w + bias + rng.normal(0.0, sc.gyro_arw / np.sqrt(dt), w.shape)
+    add(
+        '/imu/data', 'sensor_msgs/msg/Imu', t_g,
+        {
+            **_columns('angular_velocity', gyro[:]),
+            'orientation_covariance': np.tile([-1.0] + [0.0] * 8, (t_g.size, 1)),
+            'angular_velocity_covariance': np.tile(np.eye(3).ravel() * (sc.gyro_arw**2 / dt), (t_g.size, 1)),
+        },
+        'body',
+    )  # fmt: skip
+    # magnetometer
+    t_m = _grid(t0, sc.duration_s, sc.mag_rate_hz)
+    q_m, _ = _true_attitude(sc, t_m)
+    scene = Scene.from_orbit(orbit, t_m, magnetic_model=bundled_wmm())
+    b_body = rotate_xyzw(q_m, MagneticFieldTarget().field_gcrf(scene))
+    b_body += rng.normal(0.0, sc.mag_noise_t, b_body.shape)
+    log_m = t_m.copy()
+    if 'stuck_mag' in sc.planted:
+        lo, hi = (t0 + round(x * 1e9) for x in sc.stuck_mag_s)
+        stuck = (t_m >= lo) & (t_m < hi)
+        b_body[stuck] = b_body[np.flatnonzero(stuck)[0]]
+        truth.anomalies['stuck_mag'] = {'start_ns': lo, 'end_ns': hi, 'channel': '/mag'}
+    if 'time_jump' in sc.planted:
+        jump_ns = t0 + round(sc.time_jump_s * 1e9)
+        log_m[t_m >= jump_ns] += round(sc.time_jump * 1e9)
+        truth.anomalies['time_jump'] = {
+            't_ns': jump_ns, 'offset_s': sc.time_jump, 'channel': '/mag'
+        }  # fmt: skip
+    add(
+        '/mag', 'sensor_msgs/msg/MagneticField', log_m,
+        _columns('magnetic_field', b_body[:]), 'body', header_ns=t_m,
+    )  # fmt: skip
+    # sun sensors: unit Sun direction in body, none in eclipse
+    t_s = _grid(t0, sc.duration_s, sc.sun_rate_hz)
+    q_s, _ = _true_attitude(sc, t_s)
+    scene_s = Scene.from_orbit(orbit, t_s)
+    lit = ~in_eclipse(scene_s)
+    to_sun = scene_s.sun_gcrf - scene_s.r_gcrf
+    u = rotate_xyzw(q_s, to_sun / np.linalg.norm(to_sun, axis=1, keepdims=True))
+    u = _noisy_unit(u, sc.sun_noise, rng)
+    add(
+        '/sun_sensor', 'geometry_msgs/msg/Vector3Stamped', t_s[lit],
+        _columns('vector', u[lit]), 'body',
+    )  # fmt: skip
+    # Earth sensor: unit nadir direction in body
+    t_e = _grid(t0, sc.duration_s, sc.earth_rate_hz)
+    q_e, _ = _true_attitude(sc, t_e)
+    r_e, _ = orbit.state_gcrf(t_e)
+    n = _noisy_unit(
+        rotate_xyzw(q_e, -r_e / np.linalg.norm(r_e, axis=1, keepdims=True)), sc.earth_noise, rng
+    )
+    add(
+        '/earth_sensor', 'geometry_msgs/msg/Vector3Stamped', t_e,
+        _columns('vector', n[:]), 'body',
+    )  # fmt: skip
+    # star tracker: blinded by the Sun near its boresight; planted dropout
+    t_t = _grid(t0, sc.duration_s, sc.star_rate_hz)
+    q_t, _ = _true_attitude(sc, t_t)
+    scene_t = Scene.from_orbit(orbit, t_t)
+    sun_b = rotate_xyzw(q_t, scene_t.sun_gcrf - scene_t.r_gcrf)
+    bore = np.asarray(sc.star_boresight) / np.linalg.norm(sc.star_boresight)
+    cos_sun = sun_b @ bore / np.linalg.norm(sun_b, axis=1)
+    ok = cos_sun < np.cos(np.radians(sc.star_sun_exclusion_deg))
+    if 'star_tracker_dropout' in sc.planted:
+        lo, hi = (t0 + round(x * 1e9) for x in sc.star_dropout_s)
+        ok &= (t_t < lo) | (t_t >= hi)
+        truth.anomalies['star_tracker_dropout'] = {
+            'start_ns': lo,
+            'end_ns': hi,
+            'channel': '/star_tracker',
+        }
+    err = xyzw_from_rotvec(rng.normal(0.0, sc.star_noise, (t_t.size, 3)))
+    q_meas = _hemisphere(compose_xyzw(err, q_t))
+    add(
+        '/star_tracker', 'geometry_msgs/msg/QuaternionStamped', t_t[ok],
+        _columns('quaternion', q_meas[ok], 'xyzw'), 'body',
+    )  # fmt: skip
+    # onboard estimate: truth with a slowly varying estimation error of ~0.01°
+    t_o = _grid(t0, sc.duration_s, sc.onboard_rate_hz)
+    q_o, _ = _true_attitude(sc, t_o)
+    s_o = (t_o - t0) * 1e-9
+    drift = np.radians(0.01) * np.column_stack(
+        [np.sin(s_o / 700.0), np.cos(s_o / 900.0), np.sin(s_o / 1300.0 + 1)]
+    )
+    q_onboard = _hemisphere(compose_xyzw(xyzw_from_rotvec(drift), q_o))
+    add(
+        '/onboard/body_from_gcrf', 'geometry_msgs/msg/QuaternionStamped', t_o,
+        _columns('quaternion', q_onboard[:], 'xyzw'), 'gcrf',
+    )  # fmt: skip
+    # truth
+    q_true, _ = _true_attitude(sc, t_g)
+    q_true = _hemisphere(q_true)
+    add(
+        '/truth/body_from_gcrf', 'geometry_msgs/msg/QuaternionStamped', t_g,
+        _columns('quaternion', q_true[:], 'xyzw'), 'gcrf',
+    )  # fmt: skip
+    t_b = _grid(t0, sc.duration_s, 1.0)
+    idx = np.searchsorted(t_g, t_b)
+    add(
+        '/truth/gyro_bias', 'geometry_msgs/msg/Vector3Stamped', t_b,
+        _columns('vector', bias[idx]), 'body',
+    )  # fmt: skip
+    return channels, truth
+
+
+def _columns(member: str, values: NDArray, axes: str = 'xyz') -> dict[str, NDArray]:
+    """Leaf columns ``member.x`` … of an (N, k) array."""
+    return {f'{member}.{a}': values[:, i] for i, a in enumerate(axes)}
+
+
+def _noisy_unit(
+    u: NDArray[np.float64], sigma: float, rng: np.random.Generator
+) -> NDArray[np.float64]:
+    """Unit vectors tilted by a random small rotation of σ per axis."""
+    return rotate_xyzw(xyzw_from_rotvec(rng.normal(0.0, sigma, u.shape)), u)
+
+
+def _hemisphere(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Consecutive quaternions in one hemisphere (as a recorder would publish them)."""
+    dots = np.einsum('ij,ij->i', q[1:], q[:-1])
+    q = q.copy()
+    q[1:] *= np.cumprod(np.where(dots < 0, -1.0, 1.0))[:, None]
+    return q
+
+
+def leo_mission_toml(sc: LeoScenario) -> str:
+    """The mission file of the ``leo`` scenario (what ``marmotte replay --config`` reads)."""
+    bore = ', '.join(f'{x:.16g}' for x in sc.star_boresight)
+    return f"""# marmotte mission file: the simulated "leo" scenario
+[mission]
+name = "leo"
+time_basis = "header"
+description = "Earth-pointing LEO: gyro, magnetometer, sun sensors, Earth sensor, star tracker"
+
+[streams.gyro]
+topic = "/imu/data"
+field = "angular_velocity"
+unit = "rad/s"
+frame = "body"
+
+[streams.mag]
+topic = "/mag"
+field = "magnetic_field"
+unit = "T"
+frame = "body"
+
+[streams.sun]
+topic = "/sun_sensor"
+field = "vector"
+frame = "body"
+
+[streams.earth]
+topic = "/earth_sensor"
+field = "vector"
+frame = "body"
+
+[streams.star_tracker]
+topic = "/star_tracker"
+field = "quaternion"
+frame = "body"
+
+[streams.onboard]
+topic = "/onboard/body_from_gcrf"
+field = "quaternion"
+
+[streams.truth]
+topic = "/truth/body_from_gcrf"
+field = "quaternion"
+
+[orbit.elements]
+epoch = "{sc.start}"
+a_km = {sc.a_m / 1e3}
+e = {sc.e}
+i_deg = {sc.i_deg}
+raan_deg = {sc.raan_deg}
+argp_deg = 0.0
+mean_anomaly_deg = 0.0
+
+[filter]
+gyro = "gyro"
+gyro_noise = {sc.gyro_arw}        # rad/sqrt(s)
+bias_walk = {max(sc.gyro_bias_walk, 1e-7)}          # rad/s/sqrt(s)
+initial_bias_sigma = 2e-4     # rad/s
+
+[filter.sensors.mag]
+kind = "vector"
+target = "magnetic_field"
+sigma = {1.2 * sc.mag_noise_t / 2.5e-5:.3g}             # rad (noise over a 25 uT field)
+
+[filter.sensors.sun]
+kind = "vector"
+target = "sun"
+sigma = {sc.sun_noise}
+eclipses = true               # no reading in eclipse is expected, not a dropout
+
+[filter.sensors.earth]
+kind = "vector"
+target = "nadir"
+sigma = {sc.earth_noise}
+
+[filter.sensors.star_tracker]
+kind = "quaternion"
+sigma = {sc.star_noise}
+boresight = [{bore}]
+sun_exclusion_deg = {sc.star_sun_exclusion_deg}
+
+[prediction]
+law = "nadir"
+
+[compare]
+truth = "truth"
+onboard = "onboard"
+
+[events]
+pointing_error_deg = 0.5
+bias_step_rad_s = 5e-5
+dropout_factor = 5.0
+"""
+
+
+def write_pass(
+    scenario: str,
+    out: Path | str,
+    *,
+    fmt: str = 'mcap',
+    planted: tuple[str, ...] | None = None,
+    duration_s: float | None = None,
+    seed: int | None = None,
+) -> tuple[Path, Path, PlantedTruth]:
+    """Simulate a scenario and write the pass, its mission file and what was planted.
+
+    Args:
+        scenario: ``leo``.
+        out: The pass to write (``.mcap``, ``.bag``, or a ROS 2 bag directory).
+        fmt: ``mcap`` (ROS 2 CDR in MCAP), ``rosbag1`` or ``rosbag2``.
+        planted: Anomalies among ``ANOMALIES`` (the scenario's default: a bias step).
+        duration_s: Pass length (default 90 min).
+        seed: Random seed.
+
+    Returns:
+        The pass, the mission file (``<stem>.mission.toml`` beside it) and the planted truth
+        (also written as ``<stem>.planted.json``).
+    """
+    if scenario != 'leo':
+        msg = f'simulate: expected a scenario among leo, found {scenario!r}'
+        raise ValueError(msg)
+    kwargs: dict = {}
+    if planted is not None:
+        unknown = [a for a in planted if a not in ANOMALIES]
+        if unknown:
+            msg = f'simulate: expected anomalies among {", ".join(ANOMALIES)}, found {", ".join(unknown)}'
+            raise ValueError(msg)
+        kwargs['planted'] = tuple(planted)
+    if duration_s is not None:
+        kwargs['duration_s'] = float(duration_s)
+    if seed is not None:
+        kwargs['seed'] = int(seed)
+    sc = LeoScenario(**kwargs)
+    channels, truth = simulate_leo(sc)
+    out = Path(out)
+    if fmt == 'mcap':
+        from ingest.mcap_writer import open_mcap_writer
+
+        store = get_typestore(Stores.ROS2_HUMBLE)
+        with open_mcap_writer(out) as writer:
+            for topic, msgtype, log_ns, rows, _ in channels:
+                cid = writer.add_channel(
+                    topic, msgtype, store.generate_msgdef(msgtype, ros_version=2)[0]
+                )
+                order = np.argsort(log_ns, kind='stable')
+                writer.add_messages(cid, log_ns[order], rows[order])
+    elif fmt in ('rosbag1', 'rosbag2'):
+        from ingest.bag_writers import write_rosbag1, write_rosbag2
+
+        records = [
+            (topic, msgtype, int(t), row.tobytes())
+            for topic, msgtype, log_ns, rows, _ in channels
+            for t, row in zip(log_ns, rows, strict=True)
+        ]
+        (write_rosbag1 if fmt == 'rosbag1' else write_rosbag2)(out, records)
+    else:
+        msg = f'simulate: expected a format among mcap, rosbag1, rosbag2, found {fmt!r}'
+        raise ValueError(msg)
+    stem = out.name.split('.')[0]
+    mission = out.parent / f'{stem}.mission.toml'
+    with atomic_output(mission, 'w') as handle:
+        handle.write(leo_mission_toml(sc))
+    with atomic_output(out.parent / f'{stem}.planted.json', 'w') as handle:
+        json.dump({**asdict(truth), 'scenario_parameters': asdict(sc)}, handle, indent=2)
+    return out, mission, truth
+
+
+__all__ = [
+    'ANOMALIES',
+    'LeoScenario',
+    'PlantedTruth',
+    'leo_mission_toml',
+    'simulate_leo',
+    'write_pass',
+]

@@ -1,0 +1,372 @@
+"""What ``marmotte replay`` writes into its output directory, each file atomically.
+
+- ``summary.json``: pass span, per-sensor statistics, error statistics against each
+  comparison (prediction, truth, onboard estimate), gyro bias, events and expected outages;
+  its JSON Schema is ``docs/summary.schema.json``.
+- ``attitude.aem``: CCSDS AEM v2 (KVN) of the smoothed attitude with its rates, GCRF to body.
+- ``report.html``: one self-contained page (inline SVG, no network): attitude error against
+  prediction and truth with the smoother's 3σ envelope, gyro bias, per-sensor innovations,
+  events timeline and sensor availability; drag on a plot to zoom in time, double-click to
+  reset.
+"""
+
+from __future__ import annotations
+
+import html
+import itertools
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from ingest.atomic import atomic_output
+from replay.ccsds_aem import aem_from_attitude, write_aem
+from replay.pass_replay import ReplayResult, sorted_values
+
+SCHEMA_VERSION = '1.0'
+
+
+def _stats(x: NDArray[np.float64]) -> dict[str, float]:
+    x = np.asarray(x, dtype=np.float64)
+    if x.size == 0:
+        return {'count': 0, 'rms': float('nan'), 'max': float('nan'), 'p95': float('nan')}
+    return {
+        'count': int(x.size),
+        'rms': float(np.sqrt(np.mean(x**2))),
+        'max': float(np.max(x)),
+        'p95': float(np.percentile(x, 95)),
+    }
+
+
+def summary(res: ReplayResult) -> dict[str, Any]:
+    """The ``summary.json`` document (angles in degrees, rates in rad/s, times UTC ns)."""
+    from reconstruct.attitude_filter import REASON_ACCEPTED, REASON_DISTURBED, REASON_GATED
+
+    rec, sm, t = res.record, res.smoothed, res.fi.t_ns
+    sensors = {}
+    for spec in [None, *res.inputs.sensors]:
+        name = res.inputs.gyro if spec is None else spec.name
+        stream = res.inputs.recorded[name]
+        ts, _ = sorted_values(stream)
+        entry: dict[str, Any] = {
+            'topic': stream.source.topic,
+            'kind': 'gyro' if spec is None else spec.kind,
+            'count': int(ts.size),
+            'rate_hz': float(stream.quality.rate_hz),
+            'first_ns': int(ts[0]) if ts.size else 0,
+            'last_ns': int(ts[-1]) if ts.size else 0,
+        }
+        if spec is not None:
+            names = [n for n in rec.decision if n == spec.name or n.startswith(spec.name + '.')]
+            dec = np.concatenate([rec.decision[n] for n in names])
+            innov = np.concatenate([rec.innovations[n] for n in names])
+            nis = np.concatenate([rec.nis[n] for n in names])
+            ok = dec == REASON_ACCEPTED
+            entry.update(
+                {
+                    'accepted': int(np.count_nonzero(ok)),
+                    'rejected_gate': int(np.count_nonzero(dec == REASON_GATED)),
+                    'rejected_disturbed': int(np.count_nonzero(dec == REASON_DISTURBED)),
+                    'residual_rms_deg': float(
+                        np.degrees(np.sqrt(np.mean(np.sum(innov[ok] ** 2, axis=1))))
+                    )
+                    if ok.any()
+                    else float('nan'),
+                    'mean_nis': float(np.mean(nis[ok])) if ok.any() else float('nan'),
+                }
+            )
+        sensors[name] = entry
+    comparisons = {}
+    for key, c in res.comparisons.items():
+        comparisons[key] = {
+            'count': int(c.t_ns.size),
+            'angle_deg': _stats(np.degrees(c.angle)),
+            'per_axis_rms_deg': np.degrees(np.sqrt(np.mean(c.error**2, axis=0))).tolist(),
+            'inside_3sigma': c.inside_3sigma,
+        }
+    if res.prediction_name:
+        comparisons['prediction']['law'] = res.prediction_name
+    doc = {
+        'schema_version': SCHEMA_VERSION,
+        'pass': {
+            'file': str(res.inputs.recorded.path),
+            'format': res.inputs.recorded.format,
+            'mission': res.inputs.mission.name,
+            'start_ns': int(t[0]),
+            'end_ns': int(t[-1]),
+            'duration_s': float((t[-1] - t[0]) * 1e-9),
+            'filter_steps': int(t.size),
+            'warnings': [str(w) for w in res.inputs.recorded.warnings],
+        },
+        'sensors': sensors,
+        'comparisons': comparisons,
+        'gyro_bias': {
+            'initial_rad_s': sm.bias[0].tolist(),
+            'final_rad_s': sm.bias[-1].tolist(),
+            'final_3sigma_rad_s': (3 * sm.bias_sigma[-1]).tolist(),
+            'steps': [
+                {'t_ns': st.t_ns, 'step_rad_s': st.step_rad_s.tolist()} for st in res.bias_steps
+            ],
+        },
+        'attitude_3sigma_deg': _stats(np.degrees(3 * np.max(sm.attitude_sigma, axis=1))),
+        'events': [e.as_dict() for e in res.events],
+        'expected_outages': res.expected_outages,
+    }
+    return json.loads(json.dumps(doc, default=float).replace('NaN', 'null'))
+
+
+def write_summary(res: ReplayResult, path: Path) -> Path:
+    """``summary.json``, atomically."""
+    with atomic_output(path, 'w') as handle:
+        json.dump(summary(res), handle, indent=2)
+        handle.write('\n')
+    return path
+
+
+def write_attitude_aem(res: ReplayResult, path: Path, *, every: int = 10) -> Path:
+    """The smoothed attitude (every ``every``-th filter step) and its rates as an AEM v2."""
+    from datetime import UTC, datetime
+
+    k = np.unique(np.r_[np.arange(0, res.fi.t_ns.size, every), res.fi.t_ns.size - 1])
+    omega = res.fi.gyro[k] - res.smoothed.bias[k]  # body rate, rad/s, body axes
+    aem = aem_from_attitude(
+        res.fi.t_ns[k], Rotation.from_quat(res.smoothed.q[k]),
+        reference_frame='GCRF', object_name=res.inputs.mission.name.upper(),
+        creation_date=datetime.now(UTC).strftime('%Y-%m-%dT%H:%M:%S'),
+        omega_spacecraft=omega,
+        comments=['smoothed attitude (MEKF + RTS) reconstructed by marmotte replay'],
+    )  # fmt: skip
+    return write_aem(aem, path, inputs=[res.inputs.recorded.path, res.inputs.mission.path])
+
+
+# ---- report.html ---------------------------------------------------------------------------
+
+_W, _H, _PAD = 900, 220, 48
+
+
+def _decimate(x: NDArray, *ys: NDArray, keep: int = 1500):
+    """At most ~2·keep points: min and max per bucket, so spikes survive."""
+    n = x.size
+    if n <= 2 * keep:
+        return (x, *ys)
+    idx = np.linspace(0, n, keep + 1).astype(int)
+    picks = []
+    ref = ys[0] if ys else x
+    for a, b in itertools.pairwise(idx):
+        if b > a:
+            seg = ref[a:b]
+            picks += [
+                a + int(np.nanargmin(seg)) if np.isfinite(seg).any() else a,
+                a + int(np.nanargmax(seg)) if np.isfinite(seg).any() else b - 1,
+            ]
+    picks = np.unique(picks)
+    return (x[picks], *(y[picks] for y in ys))
+
+
+def _plot(
+    title: str, unit: str, t_s: NDArray, series: list[tuple[str, NDArray, str]], band=None
+) -> str:
+    """An SVG line plot; ``band`` = (t, upper) draws a ±envelope."""
+    finite = [y[np.isfinite(y)] for _, y, _ in series]
+    vals = np.concatenate(
+        [*finite, band[1][np.isfinite(band[1])], -band[1][np.isfinite(band[1])]] if band else finite
+    )
+    lo, hi = (float(vals.min()), float(vals.max())) if vals.size else (0.0, 1.0)
+    if hi - lo < 1e-12:
+        lo, hi = lo - 1, hi + 1
+    t0, t1 = float(t_s[0]), float(t_s[-1]) if t_s[-1] > t_s[0] else float(t_s[0]) + 1
+
+    def px(t):
+        return _PAD + (np.asarray(t) - t0) / (t1 - t0) * (_W - 2 * _PAD)
+
+    def py(y):
+        return _H - 24 - (np.asarray(y) - lo) / (hi - lo) * (_H - 48)
+
+    parts = [
+        f'<svg class="plot" viewBox="0 0 {_W} {_H}" data-t0="{t0}" data-t1="{t1}" data-pad="{_PAD}">'
+    ]
+    parts.append(
+        f'<text x="{_PAD}" y="14" class="title">{html.escape(title)} [{html.escape(unit)}]</text>'
+    )
+    if band is not None:
+        bt, bu = _decimate(band[0], band[1])
+        up = ' '.join(f'{a:.1f},{b:.1f}' for a, b in zip(px(bt), py(bu), strict=True))
+        dn = ' '.join(f'{a:.1f},{b:.1f}' for a, b in zip(px(bt[::-1]), py(-bu[::-1]), strict=True))
+        parts.append(f'<polygon class="band" points="{up} {dn}"><title>±3σ</title></polygon>')
+    for name, y, colour in series:
+        xs, ys = _decimate(t_s, y)
+        ok = np.isfinite(ys)
+        pts = ' '.join(f'{a:.1f},{b:.1f}' for a, b in zip(px(xs[ok]), py(ys[ok]), strict=True))
+        parts.append(
+            f'<polyline fill="none" stroke="{colour}" stroke-width="1" points="{pts}"><title>{html.escape(name)}</title></polyline>'
+        )
+    for v in (lo, 0.0, hi) if lo < 0 < hi else (lo, hi):
+        parts.append(f'<text x="2" y="{py(v):.1f}" class="tick">{v:.3g}</text>')
+        parts.append(
+            f'<line x1="{_PAD}" x2="{_W - _PAD}" y1="{py(v):.1f}" y2="{py(v):.1f}" class="grid"/>'
+        )
+    for k in range(6):
+        tv = t0 + k * (t1 - t0) / 5
+        parts.append(
+            f'<text x="{px(tv):.1f}" y="{_H - 6}" class="tick" text-anchor="middle">{tv:.0f} s</text>'
+        )
+    legend = ' '.join(f'<tspan fill="{c}">■ {html.escape(n)}</tspan>' for n, _, c in series)
+    parts.append(f'<text x="{_W - _PAD}" y="14" text-anchor="end" class="legend">{legend}</text>')
+    parts.append('</svg>')
+    return '\n'.join(parts)
+
+
+_COLOURS = ('#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#8c564b')
+_CSS = """body{font-family:system-ui,sans-serif;margin:1.5em;color:#222}h1{font-size:1.4em}
+h2{font-size:1.1em;margin-top:1.6em}table{border-collapse:collapse;font-size:.9em}
+td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}th{background:#f3f3f3}
+td.l,th.l{text-align:left}.plot{width:100%;max-width:1000px;display:block;border:1px solid #eee;
+margin:4px 0;cursor:crosshair}.title{font-size:12px;font-weight:600}.tick{font-size:10px;fill:#555}
+.legend{font-size:11px}.grid{stroke:#ddd;stroke-width:.5}.band{fill:#1f77b4;opacity:.15}
+.sev-alarm{color:#b00;font-weight:600}.sev-warning{color:#a60}.sev-info{color:#555}"""
+# Zoom: drag across a plot to narrow every plot's time axis to that interval (one viewBox
+# change per plot, so it stays smooth with thousands of points); double-click resets.
+_JS = """(function(){const plots=[...document.querySelectorAll('svg.plot')];
+function setRange(a,b){plots.forEach(p=>{const t0=+p.dataset.t0,t1=+p.dataset.t1,pad=+p.dataset.pad,
+w=900-2*pad;const x0=pad+(a-t0)/(t1-t0)*w,x1=pad+(b-t0)/(t1-t0)*w;
+p.setAttribute('viewBox',`${x0} 0 ${Math.max(x1-x0,1)} 220`);p.setAttribute('preserveAspectRatio','none');});}
+plots.forEach(p=>{let start=null;const tAt=e=>{const r=p.getBoundingClientRect(),vb=p.viewBox.baseVal;
+const x=vb.x+(e.clientX-r.left)/r.width*vb.width,t0=+p.dataset.t0,t1=+p.dataset.t1,pad=+p.dataset.pad;
+return t0+(x-pad)/(900-2*pad)*(t1-t0);};
+p.addEventListener('mousedown',e=>{start=tAt(e);});
+p.addEventListener('mouseup',e=>{if(start===null)return;const end=tAt(e);if(Math.abs(end-start)>1e-3)
+setRange(Math.min(start,end),Math.max(start,end));start=null;});
+p.addEventListener('dblclick',()=>{plots.forEach(q=>{q.setAttribute('viewBox','0 0 900 220');
+q.removeAttribute('preserveAspectRatio');});});});
+document.querySelectorAll('[data-jump]').forEach(a=>a.addEventListener('click',e=>{e.preventDefault();
+const t=+a.dataset.jump;setRange(t-60,t+60);plots[0].scrollIntoView();}));})();"""
+
+
+def report_html(res: ReplayResult) -> str:
+    """The self-contained report page."""
+    doc = summary(res)
+    t0 = int(res.fi.t_ns[0])
+    t_s = (res.fi.t_ns - t0) * 1e-9
+    sig3 = np.degrees(3 * res.smoothed.attitude_sigma)
+    plots = []
+    for key, label in (
+        ('truth', 'truth'),
+        ('prediction', f'{res.prediction_name} prediction'),
+        ('onboard', 'onboard estimate'),
+    ):
+        c = res.comparisons.get(key)
+        if c is None:
+            continue
+        ct = (c.t_ns - t0) * 1e-9
+        err = np.degrees(c.error)
+        band = (ct, np.degrees(3 * np.max(c.sigma, axis=1))) if key == 'truth' else None
+        plots.append(
+            _plot(
+                f'attitude error against {label} (body axes)', 'deg', ct,
+                [(f'{a}', err[:, i], _COLOURS[i]) for i, a in enumerate(('x', 'y', 'z'))], band,
+            )
+        )  # fmt: skip
+    plots.append(
+        _plot(
+            'smoother 3σ', 'deg', t_s, [(a, sig3[:, i], _COLOURS[i]) for i, a in enumerate('xyz')]
+        )
+    )
+    bias = res.smoothed.bias * 1e6
+    plots.append(
+        _plot(
+            'gyro bias (smoothed)',
+            'µrad/s',
+            t_s,
+            [(a, bias[:, i], _COLOURS[i]) for i, a in enumerate('xyz')],
+        )
+    )
+    for name, innov in res.record.innovations.items():
+        norm = np.degrees(np.linalg.norm(innov, axis=1))
+        plots.append(_plot(f'innovation {name}', 'deg', t_s, [(name, norm, _COLOURS[4])]))
+    rows = []
+    for e in doc['events']:
+        s = (e['start_ns'] - t0) * 1e-9
+        rows.append(
+            f'<tr><td><a href="#" data-jump="{s:.3f}">{s:.1f}</a></td><td>{(e["end_ns"] - t0) * 1e-9:.1f}</td>'
+            f'<td class="l sev-{e["severity"]}">{e["severity"]}</td><td class="l">{html.escape(e["kind"])}</td>'
+            f'<td class="l">{html.escape(", ".join(e["channels"]))}</td><td class="l">{html.escape(e["message"])}</td></tr>'
+        )
+    events = (
+        '<table><tr><th>start s</th><th>end s</th><th class="l">severity</th><th class="l">kind</th><th class="l">channels</th><th class="l">what</th></tr>'
+        + ''.join(rows)
+        + '</table>'
+        if rows
+        else '<p>No event above threshold.</p>'
+    )
+
+    def fmt(x, spec):
+        return '' if x is None else format(x, spec)
+
+    srows = ''.join(
+        f'<tr><td class="l">{html.escape(n)}</td><td class="l">{html.escape(s["topic"])}</td><td>{s["count"]}</td>'
+        f'<td>{s["rate_hz"]:.2f}</td><td>{s.get("accepted", "")}</td><td>{s.get("rejected_gate", "")}</td>'
+        f'<td>{fmt(s.get("residual_rms_deg"), ".4f")}</td></tr>'
+        for n, s in doc['sensors'].items()
+    )
+    crows = ''.join(
+        f'<tr><td class="l">{html.escape(k)}</td><td>{c["angle_deg"]["rms"]:.4f}</td><td>{c["angle_deg"]["max"]:.4f}</td>'
+        f'<td>{100 * c["inside_3sigma"]:.2f} %</td></tr>'
+        for k, c in doc['comparisons'].items()
+    )
+    outages = ''.join(
+        f'<li>{html.escape(o["channel"])}: {o["reason"]}, {(o["start_ns"] - t0) * 1e-9:.1f} s for {o["duration_s"]:.1f} s</li>'
+        for o in doc['expected_outages']
+    )
+    p = doc['pass']
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>marmotte replay: {html.escape(p['mission'])}</title>
+<style>{_CSS}</style></head><body>
+<h1>Replay of {html.escape(Path(p['file']).name)} ({html.escape(p['mission'])})</h1>
+<p>{p['duration_s']:.1f} s from {html.escape(_iso(p['start_ns']))}, {p['filter_steps']} filter steps, format {html.escape(p['format'])}.
+Times below are seconds from the start. Drag across a plot to zoom; double-click to reset.</p>
+<h2>Events</h2>{events}
+<h2>Expected outages</h2><ul>{outages or '<li>none</li>'}</ul>
+<h2>Attitude error</h2><table><tr><th class="l">against</th><th>RMS deg</th><th>max deg</th><th>inside 3σ</th></tr>{crows}</table>
+<h2>Sensors</h2><table><tr><th class="l">stream</th><th class="l">topic</th><th>count</th><th>Hz</th><th>accepted</th><th>gated</th><th>residual RMS deg</th></tr>{srows}</table>
+<h2>Plots</h2>
+{''.join(plots)}
+<script>{_JS}</script>
+</body></html>
+"""
+
+
+def _iso(t_ns: int) -> str:
+    from datetime import UTC, datetime
+
+    return datetime.fromtimestamp(t_ns // 10**9, UTC).strftime('%Y-%m-%dT%H:%M:%SZ')
+
+
+def write_report(res: ReplayResult, path: Path) -> Path:
+    """``report.html``, atomically."""
+    with atomic_output(path, 'w') as handle:
+        handle.write(report_html(res))
+    return path
+
+
+def write_outputs(res: ReplayResult, out: Path) -> dict[str, Path]:
+    """All outputs into ``out`` (created if needed)."""
+    out.mkdir(parents=True, exist_ok=True)
+    return {
+        'summary': write_summary(res, out / 'summary.json'),
+        'aem': write_attitude_aem(res, out / 'attitude.aem'),
+        'report': write_report(res, out / 'report.html'),
+    }
+
+
+__all__ = [
+    'SCHEMA_VERSION',
+    'report_html',
+    'summary',
+    'write_attitude_aem',
+    'write_outputs',
+    'write_report',
+    'write_summary',
+]
