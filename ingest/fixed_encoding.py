@@ -7,7 +7,7 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ingest.fixed_layout import FixedLayout, Serialization
+from ingest.fixed_layout import FixedLayout, Serialization, plan_layout
 
 
 def encode_fixed(
@@ -65,4 +65,29 @@ def encode_fixed(
     return out
 
 
-__all__ = ['encode_fixed']
+def stamp_columns(t_ns: ArrayLike) -> dict[str, np.ndarray]:
+    """``header.stamp.sec`` and ``header.stamp.nanosec`` columns of int64 ns epochs."""
+    t = np.asarray(t_ns, dtype=np.int64)
+    return {'header.stamp.sec': t // 1_000_000_000, 'header.stamp.nanosec': t % 1_000_000_000}
+
+
+def member_columns(member: str, values: ArrayLike, axes: str = 'xyz') -> dict[str, np.ndarray]:
+    """Leaf columns ``member.x``, ``member.y`` … of an (N, len(axes)) array."""
+    v = np.asarray(values)
+    return {f'{member}.{a}': v[:, i] for i, a in enumerate(axes)}
+
+
+def encode_stamped(
+    fielddefs: dict,
+    msgtype: str,
+    header_ns: ArrayLike,
+    columns: Mapping[str, ArrayLike],
+    frame_id: str = '',
+) -> np.ndarray:
+    """CDR rows (N, size) of a stamped fixed-layout type: the header from ``header_ns``."""
+    layout = plan_layout(fielddefs, msgtype, Serialization.CDR)
+    stamps = stamp_columns(header_ns)
+    return encode_fixed(layout, {**stamps, **columns}, len(stamps['header.stamp.sec']), frame_id)
+
+
+__all__ = ['encode_fixed', 'encode_stamped', 'member_columns', 'stamp_columns']

@@ -127,15 +127,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a pass against its mission file and write summary, AEM and report."""
     from replay.pass_replay import load_replay_inputs, run_replay
-    from replay.replay_outputs import summary, write_outputs
+    from replay.replay_outputs import write_outputs
 
     res = run_replay(
         load_replay_inputs(Path(args.file), Path(args.config)), progress=_progress(args)
     )
     written = write_outputs(res, Path(args.out))
-    if args.json:
-        json.dump(summary(res), sys.stdout, indent=2)
-        sys.stdout.write('\n')
+    if args.json:  # the document just written
+        sys.stdout.write(Path(written['summary']).read_text(encoding='utf-8'))
         return EXIT_OK
     if not args.quiet:
         t0 = int(res.fi.t_ns[0])

@@ -24,6 +24,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ingest.errors import MissionConfigError
+from ingest.mission import Mission
 from replay.events import Event, Severity, intervals
 from sensors.quaternions import rotate_xyzw
 from sensors.scene import Scene
@@ -32,7 +34,6 @@ from sensors.targets import in_eclipse
 if TYPE_CHECKING:
     from replay.pass_replay import ReplayResult
 
-_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 DEFAULTS = {
     'pointing_error_deg': 0.5,
     'bias_step_rad_s': 5e-5,
@@ -45,15 +46,14 @@ DEFAULTS = {
 }
 
 
-def _config(res: ReplayResult) -> dict[str, float]:
-    table = dict(res.inputs.config.get('events') or {})
+def event_settings(mission: Mission) -> dict[str, float]:
+    """The ``[events]`` thresholds of a mission file over ``DEFAULTS`` (unknown keys refused)."""
+    table = dict(mission.raw.get('events') or {})
     unknown = set(table) - set(DEFAULTS)
     if unknown:
-        from ingest.errors import MissionConfigError
-
         key = sorted(unknown)[0]
         raise MissionConfigError(
-            res.inputs.mission.path, f'[events] {key}', f'one of {sorted(DEFAULTS)}', repr(key)
+            mission.path, f'[events] {key}', f'one of {sorted(DEFAULTS)}', repr(key)
         )
     return {**DEFAULTS, **{k: float(v) for k, v in table.items()}}
 
@@ -64,14 +64,12 @@ def _s(res: ReplayResult, t_ns: int) -> float:
 
 def dropouts(res: ReplayResult, cfg: dict) -> tuple[list[Event], list[dict]]:
     """Gaps of every stream the replay uses; geometric outages set apart."""
-    from replay.pass_replay import sorted_values
-
     events, expected = [], []
     specs = {s.name: s for s in res.inputs.sensors}
     names = [res.inputs.gyro, *specs]
     for name in names:
         stream = res.inputs.recorded[name]
-        t, _ = sorted_values(stream)
+        t, _ = res.inputs.values(name)
         if t.size < 3:
             continue
         period = float(np.median(np.diff(t)))
@@ -153,12 +151,10 @@ def time_anomalies(res: ReplayResult, cfg: dict) -> list[Event]:
 
 def stuck_sensors(res: ReplayResult, cfg: dict) -> list[Event]:
     """Runs of identical consecutive readings."""
-    from replay.pass_replay import sorted_values
-
     events = []
     for spec in res.inputs.sensors:
         stream = res.inputs.recorded[spec.name]
-        t, v = sorted_values(stream)
+        t, v = res.inputs.values(spec.name)
         if t.size < 2:
             continue
         same = np.all(v[1:] == v[:-1], axis=1)
@@ -247,7 +243,7 @@ def pointing_errors(res: ReplayResult, cfg: dict) -> list[Event]:
 
 def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
     """Every detector's events, in time order, and the expected (geometric) outages."""
-    cfg = _config(res)
+    cfg = res.inputs.events
     drops, expected = dropouts(res, cfg)
     events = [
         *drops,
@@ -261,4 +257,4 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
     return events, expected
 
 
-__all__ = ['DEFAULTS', 'find_events']
+__all__ = ['DEFAULTS', 'event_settings', 'find_events']

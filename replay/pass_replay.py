@@ -34,6 +34,7 @@ from reconstruct.attitude_smoother import SmoothedPass, rts_smooth
 from reconstruct.wahba import svd_wahba
 from replay.attitude_laws import InertialLaw, LocalOrbitalLaw, nadir_pointing
 from replay.gyro_bias_steps import BiasStep, detect_bias_steps, rate_residuals
+from replay.pass_events import event_settings
 from replay.predicted_attitude import AttitudeProvider, interpolate_attitude
 from sensors.magnetic_field import bundled_wmm
 from sensors.orbit import OrbitSource
@@ -84,6 +85,14 @@ class ReplayInputs:
     sensors: tuple[SensorSpec, ...]
     settings: FilterSettings
     config: dict[str, Any]
+    events: dict[str, float]
+    _values: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def values(self, name: str) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        """``sorted_values`` of a stream, computed once (every stage reads the same arrays)."""
+        if name not in self._values:
+            self._values[name] = sorted_values(self.recorded[name])
+        return self._values[name]
 
 
 def _sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterSettings]:
@@ -156,8 +165,9 @@ def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInput
         )
     orbit = orbit_from_table(mission.raw['orbit'], mission.path)
     gyro, sensors, settings = _sensor_specs(mission)
+    events = event_settings(mission)
     recorded = read_mission_pass(log, mission)
-    return ReplayInputs(mission, recorded, orbit, gyro, sensors, settings, mission.raw)
+    return ReplayInputs(mission, recorded, orbit, gyro, sensors, settings, mission.raw, events)
 
 
 def sorted_values(stream: Stream) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
@@ -179,8 +189,6 @@ class FilterInputs:
     t_ns: NDArray[np.int64]
     gyro: NDArray[np.float64]
     measurements: list[VectorMeasurements]
-    sensor_rows: dict[str, NDArray[np.int64]]
-    scene: Scene
 
 
 def _reference(spec: SensorSpec, scene: Scene) -> NDArray[np.float64]:
@@ -197,8 +205,8 @@ def _reference(spec: SensorSpec, scene: Scene) -> NDArray[np.float64]:
 
 def filter_inputs(inputs: ReplayInputs) -> FilterInputs:
     """The filter's grid, gyro rates and vector measurements (with references) on it."""
-    t_g, w_g = sorted_values(inputs.recorded[inputs.gyro])
-    readings = {s.name: sorted_values(inputs.recorded[s.name]) for s in inputs.sensors}
+    t_g, w_g = inputs.values(inputs.gyro)
+    readings = {s.name: inputs.values(s.name) for s in inputs.sensors}
     lo, hi = t_g[0], t_g[-1]
     grid = np.unique(
         np.concatenate([t_g, *[t[(t >= lo) & (t <= hi)] for t, _ in readings.values()]])
@@ -236,7 +244,7 @@ def filter_inputs(inputs: ReplayInputs) -> FilterInputs:
                 measurements.append(
                     VectorMeasurements(f'{spec.name}.{axis}', e, body, spec.sigma * np.sqrt(2.0))
                 )
-    return FilterInputs(grid, gyro, measurements, rows, scene_all)
+    return FilterInputs(grid, gyro, measurements)
 
 
 def initial_attitude(fi: FilterInputs) -> NDArray[np.float64]:
@@ -330,19 +338,26 @@ def find_bias_steps(inputs: ReplayInputs) -> list[BiasStep]:
     quat = [s for s in inputs.sensors if s.kind == 'quaternion']
     if not quat:
         return []
-    from replay.pass_events import DEFAULTS
-
-    cfg = {**DEFAULTS, **(inputs.config.get('events') or {})}
-    t_g, w_g = sorted_values(inputs.recorded[inputs.gyro])
-    t_q, q = sorted_values(inputs.recorded[quat[0].name])
+    t_g, w_g = inputs.values(inputs.gyro)
+    t_q, q = inputs.values(quat[0].name)
     t_r, r = rate_residuals(t_g, w_g, t_q, q[:, :4])
     return detect_bias_steps(
-        t_r, r, window_s=float(cfg['bias_window_s']), threshold_rad_s=float(cfg['bias_step_rad_s'])
+        t_r,
+        r,
+        window_s=inputs.events['bias_window_s'],
+        threshold_rad_s=inputs.events['bias_step_rad_s'],
     )
 
 
-def _compare(name: str, stream: Stream, res_t, q_s, sigma) -> Comparison:
-    t, v = sorted_values(stream)
+def _compare(
+    name: str,
+    values: tuple[NDArray[np.int64], NDArray[np.float64]],
+    res_t: NDArray[np.int64],
+    q_s: NDArray[np.float64],
+    sigma: NDArray[np.float64],
+) -> Comparison:
+    """A recorded attitude series (epochs, quaternions) against the smoothed attitude."""
+    t, v = values
     inside = (t >= res_t[0]) & (t <= res_t[-1])
     t, q = t[inside], v[inside, :4]
     est, _ = interpolate_attitude(res_t, q_s, t, method='LINEAR')
@@ -382,7 +397,7 @@ def run_replay(inputs: ReplayInputs, progress=None) -> ReplayResult:
         name = (inputs.config.get('compare') or {}).get(key)
         if name and name in inputs.recorded:
             res.comparisons[key] = _compare(
-                name, inputs.recorded[name], fi.t_ns, sm.q, sm.attitude_sigma
+                name, inputs.values(name), fi.t_ns, sm.q, sm.attitude_sigma
             )
     step('events')
     res.events, res.expected_outages = find_events(res)

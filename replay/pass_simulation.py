@@ -31,12 +31,11 @@ from numpy.typing import NDArray
 from rosbags.typesys import Stores, get_typestore
 
 from ingest.atomic import atomic_output
-from ingest.fixed_encoding import encode_fixed
-from ingest.fixed_layout import Serialization, plan_layout
+from ingest.fixed_encoding import encode_stamped, member_columns
 from replay.attitude_laws import nadir_pointing
 from sensors.magnetic_field import bundled_wmm
 from sensors.orbit import KeplerJ2Orbit
-from sensors.quaternions import compose_xyzw, rotate_xyzw, xyzw_from_rotvec
+from sensors.quaternions import compose_xyzw, make_continuous, rotate_xyzw, xyzw_from_rotvec
 from sensors.scene import Scene
 from sensors.targets import MagneticFieldTarget, in_eclipse
 from sensors.timescales import utc_ns_from_iso
@@ -139,10 +138,6 @@ def _true_attitude(
     return q, w
 
 
-def _stamps(t_ns: NDArray[np.int64]) -> dict[str, NDArray[np.int64]]:
-    return {'header.stamp.sec': t_ns // 1_000_000_000, 'header.stamp.nanosec': t_ns % 1_000_000_000}
-
-
 def simulate_leo(
     sc: LeoScenario,
 ) -> tuple[list[tuple[str, str, NDArray, NDArray, str]], PlantedTruth]:
@@ -155,15 +150,24 @@ def simulate_leo(
     channels: list[tuple[str, str, NDArray, NDArray, str]] = []
 
     def add(topic, msgtype, log_ns, cols, frame, header_ns=None):
-        layout = plan_layout(store.fielddefs, msgtype, Serialization.CDR)
-        stamps = _stamps(log_ns if header_ns is None else header_ns)
-        rows = encode_fixed(layout, {**stamps, **cols}, len(log_ns), frame)
+        header = log_ns if header_ns is None else header_ns
+        rows = encode_stamped(store.fielddefs, msgtype, header, cols, frame)
         channels.append((topic, msgtype, np.asarray(log_ns, np.int64), rows, frame))
 
-    # gyro: rate + bias (random walk, planted step) + angle random walk
+    # The truth once, on the gyro's grid: every other sensor's rate divides the gyro's.
     t_g = _grid(t0, sc.duration_s, sc.gyro_rate_hz)
+    q_true, w = _true_attitude(sc, t_g)
+    r_true, v_true = orbit.state_gcrf(t_g)
+
+    def truth_at(t, magnetic_model=None):
+        k = np.searchsorted(t_g, t)
+        if not np.array_equal(t_g[np.minimum(k, t_g.size - 1)], t):
+            msg = 'simulate: expected sensor rates that divide the gyro rate'
+            raise ValueError(msg)
+        return q_true[k], Scene(t, r_true[k], v_true[k], magnetic_model)
+
+    # gyro: rate + bias (random walk, planted step) + angle random walk
     dt = 1.0 / sc.gyro_rate_hz
-    _, w = _true_attitude(sc, t_g)
     walk = np.cumsum(rng.normal(0.0, sc.gyro_bias_walk * np.sqrt(dt), (t_g.size, 3)), axis=0)
     bias = np.asarray(sc.gyro_bias) + walk
     if 'bias_step' in sc.planted:
@@ -174,7 +178,7 @@ def simulate_leo(
     add(
         '/imu/data', 'sensor_msgs/msg/Imu', t_g,
         {
-            **_columns('angular_velocity', gyro[:]),
+            **member_columns('angular_velocity', gyro),
             'orientation_covariance': np.tile([-1.0] + [0.0] * 8, (t_g.size, 1)),
             'angular_velocity_covariance': np.tile(np.eye(3).ravel() * (sc.gyro_arw**2 / dt), (t_g.size, 1)),
         },
@@ -182,8 +186,7 @@ def simulate_leo(
     )  # fmt: skip
     # magnetometer
     t_m = _grid(t0, sc.duration_s, sc.mag_rate_hz)
-    q_m, _ = _true_attitude(sc, t_m)
-    scene = Scene.from_orbit(orbit, t_m, magnetic_model=bundled_wmm())
+    q_m, scene = truth_at(t_m, bundled_wmm())
     b_body = rotate_xyzw(q_m, MagneticFieldTarget().field_gcrf(scene))
     b_body += rng.normal(0.0, sc.mag_noise_t, b_body.shape)
     log_m = t_m.copy()
@@ -200,35 +203,33 @@ def simulate_leo(
         }  # fmt: skip
     add(
         '/mag', 'sensor_msgs/msg/MagneticField', log_m,
-        _columns('magnetic_field', b_body[:]), 'body', header_ns=t_m,
+        member_columns('magnetic_field', b_body), 'body', header_ns=t_m,
     )  # fmt: skip
     # sun sensors: unit Sun direction in body, none in eclipse
     t_s = _grid(t0, sc.duration_s, sc.sun_rate_hz)
-    q_s, _ = _true_attitude(sc, t_s)
-    scene_s = Scene.from_orbit(orbit, t_s)
+    q_s, scene_s = truth_at(t_s)
     lit = ~in_eclipse(scene_s)
     to_sun = scene_s.sun_gcrf - scene_s.r_gcrf
     u = rotate_xyzw(q_s, to_sun / np.linalg.norm(to_sun, axis=1, keepdims=True))
     u = _noisy_unit(u, sc.sun_noise, rng)
     add(
         '/sun_sensor', 'geometry_msgs/msg/Vector3Stamped', t_s[lit],
-        _columns('vector', u[lit]), 'body',
+        member_columns('vector', u[lit]), 'body',
     )  # fmt: skip
     # Earth sensor: unit nadir direction in body
     t_e = _grid(t0, sc.duration_s, sc.earth_rate_hz)
-    q_e, _ = _true_attitude(sc, t_e)
-    r_e, _ = orbit.state_gcrf(t_e)
+    q_e, scene_e = truth_at(t_e)
+    r_e = scene_e.r_gcrf
     n = _noisy_unit(
         rotate_xyzw(q_e, -r_e / np.linalg.norm(r_e, axis=1, keepdims=True)), sc.earth_noise, rng
     )
     add(
         '/earth_sensor', 'geometry_msgs/msg/Vector3Stamped', t_e,
-        _columns('vector', n[:]), 'body',
+        member_columns('vector', n), 'body',
     )  # fmt: skip
     # star tracker: blinded by the Sun near its boresight; planted dropout
     t_t = _grid(t0, sc.duration_s, sc.star_rate_hz)
-    q_t, _ = _true_attitude(sc, t_t)
-    scene_t = Scene.from_orbit(orbit, t_t)
+    q_t, scene_t = truth_at(t_t)
     sun_b = rotate_xyzw(q_t, scene_t.sun_gcrf - scene_t.r_gcrf)
     bore = np.asarray(sc.star_boresight) / np.linalg.norm(sc.star_boresight)
     cos_sun = sun_b @ bore / np.linalg.norm(sun_b, axis=1)
@@ -242,42 +243,36 @@ def simulate_leo(
             'channel': '/star_tracker',
         }
     err = xyzw_from_rotvec(rng.normal(0.0, sc.star_noise, (t_t.size, 3)))
-    q_meas = _hemisphere(compose_xyzw(err, q_t))
+    q_meas = make_continuous(compose_xyzw(err, q_t))
     add(
         '/star_tracker', 'geometry_msgs/msg/QuaternionStamped', t_t[ok],
-        _columns('quaternion', q_meas[ok], 'xyzw'), 'body',
+        member_columns('quaternion', q_meas[ok], 'xyzw'), 'body',
     )  # fmt: skip
     # onboard estimate: truth with a slowly varying estimation error of ~0.01°
     t_o = _grid(t0, sc.duration_s, sc.onboard_rate_hz)
-    q_o, _ = _true_attitude(sc, t_o)
+    q_o, _ = truth_at(t_o)
     s_o = (t_o - t0) * 1e-9
     drift = np.radians(0.01) * np.column_stack(
         [np.sin(s_o / 700.0), np.cos(s_o / 900.0), np.sin(s_o / 1300.0 + 1)]
     )
-    q_onboard = _hemisphere(compose_xyzw(xyzw_from_rotvec(drift), q_o))
+    q_onboard = make_continuous(compose_xyzw(xyzw_from_rotvec(drift), q_o))
     add(
         '/onboard/body_from_gcrf', 'geometry_msgs/msg/QuaternionStamped', t_o,
-        _columns('quaternion', q_onboard[:], 'xyzw'), 'gcrf',
+        member_columns('quaternion', q_onboard[:], 'xyzw'), 'gcrf',
     )  # fmt: skip
     # truth
-    q_true, _ = _true_attitude(sc, t_g)
-    q_true = _hemisphere(q_true)
+    q_true = make_continuous(q_true)
     add(
         '/truth/body_from_gcrf', 'geometry_msgs/msg/QuaternionStamped', t_g,
-        _columns('quaternion', q_true[:], 'xyzw'), 'gcrf',
+        member_columns('quaternion', q_true[:], 'xyzw'), 'gcrf',
     )  # fmt: skip
     t_b = _grid(t0, sc.duration_s, 1.0)
     idx = np.searchsorted(t_g, t_b)
     add(
         '/truth/gyro_bias', 'geometry_msgs/msg/Vector3Stamped', t_b,
-        _columns('vector', bias[idx]), 'body',
+        member_columns('vector', bias[idx]), 'body',
     )  # fmt: skip
     return channels, truth
-
-
-def _columns(member: str, values: NDArray, axes: str = 'xyz') -> dict[str, NDArray]:
-    """Leaf columns ``member.x`` … of an (N, k) array."""
-    return {f'{member}.{a}': values[:, i] for i, a in enumerate(axes)}
 
 
 def _noisy_unit(
@@ -285,14 +280,6 @@ def _noisy_unit(
 ) -> NDArray[np.float64]:
     """Unit vectors tilted by a random small rotation of σ per axis."""
     return rotate_xyzw(xyzw_from_rotvec(rng.normal(0.0, sigma, u.shape)), u)
-
-
-def _hemisphere(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Consecutive quaternions in one hemisphere (as a recorder would publish them)."""
-    dots = np.einsum('ij,ij->i', q[1:], q[:-1])
-    q = q.copy()
-    q[1:] *= np.cumprod(np.where(dots < 0, -1.0, 1.0))[:, None]
-    return q
 
 
 def leo_mission_toml(sc: LeoScenario) -> str:

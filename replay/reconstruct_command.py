@@ -26,8 +26,7 @@ from scipy.spatial.transform import Rotation
 
 from ingest.atomic import atomic_output, refuse_overwrite_input
 from ingest.errors import MissionConfigError
-from ingest.fixed_encoding import encode_fixed
-from ingest.fixed_layout import Serialization, plan_layout
+from ingest.fixed_encoding import encode_stamped, member_columns
 from ingest.mcap_writer import open_mcap_writer
 from ingest.mission import load_mission, read_mission_pass
 from reconstruct.pass_resolution import AttitudeSeries, interpolate_values, resolve_pass
@@ -151,44 +150,25 @@ def write_attitude_series(series: AttitudeSeries, out_dir: Path) -> list[Path]:
     store.register(get_types_from_msg(SOLUTION_MSG, 'marmotte_msgs/msg/AttitudeSolution'))
     ok = series.solved
     t = series.t_ns[ok]
-    stamps = {'header.stamp.sec': t // 1_000_000_000, 'header.stamp.nanosec': t % 1_000_000_000}
     q = series.body_from_gcrf_xyzw[ok]
     with open_mcap_writer(mcap_path) as writer:
-        layout = plan_layout(
-            store.fielddefs, 'geometry_msgs/msg/QuaternionStamped', Serialization.CDR
-        )
-        cid = writer.add_channel(
-            '/attitude',
-            'geometry_msgs/msg/QuaternionStamped',
-            store.generate_msgdef('geometry_msgs/msg/QuaternionStamped', ros_version=2)[0],
-        )
-        cols_q = {**stamps, **{f'quaternion.{a}': q[:, i] for i, a in enumerate('xyzw')}}
-        writer.add_messages(cid, t, encode_fixed(layout, cols_q, int(ok.sum()), 'gcrf'))
-        layout = plan_layout(
-            store.fielddefs, 'marmotte_msgs/msg/AttitudeSolution', Serialization.CDR
-        )
-        cid = writer.add_channel(
-            '/attitude/solution',
-            'marmotte_msgs/msg/AttitudeSolution',
-            store.generate_msgdef('marmotte_msgs/msg/AttitudeSolution', ros_version=2)[0],
-        )
-        all_t = series.t_ns
-        sol = {
-            'header.stamp.sec': all_t // 1_000_000_000,
-            'header.stamp.nanosec': all_t % 1_000_000_000,
-            **{
-                f'body_from_gcrf.{a}': np.nan_to_num(series.body_from_gcrf_xyzw[:, i], nan=0.0)
-                for i, a in enumerate('xyzw')
-            },
-            **{
-                f'omega_body.{a}': np.nan_to_num(series.omega_body[:, i])
-                for i, a in enumerate('xyz')
-            },
-            'status': series.status,
-            'candidates': series.candidates,
-            'residuals': np.nan_to_num(series.residuals),
-        }
-        writer.add_messages(cid, all_t, encode_fixed(layout, sol, len(series), 'body'))
+        for topic, msgtype, times, cols, frame in (
+            ('/attitude', 'geometry_msgs/msg/QuaternionStamped', t,
+             member_columns('quaternion', q, 'xyzw'), 'gcrf'),
+            ('/attitude/solution', 'marmotte_msgs/msg/AttitudeSolution', series.t_ns, {
+                **member_columns('body_from_gcrf', np.nan_to_num(series.body_from_gcrf_xyzw, nan=0.0), 'xyzw'),
+                **member_columns('omega_body', np.nan_to_num(series.omega_body)),
+                'status': series.status,
+                'candidates': series.candidates,
+                'residuals': np.nan_to_num(series.residuals),
+            }, 'body'),
+        ):  # fmt: skip
+            cid = writer.add_channel(
+                topic, msgtype, store.generate_msgdef(msgtype, ros_version=2)[0]
+            )
+            writer.add_messages(
+                cid, times, encode_stamped(store.fielddefs, msgtype, times, cols, frame)
+            )
     return [csv_path, parquet_path, mcap_path]
 
 

@@ -13,7 +13,6 @@
 from __future__ import annotations
 
 import html
-import itertools
 import json
 from pathlib import Path
 from typing import Any
@@ -24,7 +23,7 @@ from scipy.spatial.transform import Rotation
 
 from ingest.atomic import atomic_output
 from replay.ccsds_aem import aem_from_attitude, write_aem
-from replay.pass_replay import ReplayResult, sorted_values
+from replay.pass_replay import ReplayResult
 
 SCHEMA_VERSION = '1.0'
 
@@ -50,7 +49,7 @@ def summary(res: ReplayResult) -> dict[str, Any]:
     for spec in [None, *res.inputs.sensors]:
         name = res.inputs.gyro if spec is None else spec.name
         stream = res.inputs.recorded[name]
-        ts, _ = sorted_values(stream)
+        ts, _ = res.inputs.values(name)
         entry: dict[str, Any] = {
             'topic': stream.source.topic,
             'kind': 'gyro' if spec is None else spec.kind,
@@ -118,10 +117,10 @@ def summary(res: ReplayResult) -> dict[str, Any]:
     return json.loads(json.dumps(doc, default=float).replace('NaN', 'null'))
 
 
-def write_summary(res: ReplayResult, path: Path) -> Path:
-    """``summary.json``, atomically."""
+def write_summary(doc: dict[str, Any], path: Path) -> Path:
+    """``summary.json`` (the document of ``summary``), atomically."""
     with atomic_output(path, 'w') as handle:
-        json.dump(summary(res), handle, indent=2)
+        json.dump(doc, handle, indent=2)
         handle.write('\n')
     return path
 
@@ -148,21 +147,19 @@ _W, _H, _PAD = 900, 220, 48
 
 
 def _decimate(x: NDArray, *ys: NDArray, keep: int = 1500):
-    """At most ~2·keep points: min and max per bucket, so spikes survive."""
+    """At most ~2·keep points: the min and the max of the first series per bucket, so spikes survive."""
     n = x.size
     if n <= 2 * keep:
         return (x, *ys)
-    idx = np.linspace(0, n, keep + 1).astype(int)
-    picks = []
-    ref = ys[0] if ys else x
-    for a, b in itertools.pairwise(idx):
-        if b > a:
-            seg = ref[a:b]
-            picks += [
-                a + int(np.nanargmin(seg)) if np.isfinite(seg).any() else a,
-                a + int(np.nanargmax(seg)) if np.isfinite(seg).any() else b - 1,
-            ]
-    picks = np.unique(picks)
+    ref = np.where(np.isfinite(ys[0] if ys else x), ys[0] if ys else x, np.nan)
+    starts = np.linspace(0, n, keep, endpoint=False).astype(int)
+    bucket = np.repeat(np.arange(keep), np.diff(np.r_[starts, n]))
+    # index of each bucket's min and max by sorting on (bucket, value); NaN sorts last
+    order = np.lexsort((ref, bucket))
+    first = np.r_[0, np.flatnonzero(np.diff(bucket[order])) + 1]
+    finite_count = np.add.reduceat(np.isfinite(ref[order]).astype(int), first)
+    last = first + np.maximum(finite_count, 1) - 1
+    picks = np.unique(np.r_[order[first], order[last]])
     return (x[picks], *(y[picks] for y in ys))
 
 
@@ -245,9 +242,8 @@ document.querySelectorAll('[data-jump]').forEach(a=>a.addEventListener('click',e
 const t=+a.dataset.jump;setRange(t-60,t+60);plots[0].scrollIntoView();}));})();"""
 
 
-def report_html(res: ReplayResult) -> str:
-    """The self-contained report page."""
-    doc = summary(res)
+def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
+    """The self-contained report page (``doc``: the pass's ``summary``)."""
     t0 = int(res.fi.t_ns[0])
     t_s = (res.fi.t_ns - t0) * 1e-9
     sig3 = np.degrees(3 * res.smoothed.attitude_sigma)
@@ -344,20 +340,21 @@ def _iso(t_ns: int) -> str:
     return datetime.fromtimestamp(t_ns // 10**9, UTC).strftime('%Y-%m-%dT%H:%M:%SZ')
 
 
-def write_report(res: ReplayResult, path: Path) -> Path:
+def write_report(res: ReplayResult, doc: dict[str, Any], path: Path) -> Path:
     """``report.html``, atomically."""
     with atomic_output(path, 'w') as handle:
-        handle.write(report_html(res))
+        handle.write(report_html(res, doc))
     return path
 
 
 def write_outputs(res: ReplayResult, out: Path) -> dict[str, Path]:
     """All outputs into ``out`` (created if needed)."""
     out.mkdir(parents=True, exist_ok=True)
+    doc = summary(res)
     return {
-        'summary': write_summary(res, out / 'summary.json'),
+        'summary': write_summary(doc, out / 'summary.json'),
         'aem': write_attitude_aem(res, out / 'attitude.aem'),
-        'report': write_report(res, out / 'report.html'),
+        'report': write_report(res, doc, out / 'report.html'),
     }
 
 
