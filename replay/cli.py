@@ -1,7 +1,9 @@
 """The ``marmotte`` command line.
 
 Exit codes: 0 success; 1 the input is damaged or invalid (the message names the file and
-where); 2 the command line is wrong; 3 a requested topic or field does not exist.
+where: a log, a mission file, a plan); 2 the command line is wrong; 3 a requested topic,
+field or message type does not exist; 4 ``replay --fail-on SEVERITY`` found an event at or
+above that severity (the outputs are written all the same).
 Heavy modules are imported inside each command so that ``marmotte --help`` stays fast.
 """
 
@@ -17,6 +19,7 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 1
 EXIT_USAGE = 2
 EXIT_NOT_FOUND = 3
+EXIT_EVENTS = 4
 
 
 def _fmt_ns(t_ns: int) -> str:
@@ -88,21 +91,21 @@ def cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _progress(args: argparse.Namespace):
-    """A step printer on stderr (none with --quiet or --json)."""
-    if getattr(args, 'quiet', False) or getattr(args, 'json', False):
-        return None
-    from rich.console import Console
+def _steps(args: argparse.Namespace, title: str, total: int):
+    """A progress bar over a job's steps on stderr (silent with --quiet or --json)."""
+    from replay.step_progress import StepProgress
 
-    console = Console(stderr=True)
-    return lambda msg: console.log(msg)
+    quiet = getattr(args, 'quiet', False) or getattr(args, 'json', False)
+    return StepProgress(title, total, enabled=not quiet)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """Simulate the leo scenario with a planted bias step, replay it, and say where the report is."""
-    from replay.demo import run_demo
+    from replay.demo import DEMO_STEPS, run_demo
 
-    for line in run_demo(Path(args.out), progress=_progress(args)):
+    with _steps(args, 'demo', DEMO_STEPS) as step:
+        lines = run_demo(Path(args.out), progress=step)
+    for line in lines:
         sys.stdout.write(line + '\n')
     return EXIT_OK
 
@@ -114,10 +117,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     planted = (
         tuple(a for a in (args.plant or '').split(',') if a) if args.plant is not None else None
     )
-    path, mission, truth = write_pass(
-        args.scenario, Path(args.output), fmt=args.format, planted=planted,
-        duration_s=args.duration, seed=args.seed,
-    )  # fmt: skip
+    with _steps(args, f'simulate {args.scenario}', 2) as step:
+        path, mission, truth = write_pass(
+            args.scenario, Path(args.output), fmt=args.format, planted=planted,
+            duration_s=args.duration, seed=args.seed, progress=step,
+        )  # fmt: skip
     sys.stdout.write(f'{path}\n{mission}\n')
     for kind in truth.anomalies:
         sys.stdout.write(f'planted: {kind}\n')
@@ -125,18 +129,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    """Replay a pass against its mission file and write summary, AEM and report."""
-    from replay.pass_replay import load_replay_inputs, run_replay
-    from replay.replay_outputs import write_outputs
+    """Replay a pass against its mission file and write summary, MCAP, AEM and report."""
+    from replay.events import Severity
+    from replay.pass_replay import REPLAY_STEPS, load_replay_inputs, run_replay
+    from replay.replay_outputs import OUTPUT_STEPS, write_outputs
 
-    res = run_replay(
-        load_replay_inputs(Path(args.file), Path(args.config)), progress=_progress(args)
-    )
-    written = write_outputs(res, Path(args.out))
+    with _steps(args, 'replay', 1 + REPLAY_STEPS + OUTPUT_STEPS) as step:
+        step('read the pass')
+        res = run_replay(load_replay_inputs(Path(args.file), Path(args.config)), progress=step)
+        written = write_outputs(res, Path(args.out), progress=step)
     if args.json:  # the document just written
         sys.stdout.write(Path(written['summary']).read_text(encoding='utf-8'))
-        return EXIT_OK
-    if not args.quiet:
+    elif not args.quiet:
         t0 = int(res.fi.t_ns[0])
         for e in res.events:
             sys.stdout.write(
@@ -144,6 +148,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
             )
         for path in written.values():
             sys.stdout.write(f'{path}\n')
+    if args.fail_on is not None:
+        floor = Severity[args.fail_on.upper()]
+        if any(e.severity >= floor for e in res.events):
+            return EXIT_EVENTS
     return EXIT_OK
 
 
@@ -235,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument('--duration', type=float, help='pass length, s (default 5400)')
     p.add_argument('--seed', type=int)
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser('replay', help='filter, smooth, predict, compare and find events in a pass')
@@ -243,13 +252,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--out', required=True, help='output directory')
     p.add_argument('--quiet', action='store_true', help='print nothing but errors')
     p.add_argument('--json', action='store_true', help='print summary.json on stdout')
+    p.add_argument(
+        '--fail-on',
+        choices=('info', 'warning', 'alarm'),
+        help='exit with 4 if an event at or above this severity is found',
+    )
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser('demo', help='simulate a LEO pass with a gyro bias step, replay it, report')
     p.add_argument(
         '--out', default='marmotte-demo', help='output directory (default: marmotte-demo)'
     )
-    p.add_argument('--quiet', action='store_true')
+    p.add_argument('--quiet', action='store_true', help='no progress bar')
     p.set_defaults(func=cmd_demo)
     return parser
 

@@ -11,6 +11,12 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from replay.pass_replay import REPLAY_STEPS
+from replay.replay_outputs import OUTPUT_STEPS
+
+# simulate and write (2), read the pass (1), then the replay's and the outputs' own steps
+DEMO_STEPS = 3 + REPLAY_STEPS + OUTPUT_STEPS
+
 
 def run_demo(out: Path, progress: Callable[[str], None] | None = None) -> list[str]:
     """Simulate, replay, write the outputs into ``out``; return the lines to print."""
@@ -23,11 +29,12 @@ def run_demo(out: Path, progress: Callable[[str], None] | None = None) -> list[s
     say = progress or (lambda _m: None)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    say('simulating the leo scenario (90 min at 10 Hz, a gyro bias step planted)')
-    path, mission, truth = write_pass('leo', out / 'leo_pass.mcap', planted=('bias_step',))
-    say('replaying')
+    path, mission, truth = write_pass(
+        'leo', out / 'leo_pass.mcap', planted=('bias_step',), progress=say
+    )
+    say('read the pass')
     res = run_replay(load_replay_inputs(path, mission), progress=say)
-    written = write_outputs(res, out / 'replay')
+    written = write_outputs(res, out / 'replay', progress=say)
     planted = truth.anomalies['bias_step']['t_ns']
     t0 = int(res.fi.t_ns[0])
     lines = [
@@ -54,6 +61,10 @@ def run_demo(out: Path, progress: Callable[[str], None] | None = None) -> list[s
         lines.append('  none')
     lines.append(f'report: {written["report"]}')
     lines.append(f'summary: {written["summary"]}; smoothed attitude: {written["aem"]}')
+    lines.append(
+        f'frames, residuals and events for Foxglove, Lichtblick or Rerun: {written["mcap"]}'
+    )
+    lines.append(f'for Foxglove, Lichtblick or Rerun: {written["mcap"]}')
     return lines
 
 

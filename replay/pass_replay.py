@@ -19,6 +19,8 @@ vectors in body axes, rad.
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -296,6 +298,37 @@ def attitude_error(q_ref: NDArray[np.float64], q_est: NDArray[np.float64]) -> ND
     return rotvec_from_xyzw(compose_xyzw(q_ref, q_est * _CONJ))
 
 
+def lvlh_cardan_angles(
+    orbit: OrbitSource, t_ns: NDArray[np.int64], body_from_gcrf: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Roll, pitch, yaw of the body in LVLH, rad (N, 3): the 3-2-1 Cardan angles.
+
+    ``lvlh_from_body = Rz(yaw) · Ry(pitch) · Rx(roll)``, LVLH as the nadir law defines it
+    (z towards the Earth's centre, y opposite the orbital momentum). An Earth-pointing
+    spacecraft on its law reads (0, 0, 0). At pitch ±90° roll and yaw are one rotation:
+    roll then reads 0 and yaw carries it.
+
+    Args:
+        orbit: The spacecraft's orbit (GCRF).
+        t_ns: Epochs, UTC int64 ns.
+        body_from_gcrf: Attitude quaternions (x, y, z, w), (N, 4); NaN rows give NaN angles.
+    """
+    from scipy.spatial.transform import Rotation
+
+    lvlh_from_gcrf = LocalOrbitalLaw(orbit, 'lvlh').attitude(t_ns).body_from_gcrf_xyzw
+    body_from_lvlh = compose_xyzw(
+        np.asarray(body_from_gcrf, dtype=np.float64), lvlh_from_gcrf * _CONJ
+    )
+    out = np.full((len(t_ns), 3), np.nan)
+    ok = np.all(np.isfinite(body_from_lvlh), axis=1)
+    if ok.any():
+        with warnings.catch_warnings():
+            # at pitch ±90° scipy folds roll into yaw and warns once per call: expected here
+            warnings.filterwarnings('ignore', 'Gimbal lock detected', UserWarning)
+            out[ok] = Rotation.from_quat(body_from_lvlh[ok]).inv().as_euler('ZYX')[:, ::-1]
+    return out
+
+
 @dataclass
 class Comparison:
     """An attitude series compared with the reconstruction at its epochs."""
@@ -365,8 +398,14 @@ def _compare(
     return Comparison(name, t, attitude_error(q, est), sigma[k])
 
 
-def run_replay(inputs: ReplayInputs, progress=None) -> ReplayResult:
-    """Filter, smooth, predict, compare and find events (see the module docstring)."""
+REPLAY_STEPS = 6  # the steps run_replay announces to ``progress``
+
+
+def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = None) -> ReplayResult:
+    """Filter, smooth, predict, compare and find events (see the module docstring).
+
+    ``progress`` is called with the name of each step as it begins.
+    """
     from replay.pass_events import find_events
 
     step = progress or (lambda _msg: None)
@@ -383,10 +422,10 @@ def run_replay(inputs: ReplayInputs, progress=None) -> ReplayResult:
     rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
     step('smoother')
     sm = rts_smooth(rec)
+    step('prediction and comparisons')
     pred = prediction_provider(inputs)
     pred_q = None
     if pred is not None:
-        step('prediction')
         pred_q = pred[1].attitude(fi.t_ns).body_from_gcrf_xyzw
     res = ReplayResult(inputs, fi, rec, sm, pred[0] if pred else None, pred_q, steps)
     if pred_q is not None:
@@ -405,6 +444,7 @@ def run_replay(inputs: ReplayInputs, progress=None) -> ReplayResult:
 
 
 __all__ = [
+    'REPLAY_STEPS',
     'Comparison',
     'FilterInputs',
     'ReplayInputs',
@@ -415,6 +455,7 @@ __all__ = [
     'find_bias_steps',
     'initial_attitude',
     'load_replay_inputs',
+    'lvlh_cardan_angles',
     'prediction_provider',
     'run_replay',
     'sorted_values',

@@ -23,6 +23,7 @@ also puts the scenario's mission file beside the pass and what was planted in a 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -385,6 +386,7 @@ def write_pass(
     planted: tuple[str, ...] | None = None,
     duration_s: float | None = None,
     seed: int | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> tuple[Path, Path, PlantedTruth]:
     """Simulate a scenario and write the pass, its mission file and what was planted.
 
@@ -395,6 +397,7 @@ def write_pass(
         planted: Anomalies among ``ANOMALIES`` (the scenario's default: a bias step).
         duration_s: Pass length (default 90 min).
         seed: Random seed.
+        progress: Called with the name of each step as it begins.
 
     Returns:
         The pass, the mission file (``<stem>.mission.toml`` beside it) and the planted truth
@@ -414,9 +417,12 @@ def write_pass(
         kwargs['duration_s'] = float(duration_s)
     if seed is not None:
         kwargs['seed'] = int(seed)
+    step = progress or (lambda _msg: None)
     sc = LeoScenario(**kwargs)
+    step('simulate the sensors')
     channels, truth = simulate_leo(sc)
     out = Path(out)
+    step(f'write the {fmt} pass')
     if fmt == 'mcap':
         from ingest.mcap_writer import open_mcap_writer
 

@@ -3,10 +3,13 @@
 - ``summary.json``: pass span, per-sensor statistics, error statistics against each
   comparison (prediction, truth, onboard estimate), gyro bias, events and expected outages;
   its JSON Schema is ``docs/summary.schema.json``.
+- ``replay.mcap``: frames, poses, residuals, errors, bias and events for Foxglove, Lichtblick
+  and Rerun (``replay.replay_mcap``).
 - ``attitude.aem``: CCSDS AEM v2 (KVN) of the smoothed attitude with its rates, GCRF to body.
-- ``report.html``: one self-contained page (inline SVG, no network): attitude error against
-  prediction and truth with the smoother's 3σ envelope, gyro bias, per-sensor innovations,
-  events timeline and sensor availability; drag on a plot to zoom in time, double-click to
+- ``report.html``: one self-contained page (inline SVG, no network): the attitude as 3-2-1
+  Cardan angles in LVLH against the prediction's, per-sensor availability with expected outages
+  and the events timeline, attitude error against prediction and truth with the smoother's 3σ
+  envelope, gyro bias, per-sensor innovations; drag on a plot to zoom in time, double-click to
   reset.
 """
 
@@ -14,6 +17,7 @@ from __future__ import annotations
 
 import html
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +27,8 @@ from scipy.spatial.transform import Rotation
 
 from ingest.atomic import atomic_output
 from replay.ccsds_aem import aem_from_attitude, write_aem
-from replay.pass_replay import ReplayResult
+from replay.pass_replay import ReplayResult, lvlh_cardan_angles
+from replay.replay_mcap import write_replay_mcap
 
 SCHEMA_VERSION = '1.0'
 
@@ -163,11 +168,12 @@ def _decimate(x: NDArray, *ys: NDArray, keep: int = 1500):
     return (x[picks], *(y[picks] for y in ys))
 
 
-def _plot(
-    title: str, unit: str, t_s: NDArray, series: list[tuple[str, NDArray, str]], band=None
-) -> str:
-    """An SVG line plot; ``band`` = (t, upper) draws a ±envelope."""
-    finite = [y[np.isfinite(y)] for _, y, _ in series]
+def _plot(title: str, unit: str, t_s: NDArray, series: list[tuple], band=None) -> str:
+    """An SVG line plot; ``band`` = (t, upper) draws a ±envelope.
+
+    Each series is ``(name, values, colour)`` or ``(name, values, colour, dasharray)``.
+    """
+    finite = [y[np.isfinite(y)] for _, y, *_ in series]
     vals = np.concatenate(
         [*finite, band[1][np.isfinite(band[1])], -band[1][np.isfinite(band[1])]] if band else finite
     )
@@ -193,12 +199,13 @@ def _plot(
         up = ' '.join(f'{a:.1f},{b:.1f}' for a, b in zip(px(bt), py(bu), strict=True))
         dn = ' '.join(f'{a:.1f},{b:.1f}' for a, b in zip(px(bt[::-1]), py(-bu[::-1]), strict=True))
         parts.append(f'<polygon class="band" points="{up} {dn}"><title>±3σ</title></polygon>')
-    for name, y, colour in series:
+    for name, y, colour, *dash in series:
         xs, ys = _decimate(t_s, y)
         ok = np.isfinite(ys)
         pts = ' '.join(f'{a:.1f},{b:.1f}' for a, b in zip(px(xs[ok]), py(ys[ok]), strict=True))
+        style = f' stroke-dasharray="{dash[0]}"' if dash else ''
         parts.append(
-            f'<polyline fill="none" stroke="{colour}" stroke-width="1" points="{pts}"><title>{html.escape(name)}</title></polyline>'
+            f'<polyline fill="none" stroke="{colour}" stroke-width="1"{style} points="{pts}"><title>{html.escape(name)}</title></polyline>'
         )
     for v in (lo, 0.0, hi) if lo < 0 < hi else (lo, hi):
         parts.append(f'<text x="2" y="{py(v):.1f}" class="tick">{v:.3g}</text>')
@@ -210,7 +217,10 @@ def _plot(
         parts.append(
             f'<text x="{px(tv):.1f}" y="{_H - 6}" class="tick" text-anchor="middle">{tv:.0f} s</text>'
         )
-    legend = ' '.join(f'<tspan fill="{c}">■ {html.escape(n)}</tspan>' for n, _, c in series)
+    # dashed series share their solid twin's colour: the title says what dashes mean
+    legend = ' '.join(
+        f'<tspan fill="{c}">■ {html.escape(n)}</tspan>' for n, _, c, *dash in series if not dash
+    )
     parts.append(f'<text x="{_W - _PAD}" y="14" text-anchor="end" class="legend">{legend}</text>')
     parts.append('</svg>')
     return '\n'.join(parts)
@@ -229,17 +239,76 @@ margin:4px 0;cursor:crosshair}.title{font-size:12px;font-weight:600}.tick{font-s
 _JS = """(function(){const plots=[...document.querySelectorAll('svg.plot')];
 function setRange(a,b){plots.forEach(p=>{const t0=+p.dataset.t0,t1=+p.dataset.t1,pad=+p.dataset.pad,
 w=900-2*pad;const x0=pad+(a-t0)/(t1-t0)*w,x1=pad+(b-t0)/(t1-t0)*w;
-p.setAttribute('viewBox',`${x0} 0 ${Math.max(x1-x0,1)} 220`);p.setAttribute('preserveAspectRatio','none');});}
+p.setAttribute('viewBox',`${x0} 0 ${Math.max(x1-x0,1)} ${+(p.dataset.h||220)}`);p.setAttribute('preserveAspectRatio','none');});}
 plots.forEach(p=>{let start=null;const tAt=e=>{const r=p.getBoundingClientRect(),vb=p.viewBox.baseVal;
 const x=vb.x+(e.clientX-r.left)/r.width*vb.width,t0=+p.dataset.t0,t1=+p.dataset.t1,pad=+p.dataset.pad;
 return t0+(x-pad)/(900-2*pad)*(t1-t0);};
 p.addEventListener('mousedown',e=>{start=tAt(e);});
 p.addEventListener('mouseup',e=>{if(start===null)return;const end=tAt(e);if(Math.abs(end-start)>1e-3)
 setRange(Math.min(start,end),Math.max(start,end));start=null;});
-p.addEventListener('dblclick',()=>{plots.forEach(q=>{q.setAttribute('viewBox','0 0 900 220');
+p.addEventListener('dblclick',()=>{plots.forEach(q=>{q.setAttribute('viewBox',`0 0 900 ${+(q.dataset.h||220)}`);
 q.removeAttribute('preserveAspectRatio');});});});
 document.querySelectorAll('[data-jump]').forEach(a=>a.addEventListener('click',e=>{e.preventDefault();
 const t=+a.dataset.jump;setRange(t-60,t+60);plots[0].scrollIntoView();}));})();"""
+
+
+_SEVERITY_COLOURS = {'info': '#777777', 'warning': '#e69f00', 'alarm': '#c00000'}
+
+
+def _timeline(res: ReplayResult, doc: dict[str, Any], t0_ns: int) -> str:
+    """Per-sensor availability (bars where readings arrive), expected outages, and events.
+
+    A stream is available between consecutive readings closer than three nominal periods;
+    expected outages are hatched grey; events are coloured by severity on the last row.
+    """
+    names = list(doc['sensors'])
+    row_h, top = 18, 24
+    height = top + row_h * (len(names) + 1) + 24
+    span = max((int(res.fi.t_ns[-1]) - t0_ns) * 1e-9, 1.0)
+
+    def px(t_ns) -> float:
+        return _PAD + (t_ns - t0_ns) * 1e-9 / span * (_W - 2 * _PAD)
+
+    parts = [
+        f'<svg class="plot timeline" viewBox="0 0 {_W} {height}" data-t0="0.0" data-t1="{span}" '
+        f'data-pad="{_PAD}" data-h="{height}">',
+        f'<text x="{_PAD}" y="14" class="title">sensor availability, expected outages (grey) and events</text>',
+    ]
+    for row, name in enumerate(names):
+        y = top + row * row_h
+        parts.append(f'<text x="2" y="{y + 12}" class="tick">{html.escape(name)}</text>')
+        t, _ = res.inputs.values(name)
+        if t.size:
+            period = float(np.median(np.diff(t))) if t.size > 1 else 1e9
+            cut = np.flatnonzero(np.diff(t) > 3 * period)
+            starts = np.r_[t[0], t[cut + 1]]
+            ends = np.r_[t[cut], t[-1]]
+            for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
+                parts.append(
+                    f'<rect x="{px(a):.2f}" y="{y + 2}" width="{max(px(b) - px(a), 0.5):.2f}" '
+                    f'height="{row_h - 6}" fill="{_COLOURS[row % len(_COLOURS)]}" opacity="0.7"/>'
+                )
+        for o in doc['expected_outages']:
+            if o['channel'] == name:
+                parts.append(
+                    f'<rect x="{px(o["start_ns"]):.2f}" y="{y + 2}" width="{px(o["end_ns"]) - px(o["start_ns"]):.2f}" '
+                    f'height="{row_h - 6}" fill="#bbbbbb" opacity="0.6"><title>{html.escape(o["reason"])}</title></rect>'
+                )
+    y = top + len(names) * row_h
+    parts.append(f'<text x="2" y="{y + 12}" class="tick">events</text>')
+    for e in doc['events']:
+        x0, x1 = px(e['start_ns']), px(e['end_ns'])
+        parts.append(
+            f'<rect class="event" x="{x0 - 1:.2f}" y="{y + 1}" width="{max(x1 - x0, 0) + 2:.2f}" height="{row_h - 4}" '
+            f'fill="{_SEVERITY_COLOURS[e["severity"]]}"><title>{html.escape(e["kind"] + ": " + e["message"])}</title></rect>'
+        )
+    for k in range(6):
+        tv = k * span / 5
+        parts.append(
+            f'<text x="{px(t0_ns + tv * 1e9):.1f}" y="{height - 6}" class="tick" text-anchor="middle">{tv:.0f} s</text>'
+        )
+    parts.append('</svg>')
+    return '\n'.join(parts)
 
 
 def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
@@ -247,7 +316,23 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
     t0 = int(res.fi.t_ns[0])
     t_s = (res.fi.t_ns - t0) * 1e-9
     sig3 = np.degrees(3 * res.smoothed.attitude_sigma)
-    plots = []
+    angles = np.degrees(lvlh_cardan_angles(res.inputs.orbit, res.fi.t_ns, res.smoothed.q))
+    series = [(a, angles[:, i], _COLOURS[i]) for i, a in enumerate(('roll', 'pitch', 'yaw'))]
+    if res.predicted_q is not None:
+        predicted = np.degrees(lvlh_cardan_angles(res.inputs.orbit, res.fi.t_ns, res.predicted_q))
+        series += [
+            (f'{a} predicted', predicted[:, i], _COLOURS[i], '4 3')
+            for i, a in enumerate(('roll', 'pitch', 'yaw'))
+        ]
+    plots = [
+        _plot(
+            'attitude in LVLH: 3-2-1 Cardan angles, reconstructed and predicted (dashed)',
+            'deg',
+            t_s,
+            series,
+        ),
+        _timeline(res, doc, t0),
+    ]
     for key, label in (
         ('truth', 'truth'),
         ('prediction', f'{res.prediction_name} prediction'),
@@ -347,18 +432,30 @@ def write_report(res: ReplayResult, doc: dict[str, Any], path: Path) -> Path:
     return path
 
 
-def write_outputs(res: ReplayResult, out: Path) -> dict[str, Path]:
-    """All outputs into ``out`` (created if needed)."""
+OUTPUT_STEPS = 4
+
+
+def write_outputs(
+    res: ReplayResult, out: Path, progress: Callable[[str], None] | None = None
+) -> dict[str, Path]:
+    """All outputs into ``out`` (created if needed); ``progress`` is told each step."""
+    step = progress or (lambda _msg: None)
     out.mkdir(parents=True, exist_ok=True)
+    step('summary.json')
     doc = summary(res)
-    return {
-        'summary': write_summary(doc, out / 'summary.json'),
-        'aem': write_attitude_aem(res, out / 'attitude.aem'),
-        'report': write_report(res, doc, out / 'report.html'),
-    }
+    written = {'summary': write_summary(doc, out / 'summary.json')}
+    step('replay.mcap')
+    write_replay_mcap(res, out / 'replay.mcap')
+    written['mcap'] = out / 'replay.mcap'
+    step('attitude.aem')
+    written['aem'] = write_attitude_aem(res, out / 'attitude.aem')
+    step('report.html')
+    written['report'] = write_report(res, doc, out / 'report.html')
+    return written
 
 
 __all__ = [
+    'OUTPUT_STEPS',
     'SCHEMA_VERSION',
     'report_html',
     'summary',

@@ -207,3 +207,39 @@ def test_plan_command_writes_the_impulses(tmp_path):
     assert main(['plan', '--config', str(config), '-o', str(config)]) == 1
     config.write_text(config.read_text().replace('eccentricity = 0.0052', 'eccentricity = -1'))
     assert main(['plan', '--config', str(config), '-o', str(out)]) == 1
+
+
+def test_replay_fail_on_exits_4_with_events_and_0_without(tmp_path: Path):
+    run_sim = run(
+        'simulate', 'leo', '-o', str(tmp_path / 'p.mcap'), '--duration', '600', '--plant',
+        'time_jump', '--quiet',
+    )  # fmt: skip
+    assert run_sim.returncode == 0, run_sim.stderr
+    mission = tmp_path / 'p.mission.toml'
+    # the clock jump is planted at 4200 s: a 600 s pass holds no event
+    quiet = run('replay', str(tmp_path / 'p.mcap'), '--config', str(mission), '--out', str(tmp_path / 'a'), '--fail-on', 'info')  # fmt: skip
+    assert quiet.returncode == 0, quiet.stderr
+    assert (tmp_path / 'a' / 'replay.mcap').exists()
+    sim = run('simulate', 'leo', '-o', str(tmp_path / 'q.mcap'), '--plant', 'stuck_mag', '--quiet')
+    assert sim.returncode == 0, sim.stderr
+    args = ['replay', str(tmp_path / 'q.mcap'), '--config', str(tmp_path / 'q.mission.toml')]
+    warn = run(*args, '--out', str(tmp_path / 'b'), '--fail-on', 'warning')
+    assert warn.returncode == 4, warn.stderr
+    assert '] stuck_sensor at 3300.0 s' in warn.stdout
+    assert (tmp_path / 'b' / 'summary.json').exists()  # written all the same
+    # the stuck magnetometer is a warning: no alarm
+    assert run(*args, '--out', str(tmp_path / 'c'), '--fail-on', 'alarm', '--quiet').returncode == 0
+
+
+def test_replay_progress_logs_every_step_on_stderr(tmp_path: Path):
+    assert (
+        run('simulate', 'leo', '-o', str(tmp_path / 'p.mcap'), '--duration', '300').returncode == 0
+    )
+    res = run('replay', str(tmp_path / 'p.mcap'), '--config', str(tmp_path / 'p.mission.toml'), '--out', str(tmp_path / 'o'))  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    for step in ('read the pass', 'filter', 'smoother', 'events', 'replay.mcap', 'report.html'):
+        assert f'{step}: ' in res.stderr, step
+    assert 'replay: done' in res.stderr
+    assert res.stdout.splitlines()[-1].endswith('report.html')
+    silent = run('replay', str(tmp_path / 'p.mcap'), '--config', str(tmp_path / 'p.mission.toml'), '--out', str(tmp_path / 'q'), '--quiet')  # fmt: skip
+    assert silent.returncode == 0 and silent.stderr == '' and silent.stdout == ''

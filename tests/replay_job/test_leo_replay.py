@@ -13,19 +13,10 @@ import pytest
 
 from replay.ccsds_aem import read_aem
 from replay.pass_replay import load_replay_inputs, run_replay
-from replay.pass_simulation import ANOMALIES, write_pass
+from replay.pass_simulation import write_pass
 from replay.predicted_attitude import AemAttitude
-from replay.replay_outputs import write_outputs
 
 pytestmark = pytest.mark.slow
-
-
-@pytest.fixture(scope='module')
-def planted(tmp_path_factory):
-    d = tmp_path_factory.mktemp('leo')
-    path, mission, truth = write_pass('leo', d / 'leo.mcap', planted=ANOMALIES)
-    res = run_replay(load_replay_inputs(path, mission))
-    return res, truth, write_outputs(res, d / 'out')
 
 
 @pytest.fixture(scope='module')

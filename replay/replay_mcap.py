@@ -1,0 +1,345 @@
+"""``replay.mcap``: the replay's results as a Foxglove-ready MCAP, written with foxglove-sdk.
+
+The file is indexed, zstd-compressed, and every channel is protobuf-encoded with its
+FileDescriptorSet embedded, so Foxglove, Lichtblick, Rerun or ``mcap_protobuf`` decode it
+without any file of ours.
+
+Frames (spacecraft-centred: every translation is zero, the root frame ``gcrf`` is the GCRF
+axes carried by the spacecraft's centre of mass):
+
+- ``/tf`` (``foxglove.FrameTransforms``), one message per filter step: ``gcrf`` →
+  ``body`` (reconstructed, smoothed), ``gcrf`` → ``body_predicted`` (the mission's law) and,
+  at the epochs of the onboard estimate, ``gcrf`` → ``body_onboard``. As Foxglove defines a
+  transform, each rotation is the child frame's orientation in its parent, ``gcrf_from_body``
+  (the conjugate of the ``body_from_gcrf`` quaternions the replay works with).
+- ``/tf_static`` (``foxglove.FrameTransforms``), once at the first epoch: ``body`` → each
+  sensor with a boresight (its +z along the boresight).
+- ``/attitude/reconstructed``, ``/attitude/predicted``, ``/attitude/onboard``
+  (``foxglove.PoseInFrame``, frame ``gcrf``): the same orientations as poses.
+
+Our own channels (messages in package ``marmotte``, schemas embedded like Foxglove's):
+
+- ``/residuals/<sensor>`` (``marmotte.SensorResidual``): the filter's innovation of each
+  measurement, body axes, rad, its normalized innovation squared and the gating decision.
+- ``/attitude/error/<reference>`` (``marmotte.AttitudeError``): the error rotation vector from
+  a reference (prediction, truth, onboard) to the reconstruction, body axes, deg, with the
+  smoother's 3σ.
+- ``/gyro_bias`` (``marmotte.GyroBias``): the smoothed bias and its 3σ, rad/s.
+- ``/events`` and ``/expected_outages`` (``foxglove.Log``): one message at each event's start
+  (level from its severity; ``name`` is the event kind), and each geometric outage.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ingest.atomic import atomic_output
+from replay.pass_replay import ReplayResult
+
+# ---- our protobuf messages -----------------------------------------------------------------
+
+_DOUBLE, _STRING, _MESSAGE = 1, 9, 11  # FieldDescriptorProto.Type values
+
+_MESSAGES: dict[str, list[tuple[str, int]]] = {
+    'SensorResidual': [
+        ('timestamp', _MESSAGE),
+        ('sensor', _STRING),
+        ('x', _DOUBLE),
+        ('y', _DOUBLE),
+        ('z', _DOUBLE),
+        ('nis', _DOUBLE),
+        ('decision', _STRING),
+    ],
+    'AttitudeError': [
+        ('timestamp', _MESSAGE),
+        ('reference', _STRING),
+        ('x_deg', _DOUBLE),
+        ('y_deg', _DOUBLE),
+        ('z_deg', _DOUBLE),
+        ('angle_deg', _DOUBLE),
+        ('sigma3_x_deg', _DOUBLE),
+        ('sigma3_y_deg', _DOUBLE),
+        ('sigma3_z_deg', _DOUBLE),
+    ],
+    'GyroBias': [
+        ('timestamp', _MESSAGE),
+        ('x', _DOUBLE),
+        ('y', _DOUBLE),
+        ('z', _DOUBLE),
+        ('sigma3_x', _DOUBLE),
+        ('sigma3_y', _DOUBLE),
+        ('sigma3_z', _DOUBLE),
+    ],
+}
+
+DECISIONS = {0: 'accepted', 1: 'rejected_gate', 2: 'rejected_disturbed'}
+
+
+@cache
+def _marmotte_proto() -> tuple[bytes, dict[str, Any]]:
+    """The FileDescriptorSet of ``marmotte.proto`` (with its Timestamp import) and its classes."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory, timestamp_pb2
+
+    fd = descriptor_pb2.FileDescriptorProto(
+        name='marmotte/replay.proto',
+        package='marmotte',
+        syntax='proto3',
+        dependency=['google/protobuf/timestamp.proto'],
+    )
+    for name, fields in _MESSAGES.items():
+        msg = fd.message_type.add(name=name)
+        for number, (fname, ftype) in enumerate(fields, start=1):
+            f = msg.field.add(name=fname, number=number, type=ftype, label=1)
+            if ftype == _MESSAGE:
+                f.type_name = '.google.protobuf.Timestamp'
+    ts_fd = descriptor_pb2.FileDescriptorProto()
+    timestamp_pb2.DESCRIPTOR.CopyToProto(ts_fd)
+    pool = descriptor_pool.DescriptorPool()
+    pool.Add(ts_fd)
+    pool.Add(fd)
+    classes = {
+        name: message_factory.GetMessageClass(pool.FindMessageTypeByName(f'marmotte.{name}'))
+        for name in _MESSAGES
+    }
+    fds = descriptor_pb2.FileDescriptorSet(file=[ts_fd, fd])
+    return fds.SerializeToString(), classes
+
+
+def _channel(topic: str, name: str, ctx: Any) -> Any:
+    import foxglove
+
+    data, _ = _marmotte_proto()
+    schema = foxglove.Schema(name=f'marmotte.{name}', encoding='protobuf', data=data)
+    return foxglove.Channel(topic, schema=schema, message_encoding='protobuf', context=ctx)
+
+
+def _records(name: str, t_ns: NDArray[np.int64], **columns: Any) -> list[bytes]:
+    """One encoded ``marmotte.<name>`` message per epoch; columns are arrays or one string."""
+    _, classes = _marmotte_proto()
+    msg = classes[name]()
+    arrays = {k: np.asarray(v).tolist() for k, v in columns.items() if not isinstance(v, str)}
+    for k, v in columns.items():
+        if isinstance(v, str):
+            setattr(msg, k, v)
+    out = []
+    for i, t in enumerate(t_ns.tolist()):
+        msg.timestamp.seconds, msg.timestamp.nanos = divmod(t, 1_000_000_000)
+        for k, col in arrays.items():
+            setattr(msg, k, col[i])
+        out.append(msg.SerializeToString())
+    return out
+
+
+class _Queue:
+    """Messages of every channel, logged at the end in one global log-time order.
+
+    Readers that play a file (Foxglove, ``marmotte serve``) then never meet a chunk that goes
+    back in time; the sort is stable, so messages of one epoch keep the order they came in.
+    """
+
+    def __init__(self) -> None:
+        self.times: list[NDArray[np.int64]] = []
+        self.items: list[tuple[Any, list]] = []
+        self.counts: dict[str, int] = {}
+
+    def add(self, channel: Any, topic: str, t_ns: NDArray[np.int64], messages: list) -> None:
+        self.times.append(np.asarray(t_ns, dtype=np.int64))
+        self.items.append((channel, messages))
+        self.counts[topic] = self.counts.get(topic, 0) + len(messages)
+
+    def flush(self) -> None:
+        if not self.times:
+            return
+        t = np.concatenate(self.times)
+        which = np.repeat(np.arange(len(self.items)), [len(m) for _, m in self.items])
+        index = np.concatenate([np.arange(len(m)) for _, m in self.items])
+        for k in np.argsort(t, kind='stable').tolist():
+            channel, messages = self.items[which[k]]
+            channel.log(messages[index[k]], log_time=int(t[k]))
+
+
+# ---- Foxglove messages ---------------------------------------------------------------------
+
+
+def _conj(q_xyzw: NDArray[np.float64]) -> list[list[float]]:
+    """``gcrf_from_body`` (x, y, z, w) rows from ``body_from_gcrf`` ones."""
+    return (np.asarray(q_xyzw, dtype=np.float64) * [-1.0, -1.0, -1.0, 1.0]).tolist()
+
+
+def _boresight_rotation(boresight: NDArray[np.float64]) -> list[float]:
+    """``body_from_sensor`` (x, y, z, w) taking the sensor's +z onto the boresight."""
+    from scipy.spatial.transform import Rotation
+
+    b = np.asarray(boresight, dtype=np.float64)
+    b = b / np.linalg.norm(b)
+    rot, _ = Rotation.align_vectors([b], [[0.0, 0.0, 1.0]])
+    return rot.as_quat().tolist()
+
+
+def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
+    """Write ``replay.mcap`` atomically; returns the message count per topic."""
+    import foxglove
+    from foxglove.channels import FrameTransformsChannel, LogChannel, PoseInFrameChannel
+    from foxglove.mcap import MCAPCompression, MCAPWriteOptions
+    from foxglove.messages import (
+        FrameTransform,
+        FrameTransforms,
+        Log,
+        LogLevel,
+        Pose,
+        PoseInFrame,
+        Quaternion,
+        Timestamp,
+        Vector3,
+    )
+
+    from replay.events import Severity
+
+    t = res.fi.t_ns
+    ctx = foxglove.Context()
+    queue = _Queue()
+    zero = Vector3(x=0.0, y=0.0, z=0.0)
+
+    def stamp(t_ns: int) -> Timestamp:
+        sec, nsec = divmod(t_ns, 1_000_000_000)
+        return Timestamp(sec=sec, nsec=nsec)
+
+    # Static sensor frames, once at the first epoch.
+    static = [
+        FrameTransform(
+            timestamp=stamp(int(t[0])),
+            parent_frame_id='body',
+            child_frame_id=spec.name.strip('/').replace('/', '_'),
+            translation=zero,
+            rotation=Quaternion(
+                **dict(zip('xyzw', _boresight_rotation(spec.boresight), strict=True))
+            ),
+        )
+        for spec in res.inputs.sensors
+        if spec.boresight is not None
+    ]
+    if static:
+        channel = FrameTransformsChannel('/tf_static', context=ctx)
+        queue.add(channel, '/tf_static', t[:1], [FrameTransforms(transforms=static)])
+
+    # Body frames: reconstructed and predicted on the filter grid, onboard at its own epochs.
+    frames = [('body', 'reconstructed', t, _conj(res.smoothed.q))]
+    if res.predicted_q is not None:
+        frames.append(('body_predicted', 'predicted', t, _conj(res.predicted_q)))
+    onboard = (res.inputs.config.get('compare') or {}).get('onboard')
+    if onboard and onboard in res.inputs.recorded:
+        t_o, v_o = res.inputs.values(onboard)
+        frames.append(('body_onboard', 'onboard', t_o, _conj(v_o[:, :4])))
+    per_epoch: dict[int, list] = {}
+    for child, label, ft, rows in frames:
+        poses = []
+        for ti, (x, y, z, w) in zip(ft.tolist(), rows, strict=True):
+            ts, rot = stamp(ti), Quaternion(x=x, y=y, z=z, w=w)
+            per_epoch.setdefault(ti, []).append(
+                FrameTransform(
+                    timestamp=ts,
+                    parent_frame_id='gcrf',
+                    child_frame_id=child,
+                    translation=zero,
+                    rotation=rot,
+                )
+            )
+            poses.append(
+                PoseInFrame(
+                    timestamp=ts, frame_id='gcrf', pose=Pose(position=zero, orientation=rot)
+                )
+            )
+        topic = f'/attitude/{label}'
+        queue.add(PoseInFrameChannel(topic, context=ctx), topic, ft, poses)
+    epochs = sorted(per_epoch)
+    queue.add(
+        FrameTransformsChannel('/tf', context=ctx), '/tf', np.array(epochs, dtype=np.int64),
+        [FrameTransforms(transforms=per_epoch[ti]) for ti in epochs],
+    )  # fmt: skip
+
+    # Residuals of every measurement the filter saw.
+    rec = res.record
+    for name, innovations in rec.innovations.items():
+        seen = rec.decision[name] >= 0
+        if not seen.any():
+            continue
+        topic = '/residuals/' + name.strip('/')
+        v = innovations[seen]
+        decision = np.array([DECISIONS[int(d)] for d in rec.decision[name][seen]])
+        messages = _records(
+            'SensorResidual', t[seen], sensor=name, x=v[:, 0], y=v[:, 1], z=v[:, 2],
+            nis=rec.nis[name][seen], decision=decision,
+        )  # fmt: skip
+        queue.add(_channel(topic, 'SensorResidual', ctx), topic, t[seen], messages)
+
+    for key, c in res.comparisons.items():
+        topic = f'/attitude/error/{key}'
+        e, s3 = np.degrees(c.error), np.degrees(3 * c.sigma)
+        messages = _records(
+            'AttitudeError', c.t_ns, reference=key, x_deg=e[:, 0], y_deg=e[:, 1], z_deg=e[:, 2],
+            angle_deg=np.degrees(c.angle),
+            sigma3_x_deg=s3[:, 0], sigma3_y_deg=s3[:, 1], sigma3_z_deg=s3[:, 2],
+        )  # fmt: skip
+        queue.add(_channel(topic, 'AttitudeError', ctx), topic, c.t_ns, messages)
+
+    b, b3 = res.smoothed.bias, 3 * res.smoothed.bias_sigma
+    messages = _records(
+        'GyroBias', t, x=b[:, 0], y=b[:, 1], z=b[:, 2],
+        sigma3_x=b3[:, 0], sigma3_y=b3[:, 1], sigma3_z=b3[:, 2],
+    )  # fmt: skip
+    queue.add(_channel('/gyro_bias', 'GyroBias', ctx), '/gyro_bias', t, messages)
+
+    level = {
+        Severity.INFO: LogLevel.Info,
+        Severity.WARNING: LogLevel.Warning,
+        Severity.ALARM: LogLevel.Error,
+    }
+    events = sorted(res.events, key=lambda e: e.start_ns)
+    queue.add(
+        LogChannel('/events', context=ctx), '/events',
+        np.array([e.start_ns for e in events], dtype=np.int64),
+        [
+            Log(timestamp=stamp(e.start_ns), level=level[e.severity], message=e.message, name=e.kind, file=','.join(e.channels))
+            for e in events
+        ],
+    )  # fmt: skip
+    outages = sorted(res.expected_outages, key=lambda o: o['start_ns'])
+    queue.add(
+        LogChannel('/expected_outages', context=ctx), '/expected_outages',
+        np.array([o['start_ns'] for o in outages], dtype=np.int64),
+        [
+            Log(timestamp=stamp(int(o['start_ns'])), level=LogLevel.Info, message=_outage_text(o), name=str(o['reason']), file=str(o['channel']))
+            for o in outages
+        ],
+    )  # fmt: skip
+
+    options = MCAPWriteOptions(compression=MCAPCompression.Zstd)
+    with atomic_output(path, 'wb') as handle:
+        writer = foxglove.open_mcap(handle, context=ctx, writer_options=options)
+        try:
+            writer.write_metadata(
+                'marmotte',
+                {
+                    'mission': res.inputs.mission.name,
+                    'pass': str(res.inputs.recorded.path),
+                    'frames': 'root gcrf, spacecraft-centred; each rotation is parent_from_child',
+                },
+            )
+            queue.flush()
+        finally:
+            writer.close()
+    return queue.counts
+
+
+def _outage_text(outage: dict[str, Any]) -> str:
+    return (
+        f'{outage["channel"]}: expected outage ({outage["reason"]}), {outage["duration_s"]:.1f} s'
+    )
+
+
+__all__ = ['DECISIONS', 'write_replay_mcap']

@@ -1,0 +1,96 @@
+"""A progress bar over the named steps of a long job (simulate, replay, demo), on stderr.
+
+A job calls the bar with the name of each step as the step begins; the bar advances over the
+step just finished and logs its duration above itself, so a terminal shows where the job is
+and a captured stderr keeps how long each step took. The steps themselves are compiled loops
+with no Python between epochs to report from, hence one tick per step rather than per epoch.
+"""
+
+from __future__ import annotations
+
+import time
+from types import TracebackType
+
+
+class StepProgress:
+    """``rich`` progress over a job's steps; ``enabled=False`` makes every call a no-op.
+
+    Args:
+        title: What the job is (``replay``).
+        total: The number of steps expected (the bar grows if more come).
+        enabled: Draw and log (False under ``--quiet`` or ``--json``).
+    """
+
+    def __init__(self, title: str, total: int, *, enabled: bool = True) -> None:
+        self.title = title
+        self.total = total
+        self.enabled = enabled
+        self.durations: dict[str, float] = {}
+        self._current: str | None = None
+        self._since = 0.0
+        self._bar = None
+        self._task = None
+
+    def __enter__(self) -> StepProgress:
+        if self.enabled:
+            from rich.console import Console
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                SpinnerColumn,
+                TextColumn,
+                TimeElapsedColumn,
+            )
+
+            self._bar = Progress(
+                SpinnerColumn(),
+                TextColumn('[bold]{task.description}'),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TimeElapsedColumn(),
+                console=Console(stderr=True),
+            )
+            self._bar.start()
+            self._task = self._bar.add_task(self.title, total=self.total)
+        return self
+
+    def __call__(self, step: str) -> None:
+        """Begin ``step`` (the previous step, if any, is done)."""
+        self._finish_current()
+        self._current, self._since = step, time.perf_counter()
+        if self._bar is not None:
+            done = len(self.durations)
+            if done >= self.total:
+                self.total = done + 1
+                self._bar.update(self._task, total=self.total)
+            self._bar.update(self._task, description=f'{self.title}: {step}')
+
+    def _finish_current(self) -> None:
+        if self._current is None:
+            return
+        dt = time.perf_counter() - self._since
+        self.durations[self._current] = self.durations.get(self._current, 0.0) + dt
+        if self._bar is not None:
+            self._bar.console.log(f'{self._current}: {dt:.2f} s')
+            self._bar.advance(self._task)
+        self._current = None
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc_type is None:
+            self._finish_current()
+        if self._bar is not None:
+            if exc_type is None:
+                self._bar.update(
+                    self._task, total=len(self.durations), completed=len(self.durations),
+                    description=f'{self.title}: done',
+                )  # fmt: skip
+            self._bar.stop()
+
+
+__all__ = ['StepProgress']

@@ -1,0 +1,42 @@
+"""The step progress bar: durations per step, growth past its total, silence when disabled."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from replay.step_progress import StepProgress
+
+
+def test_durations_per_step_and_the_bar_grows_past_its_total(capsys):
+    with StepProgress('job', 1) as step:
+        step('a')
+        time.sleep(0.05)
+        step('b')
+        time.sleep(0.01)
+    assert list(step.durations) == ['a', 'b']
+    assert step.durations['a'] >= 0.05 and 0.01 <= step.durations['b'] < step.durations['a']
+    assert step.total == 2
+    err = capsys.readouterr().err
+    assert 'a: 0.0' in err and 'b: 0.0' in err and 'job: done' in err
+
+
+def test_disabled_prints_nothing_but_still_times(capsys):
+    with StepProgress('job', 3, enabled=False) as step:
+        step('a')
+    assert 'a' in step.durations
+    assert capsys.readouterr() == ('', '')
+
+
+def _fail(step: StepProgress) -> None:
+    with step:
+        step('a')
+        raise RuntimeError('boom')
+
+
+def test_a_failing_step_is_not_counted_done():
+    step = StepProgress('job', 2, enabled=False)
+    with pytest.raises(RuntimeError, match='boom'):
+        _fail(step)
+    assert step.durations == {}
