@@ -44,7 +44,8 @@ def run_demo(out: Path, progress: Callable[[str], None] | None = None) -> list[s
     for key, c in res.comparisons.items():
         # the smoother's 3σ bounds its error against the truth, not the other comparisons
         envelope = (
-            f', inside the smoother 3σ {100 * c.inside_3sigma:.1f} % of epochs'
+            f', inside the smoother 3σ ellipsoid {100 * c.inside_3sigma:.1f} % of epochs'
+            f' (mean NEES {c.nees.mean():.2f})'
             if key == 'truth'
             else ''
         )

@@ -15,6 +15,8 @@ Detectors (thresholds from the mission's ``[events]`` table):
   gate within ``burst_window_s``.
 - ``pointing_error``: the reconstructed attitude departs from the prediction by more than
   ``pointing_error_deg``.
+- ``impulse_misexecuted``, ``plan_deviation``, ``predicted_miss``: with a ``[plan]``, the
+  relative navigation against the guidance plan (``replay.plan_comparison``).
 """
 
 from __future__ import annotations
@@ -252,6 +254,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *bias_steps(res, cfg),
         *outlier_bursts(res, cfg),
         *pointing_errors(res, cfg),
+        *(res.plan.events if res.plan is not None else []),
     ]
     events.sort(key=lambda e: (e.start_ns, e.kind))
     return events, expected

@@ -35,8 +35,10 @@ from reconstruct.attitude_filter import FilterRecord, FilterSettings, VectorMeas
 from reconstruct.attitude_smoother import SmoothedPass, rts_smooth
 from reconstruct.wahba import svd_wahba
 from replay.attitude_laws import InertialLaw, LocalOrbitalLaw, nadir_pointing
+from replay.guidance_plan import GuidancePlan, read_plan
 from replay.gyro_bias_steps import BiasStep, detect_bias_steps, rate_residuals
 from replay.pass_events import event_settings
+from replay.plan_comparison import PlanComparison, compare_plan_to_flight
 from replay.predicted_attitude import AttitudeProvider, interpolate_attitude
 from sensors.magnetic_field import bundled_wmm
 from sensors.orbit import OrbitSource
@@ -77,6 +79,60 @@ class SensorSpec:
 
 
 @dataclass(frozen=True)
+class PlanSettings:
+    """The mission's ``[plan]`` table: the guidance plan and the navigation to compare with it.
+
+    Attributes:
+        plan: The plan, with its impulses (``file``, relative to the mission file).
+        navigation: The stream of relative navigation: position then velocity in the
+            target's LVLH frame, (N, 6) m and m/s (``navigation``).
+        sigma_position_m: Navigation 1σ per position component.
+        sigma_velocity_m_s: Navigation 1σ per velocity component.
+        misexecution_fraction: Relative Δv magnitude error reported as a mis-executed impulse.
+        misexecution_angle_deg: Δv direction error reported as a mis-executed impulse.
+    """
+
+    plan: GuidancePlan
+    navigation: str
+    sigma_position_m: float = 1.0
+    sigma_velocity_m_s: float = 0.01
+    misexecution_fraction: float = 0.02
+    misexecution_angle_deg: float = 2.0
+
+
+def _plan_settings(mission: Mission) -> PlanSettings | None:
+    table = mission.raw.get('plan')
+    if table is None:
+        return None
+    where = '[plan]'
+    known = {f for f in PlanSettings.__dataclass_fields__ if f != 'plan'} | {'file'}
+    for key in table:
+        if key not in known:
+            raise MissionConfigError(
+                mission.path, f'{where} {key}', f'one of {sorted(known)}', repr(key)
+            )
+    for key in ('file', 'navigation'):
+        if not isinstance(table.get(key), str):
+            raise MissionConfigError(
+                mission.path, f'{where} {key}', 'a string', repr(table.get(key))
+            )
+    if table['navigation'] not in mission.streams:
+        raise MissionConfigError(
+            mission.path,
+            f'{where} navigation',
+            f'a stream among {sorted(mission.streams)}',
+            repr(table['navigation']),
+        )
+    plan = read_plan(mission.path.parent / table['file'])
+    if plan.impulses is None:
+        raise MissionConfigError(
+            mission.path, f'{where} file', 'a plan with impulses (marmotte plan)', table['file']
+        )
+    numbers = {k: float(v) for k, v in table.items() if k not in ('file', 'navigation')}
+    return PlanSettings(plan, table['navigation'], **numbers)
+
+
+@dataclass(frozen=True)
 class ReplayInputs:
     """What the mission file and the log give."""
 
@@ -88,6 +144,7 @@ class ReplayInputs:
     settings: FilterSettings
     config: dict[str, Any]
     events: dict[str, float]
+    plan: PlanSettings | None = None
     _values: dict = field(default_factory=dict, compare=False, repr=False)
 
     def values(self, name: str) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
@@ -168,8 +225,11 @@ def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInput
     orbit = orbit_from_table(mission.raw['orbit'], mission.path)
     gyro, sensors, settings = _sensor_specs(mission)
     events = event_settings(mission)
+    plan = _plan_settings(mission)
     recorded = read_mission_pass(log, mission)
-    return ReplayInputs(mission, recorded, orbit, gyro, sensors, settings, mission.raw, events)
+    return ReplayInputs(
+        mission, recorded, orbit, gyro, sensors, settings, mission.raw, events, plan
+    )
 
 
 def sorted_values(stream: Stream) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
@@ -329,14 +389,30 @@ def lvlh_cardan_angles(
     return out
 
 
+# χ² quantile of 3 degrees of freedom at 99.73 %: the 3-D region that ±3σ is in one dimension
+CHI2_3DOF_3SIGMA = 14.156
+
+
 @dataclass
 class Comparison:
-    """An attitude series compared with the reconstruction at its epochs."""
+    """An attitude series compared with the reconstruction at its epochs.
+
+    Attributes:
+        name: The reference (``prediction``, ``truth``, ``onboard``).
+        t_ns: Epochs, UTC int64 ns, (N,).
+        error: Rotation vector from the reconstruction to the reference, body axes, rad (N, 3).
+        cov: The smoother's attitude-error covariance at the same epochs, rad² (N, 3, 3).
+    """
 
     name: str
     t_ns: NDArray[np.int64]
-    error: NDArray[np.float64]  # rad, body axes, (N, 3)
-    sigma: NDArray[np.float64]  # smoother 1σ at the same epochs, (N, 3)
+    error: NDArray[np.float64]
+    cov: NDArray[np.float64]
+
+    @property
+    def sigma(self) -> NDArray[np.float64]:
+        """The smoother's 1σ about each body axis, rad (N, 3)."""
+        return np.sqrt(np.diagonal(self.cov, axis1=1, axis2=2))
 
     @property
     def angle(self) -> NDArray[np.float64]:
@@ -344,8 +420,29 @@ class Comparison:
         return np.linalg.norm(self.error, axis=1)
 
     @property
+    def nees(self) -> NDArray[np.float64]:
+        """Normalized estimation error squared, eᵀ P⁻¹ e (χ² with 3 degrees of freedom)."""
+        return np.einsum(
+            'ni,ni->n', self.error, np.linalg.solve(self.cov, self.error[..., None])[..., 0]
+        )
+
+    @property
     def inside_3sigma(self) -> float:
-        """Fraction of epochs whose error is inside 3σ about every body axis."""
+        """Fraction of epochs inside the smoother's 3σ ellipsoid (NEES ≤ 14.16).
+
+        That is the 3-D region holding 99.73 % of a consistent estimate's errors, as ±3σ does
+        in one dimension.
+        """
+        ok = self.nees <= CHI2_3DOF_3SIGMA
+        return float(ok.mean()) if ok.size else float('nan')
+
+    @property
+    def inside_3sigma_axes(self) -> float:
+        """Fraction of epochs inside ±3σ about every body axis at once.
+
+        A box, stricter than the ellipsoid: 99.19 % for a consistent estimate with
+        uncorrelated axes.
+        """
         ok = np.all(np.abs(self.error) <= 3 * self.sigma, axis=1)
         return float(ok.mean()) if ok.size else float('nan')
 
@@ -362,6 +459,7 @@ class ReplayResult:
     predicted_q: NDArray[np.float64] | None
     bias_steps: list[BiasStep] = field(default_factory=list)
     comparisons: dict[str, Comparison] = field(default_factory=dict)
+    plan: PlanComparison | None = None
     events: list = field(default_factory=list)
     expected_outages: list[dict] = field(default_factory=list)
 
@@ -387,7 +485,7 @@ def _compare(
     values: tuple[NDArray[np.int64], NDArray[np.float64]],
     res_t: NDArray[np.int64],
     q_s: NDArray[np.float64],
-    sigma: NDArray[np.float64],
+    cov: NDArray[np.float64],
 ) -> Comparison:
     """A recorded attitude series (epochs, quaternions) against the smoothed attitude."""
     t, v = values
@@ -395,7 +493,27 @@ def _compare(
     t, q = t[inside], v[inside, :4]
     est, _ = interpolate_attitude(res_t, q_s, t, method='LINEAR')
     k = np.clip(np.searchsorted(res_t, t), 0, len(res_t) - 1)
-    return Comparison(name, t, attitude_error(q, est), sigma[k])
+    return Comparison(name, t, attitude_error(q, est), cov[k])
+
+
+def compare_with_plan(inputs: ReplayInputs) -> PlanComparison:
+    """The relative navigation against the mission's guidance plan (impulses estimated)."""
+    cfg = inputs.plan
+    t, v = inputs.values(cfg.navigation)
+    if v.shape[1] < 6:
+        raise MissionConfigError(
+            inputs.mission.path, f'[streams.{cfg.navigation}] field',
+            'position and velocity (6 columns)', f'{v.shape[1]} columns',
+        )  # fmt: skip
+    inside = (t >= cfg.plan.epoch_utc_ns + round(cfg.plan.t1_s * 1e9)) & np.all(
+        np.isfinite(v[:, :3]), axis=1
+    )
+    return compare_plan_to_flight(
+        cfg.plan, t[inside], v[inside, :3], v[inside, 3:6],
+        sigma_position_m=cfg.sigma_position_m, sigma_velocity_m_s=cfg.sigma_velocity_m_s,
+        misexecution_fraction=cfg.misexecution_fraction,
+        misexecution_angle_rad=np.radians(cfg.misexecution_angle_deg),
+    )  # fmt: skip
 
 
 REPLAY_STEPS = 6  # the steps run_replay announces to ``progress``
@@ -428,29 +546,34 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
     if pred is not None:
         pred_q = pred[1].attitude(fi.t_ns).body_from_gcrf_xyzw
     res = ReplayResult(inputs, fi, rec, sm, pred[0] if pred else None, pred_q, steps)
+    cov = sm.p[:, :3, :3]
     if pred_q is not None:
         res.comparisons['prediction'] = Comparison(
-            'prediction', fi.t_ns, attitude_error(pred_q, sm.q), sm.attitude_sigma
+            'prediction', fi.t_ns, attitude_error(pred_q, sm.q), cov
         )
     for key in ('truth', 'onboard'):
         name = (inputs.config.get('compare') or {}).get(key)
         if name and name in inputs.recorded:
-            res.comparisons[key] = _compare(
-                name, inputs.values(name), fi.t_ns, sm.q, sm.attitude_sigma
-            )
+            res.comparisons[key] = _compare(name, inputs.values(name), fi.t_ns, sm.q, cov)
+    if inputs.plan is not None:
+        step('plan comparison')
+        res.plan = compare_with_plan(inputs)
     step('events')
     res.events, res.expected_outages = find_events(res)
     return res
 
 
 __all__ = [
+    'CHI2_3DOF_3SIGMA',
     'REPLAY_STEPS',
     'Comparison',
     'FilterInputs',
+    'PlanSettings',
     'ReplayInputs',
     'ReplayResult',
     'SensorSpec',
     'attitude_error',
+    'compare_with_plan',
     'filter_inputs',
     'find_bias_steps',
     'initial_attitude',

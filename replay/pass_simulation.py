@@ -26,6 +26,7 @@ import json
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +43,8 @@ from sensors.targets import MagneticFieldTarget, in_eclipse
 from sensors.timescales import utc_ns_from_iso
 
 ANOMALIES = ('bias_step', 'stuck_mag', 'star_tracker_dropout', 'time_jump')
+SCENARIOS = ('leo', 'rendezvous')
+SENSORS = ('gyro', 'mag', 'sun', 'earth', 'star_tracker', 'onboard')
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 
 
@@ -85,6 +88,10 @@ class LeoScenario:
     time_jump: float = -0.8  # s, on the magnetometer's log times
     planted: tuple[str, ...] = ('bias_step',)
     seed: int = 7
+    sensors: tuple[str, ...] = SENSORS
+
+    name: ClassVar[str] = 'leo'
+    anomalies: ClassVar[tuple[str, ...]] = ANOMALIES
 
     @property
     def t0_ns(self) -> int:
@@ -113,7 +120,8 @@ class PlantedTruth:
     anomalies: dict[str, dict] = field(default_factory=dict)
 
 
-def _grid(t0_ns: int, duration_s: float, rate_hz: float) -> NDArray[np.int64]:
+def sample_grid(t0_ns: int, duration_s: float, rate_hz: float) -> NDArray[np.int64]:
+    """Regular sample epochs from ``t0_ns`` over ``duration_s`` (end excluded), int64 ns."""
     step = round(1e9 / rate_hz)
     return t0_ns + np.arange(0, round(duration_s * 1e9), step, dtype=np.int64)
 
@@ -139,15 +147,20 @@ def _true_attitude(
     return q, w
 
 
-def simulate_leo(
-    sc: LeoScenario,
+def simulate_attitude_sensors(
+    sc: LeoScenario, store: Any = None
 ) -> tuple[list[tuple[str, str, NDArray, NDArray, str]], PlantedTruth]:
-    """Simulate the pass: per channel (topic, type, log times, (N, size) CDR rows, frame id)."""
+    """Simulate the scenario's attitude sensors (``sc.sensors``), the onboard estimate and truth.
+
+    Returns:
+        Per channel (topic, type, log times, (N, size) CDR rows, frame id), and what was
+        planted.
+    """
     rng = np.random.default_rng(sc.seed)
-    store = get_typestore(Stores.ROS2_HUMBLE)
+    store = store or get_typestore(Stores.ROS2_HUMBLE)
     t0 = sc.t0_ns
     orbit = sc.orbit()
-    truth = PlantedTruth('leo', t0)
+    truth = PlantedTruth(sc.name, t0)
     channels: list[tuple[str, str, NDArray, NDArray, str]] = []
 
     def add(topic, msgtype, log_ns, cols, frame, header_ns=None):
@@ -156,7 +169,7 @@ def simulate_leo(
         channels.append((topic, msgtype, np.asarray(log_ns, np.int64), rows, frame))
 
     # The truth once, on the gyro's grid: every other sensor's rate divides the gyro's.
-    t_g = _grid(t0, sc.duration_s, sc.gyro_rate_hz)
+    t_g = sample_grid(t0, sc.duration_s, sc.gyro_rate_hz)
     q_true, w = _true_attitude(sc, t_g)
     r_true, v_true = orbit.state_gcrf(t_g)
 
@@ -185,89 +198,94 @@ def simulate_leo(
         },
         'body',
     )  # fmt: skip
-    # magnetometer
-    t_m = _grid(t0, sc.duration_s, sc.mag_rate_hz)
-    q_m, scene = truth_at(t_m, bundled_wmm())
-    b_body = rotate_xyzw(q_m, MagneticFieldTarget().field_gcrf(scene))
-    b_body += rng.normal(0.0, sc.mag_noise_t, b_body.shape)
-    log_m = t_m.copy()
-    if 'stuck_mag' in sc.planted:
-        lo, hi = (t0 + round(x * 1e9) for x in sc.stuck_mag_s)
-        stuck = (t_m >= lo) & (t_m < hi)
-        b_body[stuck] = b_body[np.flatnonzero(stuck)[0]]
-        truth.anomalies['stuck_mag'] = {'start_ns': lo, 'end_ns': hi, 'channel': '/mag'}
-    if 'time_jump' in sc.planted:
-        jump_ns = t0 + round(sc.time_jump_s * 1e9)
-        log_m[t_m >= jump_ns] += round(sc.time_jump * 1e9)
-        truth.anomalies['time_jump'] = {
-            't_ns': jump_ns, 'offset_s': sc.time_jump, 'channel': '/mag'
-        }  # fmt: skip
-    add(
-        '/mag', 'sensor_msgs/msg/MagneticField', log_m,
-        member_columns('magnetic_field', b_body), 'body', header_ns=t_m,
-    )  # fmt: skip
-    # sun sensors: unit Sun direction in body, none in eclipse
-    t_s = _grid(t0, sc.duration_s, sc.sun_rate_hz)
-    q_s, scene_s = truth_at(t_s)
-    lit = ~in_eclipse(scene_s)
-    to_sun = scene_s.sun_gcrf - scene_s.r_gcrf
-    u = rotate_xyzw(q_s, to_sun / np.linalg.norm(to_sun, axis=1, keepdims=True))
-    u = _noisy_unit(u, sc.sun_noise, rng)
-    add(
-        '/sun_sensor', 'geometry_msgs/msg/Vector3Stamped', t_s[lit],
-        member_columns('vector', u[lit]), 'body',
-    )  # fmt: skip
-    # Earth sensor: unit nadir direction in body
-    t_e = _grid(t0, sc.duration_s, sc.earth_rate_hz)
-    q_e, scene_e = truth_at(t_e)
-    r_e = scene_e.r_gcrf
-    n = _noisy_unit(
-        rotate_xyzw(q_e, -r_e / np.linalg.norm(r_e, axis=1, keepdims=True)), sc.earth_noise, rng
-    )
-    add(
-        '/earth_sensor', 'geometry_msgs/msg/Vector3Stamped', t_e,
-        member_columns('vector', n), 'body',
-    )  # fmt: skip
-    # star tracker: blinded by the Sun near its boresight; planted dropout
-    t_t = _grid(t0, sc.duration_s, sc.star_rate_hz)
-    q_t, scene_t = truth_at(t_t)
-    sun_b = rotate_xyzw(q_t, scene_t.sun_gcrf - scene_t.r_gcrf)
-    bore = np.asarray(sc.star_boresight) / np.linalg.norm(sc.star_boresight)
-    cos_sun = sun_b @ bore / np.linalg.norm(sun_b, axis=1)
-    ok = cos_sun < np.cos(np.radians(sc.star_sun_exclusion_deg))
-    if 'star_tracker_dropout' in sc.planted:
-        lo, hi = (t0 + round(x * 1e9) for x in sc.star_dropout_s)
-        ok &= (t_t < lo) | (t_t >= hi)
-        truth.anomalies['star_tracker_dropout'] = {
-            'start_ns': lo,
-            'end_ns': hi,
-            'channel': '/star_tracker',
-        }
-    err = xyzw_from_rotvec(rng.normal(0.0, sc.star_noise, (t_t.size, 3)))
-    q_meas = make_continuous(compose_xyzw(err, q_t))
-    add(
-        '/star_tracker', 'geometry_msgs/msg/QuaternionStamped', t_t[ok],
-        member_columns('quaternion', q_meas[ok], 'xyzw'), 'body',
-    )  # fmt: skip
-    # onboard estimate: truth with a slowly varying estimation error of ~0.01°
-    t_o = _grid(t0, sc.duration_s, sc.onboard_rate_hz)
-    q_o, _ = truth_at(t_o)
-    s_o = (t_o - t0) * 1e-9
-    drift = np.radians(0.01) * np.column_stack(
-        [np.sin(s_o / 700.0), np.cos(s_o / 900.0), np.sin(s_o / 1300.0 + 1)]
-    )
-    q_onboard = make_continuous(compose_xyzw(xyzw_from_rotvec(drift), q_o))
-    add(
-        '/onboard/body_from_gcrf', 'geometry_msgs/msg/QuaternionStamped', t_o,
-        member_columns('quaternion', q_onboard[:], 'xyzw'), 'gcrf',
-    )  # fmt: skip
+    if 'mag' in sc.sensors:
+        # magnetometer
+        t_m = sample_grid(t0, sc.duration_s, sc.mag_rate_hz)
+        q_m, scene = truth_at(t_m, bundled_wmm())
+        b_body = rotate_xyzw(q_m, MagneticFieldTarget().field_gcrf(scene))
+        b_body += rng.normal(0.0, sc.mag_noise_t, b_body.shape)
+        log_m = t_m.copy()
+        if 'stuck_mag' in sc.planted:
+            lo, hi = (t0 + round(x * 1e9) for x in sc.stuck_mag_s)
+            stuck = (t_m >= lo) & (t_m < hi)
+            b_body[stuck] = b_body[np.flatnonzero(stuck)[0]]
+            truth.anomalies['stuck_mag'] = {'start_ns': lo, 'end_ns': hi, 'channel': '/mag'}
+        if 'time_jump' in sc.planted:
+            jump_ns = t0 + round(sc.time_jump_s * 1e9)
+            log_m[t_m >= jump_ns] += round(sc.time_jump * 1e9)
+            truth.anomalies['time_jump'] = {
+                't_ns': jump_ns, 'offset_s': sc.time_jump, 'channel': '/mag'
+            }  # fmt: skip
+        add(
+            '/mag', 'sensor_msgs/msg/MagneticField', log_m,
+            member_columns('magnetic_field', b_body), 'body', header_ns=t_m,
+        )  # fmt: skip
+    if 'sun' in sc.sensors:
+        # sun sensors: unit Sun direction in body, none in eclipse
+        t_s = sample_grid(t0, sc.duration_s, sc.sun_rate_hz)
+        q_s, scene_s = truth_at(t_s)
+        lit = ~in_eclipse(scene_s)
+        to_sun = scene_s.sun_gcrf - scene_s.r_gcrf
+        u = rotate_xyzw(q_s, to_sun / np.linalg.norm(to_sun, axis=1, keepdims=True))
+        u = _noisy_unit(u, sc.sun_noise, rng)
+        add(
+            '/sun_sensor', 'geometry_msgs/msg/Vector3Stamped', t_s[lit],
+            member_columns('vector', u[lit]), 'body',
+        )  # fmt: skip
+    if 'earth' in sc.sensors:
+        # Earth sensor: unit nadir direction in body
+        t_e = sample_grid(t0, sc.duration_s, sc.earth_rate_hz)
+        q_e, scene_e = truth_at(t_e)
+        r_e = scene_e.r_gcrf
+        n = _noisy_unit(
+            rotate_xyzw(q_e, -r_e / np.linalg.norm(r_e, axis=1, keepdims=True)), sc.earth_noise, rng
+        )
+        add(
+            '/earth_sensor', 'geometry_msgs/msg/Vector3Stamped', t_e,
+            member_columns('vector', n), 'body',
+        )  # fmt: skip
+    if 'star_tracker' in sc.sensors:
+        # star tracker: blinded by the Sun near its boresight; planted dropout
+        t_t = sample_grid(t0, sc.duration_s, sc.star_rate_hz)
+        q_t, scene_t = truth_at(t_t)
+        sun_b = rotate_xyzw(q_t, scene_t.sun_gcrf - scene_t.r_gcrf)
+        bore = np.asarray(sc.star_boresight) / np.linalg.norm(sc.star_boresight)
+        cos_sun = sun_b @ bore / np.linalg.norm(sun_b, axis=1)
+        ok = cos_sun < np.cos(np.radians(sc.star_sun_exclusion_deg))
+        if 'star_tracker_dropout' in sc.planted:
+            lo, hi = (t0 + round(x * 1e9) for x in sc.star_dropout_s)
+            ok &= (t_t < lo) | (t_t >= hi)
+            truth.anomalies['star_tracker_dropout'] = {
+                'start_ns': lo,
+                'end_ns': hi,
+                'channel': '/star_tracker',
+            }
+        err = xyzw_from_rotvec(rng.normal(0.0, sc.star_noise, (t_t.size, 3)))
+        q_meas = make_continuous(compose_xyzw(err, q_t))
+        add(
+            '/star_tracker', 'geometry_msgs/msg/QuaternionStamped', t_t[ok],
+            member_columns('quaternion', q_meas[ok], 'xyzw'), 'body',
+        )  # fmt: skip
+    if 'onboard' in sc.sensors:
+        # onboard estimate: truth with a slowly varying estimation error of ~0.01°
+        t_o = sample_grid(t0, sc.duration_s, sc.onboard_rate_hz)
+        q_o, _ = truth_at(t_o)
+        s_o = (t_o - t0) * 1e-9
+        drift = np.radians(0.01) * np.column_stack(
+            [np.sin(s_o / 700.0), np.cos(s_o / 900.0), np.sin(s_o / 1300.0 + 1)]
+        )
+        q_onboard = make_continuous(compose_xyzw(xyzw_from_rotvec(drift), q_o))
+        add(
+            '/onboard/body_from_gcrf', 'geometry_msgs/msg/QuaternionStamped', t_o,
+            member_columns('quaternion', q_onboard[:], 'xyzw'), 'gcrf',
+        )  # fmt: skip
     # truth
     q_true = make_continuous(q_true)
     add(
         '/truth/body_from_gcrf', 'geometry_msgs/msg/QuaternionStamped', t_g,
         member_columns('quaternion', q_true[:], 'xyzw'), 'gcrf',
     )  # fmt: skip
-    t_b = _grid(t0, sc.duration_s, 1.0)
+    t_b = sample_grid(t0, sc.duration_s, 1.0)
     idx = np.searchsorted(t_g, t_b)
     add(
         '/truth/gyro_bias', 'geometry_msgs/msg/Vector3Stamped', t_b,
@@ -283,51 +301,73 @@ def _noisy_unit(
     return rotate_xyzw(xyzw_from_rotvec(rng.normal(0.0, sigma, u.shape)), u)
 
 
-def leo_mission_toml(sc: LeoScenario) -> str:
-    """The mission file of the ``leo`` scenario (what ``marmotte replay --config`` reads)."""
+_STREAMS = {
+    'gyro': ('/imu/data', 'angular_velocity', 'rad/s'),
+    'mag': ('/mag', 'magnetic_field', 'T'),
+    'sun': ('/sun_sensor', 'vector', None),
+    'earth': ('/earth_sensor', 'vector', None),
+    'star_tracker': ('/star_tracker', 'quaternion', None),
+}
+
+
+def _filter_sensor_toml(sc: LeoScenario, name: str) -> str:
+    if name == 'mag':
+        return f"""[filter.sensors.mag]
+kind = "vector"
+target = "magnetic_field"
+sigma = {1.2 * sc.mag_noise_t / 2.5e-5:.3g}             # rad (noise over a 25 uT field)
+"""
+    if name == 'sun':
+        return f"""[filter.sensors.sun]
+kind = "vector"
+target = "sun"
+sigma = {sc.sun_noise}
+eclipses = true               # no reading in eclipse is expected, not a dropout
+"""
+    if name == 'earth':
+        return f"""[filter.sensors.earth]
+kind = "vector"
+target = "nadir"
+sigma = {sc.earth_noise}
+"""
     bore = ', '.join(f'{x:.16g}' for x in sc.star_boresight)
-    return f"""# marmotte mission file: the simulated "leo" scenario
+    return f"""[filter.sensors.star_tracker]
+kind = "quaternion"
+sigma = {sc.star_noise}
+boresight = [{bore}]
+sun_exclusion_deg = {sc.star_sun_exclusion_deg}
+"""
+
+
+def mission_toml(sc: LeoScenario, description: str, extra: str = '') -> str:
+    """The scenario's mission file (what ``marmotte replay --config`` reads).
+
+    Args:
+        sc: The scenario (its sensors decide the streams and filter sensors).
+        description: One line on the scenario.
+        extra: More tables, appended as given (a plan, a relative navigation stream).
+    """
+    parts = [
+        f"""# marmotte mission file: the simulated "{sc.name}" scenario
 [mission]
-name = "leo"
+name = "{sc.name}"
 time_basis = "header"
-description = "Earth-pointing LEO: gyro, magnetometer, sun sensors, Earth sensor, star tracker"
-
-[streams.gyro]
-topic = "/imu/data"
-field = "angular_velocity"
-unit = "rad/s"
-frame = "body"
-
-[streams.mag]
-topic = "/mag"
-field = "magnetic_field"
-unit = "T"
-frame = "body"
-
-[streams.sun]
-topic = "/sun_sensor"
-field = "vector"
-frame = "body"
-
-[streams.earth]
-topic = "/earth_sensor"
-field = "vector"
-frame = "body"
-
-[streams.star_tracker]
-topic = "/star_tracker"
-field = "quaternion"
-frame = "body"
-
-[streams.onboard]
-topic = "/onboard/body_from_gcrf"
-field = "quaternion"
-
-[streams.truth]
-topic = "/truth/body_from_gcrf"
-field = "quaternion"
-
-[orbit.elements]
+description = "{description}"
+"""
+    ]
+    for name in sc.sensors:
+        if name not in _STREAMS:
+            continue
+        topic, fld, unit = _STREAMS[name]
+        unit_line = f'unit = "{unit}"\n' if unit else ''
+        parts.append(
+            f'[streams.{name}]\ntopic = "{topic}"\nfield = "{fld}"\n{unit_line}frame = "body"\n'
+        )
+    if 'onboard' in sc.sensors:
+        parts.append('[streams.onboard]\ntopic = "/onboard/body_from_gcrf"\nfield = "quaternion"\n')
+    parts.append('[streams.truth]\ntopic = "/truth/body_from_gcrf"\nfield = "quaternion"\n')
+    parts.append(
+        f"""[orbit.elements]
 epoch = "{sc.start}"
 a_km = {sc.a_m / 1e3}
 e = {sc.e}
@@ -341,41 +381,32 @@ gyro = "gyro"
 gyro_noise = {sc.gyro_arw}        # rad/sqrt(s)
 bias_walk = {max(sc.gyro_bias_walk, 1e-7)}          # rad/s/sqrt(s)
 initial_bias_sigma = 2e-4     # rad/s
-
-[filter.sensors.mag]
-kind = "vector"
-target = "magnetic_field"
-sigma = {1.2 * sc.mag_noise_t / 2.5e-5:.3g}             # rad (noise over a 25 uT field)
-
-[filter.sensors.sun]
-kind = "vector"
-target = "sun"
-sigma = {sc.sun_noise}
-eclipses = true               # no reading in eclipse is expected, not a dropout
-
-[filter.sensors.earth]
-kind = "vector"
-target = "nadir"
-sigma = {sc.earth_noise}
-
-[filter.sensors.star_tracker]
-kind = "quaternion"
-sigma = {sc.star_noise}
-boresight = [{bore}]
-sun_exclusion_deg = {sc.star_sun_exclusion_deg}
-
-[prediction]
+"""
+    )
+    parts += [_filter_sensor_toml(sc, n) for n in sc.sensors if n in _STREAMS and n != 'gyro']
+    compare = 'truth = "truth"\n' + ('onboard = "onboard"\n' if 'onboard' in sc.sensors else '')
+    parts.append(
+        f"""[prediction]
 law = "nadir"
 
 [compare]
-truth = "truth"
-onboard = "onboard"
-
+{compare}
 [events]
 pointing_error_deg = 0.5
 bias_step_rad_s = 5e-5
 dropout_factor = 5.0
 """
+    )
+    if extra:
+        parts.append(extra)
+    return '\n'.join(parts)
+
+
+def leo_mission_toml(sc: LeoScenario) -> str:
+    """The mission file of the ``leo`` scenario."""
+    return mission_toml(
+        sc, 'Earth-pointing LEO: gyro, magnetometer, sun sensors, Earth sensor, star tracker'
+    )
 
 
 def write_pass(
@@ -390,11 +421,14 @@ def write_pass(
 ) -> tuple[Path, Path, PlantedTruth]:
     """Simulate a scenario and write the pass, its mission file and what was planted.
 
+    The ``rendezvous`` scenario also writes its guidance plan, ``<stem>.plan.json``.
+
     Args:
-        scenario: ``leo``.
+        scenario: ``leo`` or ``rendezvous``.
         out: The pass to write (``.mcap``, ``.bag``, or a ROS 2 bag directory).
         fmt: ``mcap`` (ROS 2 CDR in MCAP), ``rosbag1`` or ``rosbag2``.
-        planted: Anomalies among ``ANOMALIES`` (the scenario's default: a bias step).
+        planted: Anomalies among the scenario's ``anomalies`` (default: leo a bias step,
+            rendezvous a mis-executed impulse).
         duration_s: Pass length (default 90 min).
         seed: Random seed.
         progress: Called with the name of each step as it begins.
@@ -403,14 +437,23 @@ def write_pass(
         The pass, the mission file (``<stem>.mission.toml`` beside it) and the planted truth
         (also written as ``<stem>.planted.json``).
     """
-    if scenario != 'leo':
-        msg = f'simulate: expected a scenario among leo, found {scenario!r}'
+    from replay.rendezvous_scenario import (
+        RendezvousScenario,
+        rendezvous_mission_extra,
+        simulate_rendezvous,
+        typestore_with_custom_types,
+    )
+
+    classes = {'leo': LeoScenario, 'rendezvous': RendezvousScenario}
+    if scenario not in classes:
+        msg = f'simulate: expected a scenario among {", ".join(SCENARIOS)}, found {scenario!r}'
         raise ValueError(msg)
+    cls = classes[scenario]
     kwargs: dict = {}
     if planted is not None:
-        unknown = [a for a in planted if a not in ANOMALIES]
+        unknown = [a for a in planted if a not in cls.anomalies]
         if unknown:
-            msg = f'simulate: expected anomalies among {", ".join(ANOMALIES)}, found {", ".join(unknown)}'
+            msg = f'simulate {scenario}: expected anomalies among {", ".join(cls.anomalies)}, found {", ".join(unknown)}'
             raise ValueError(msg)
         kwargs['planted'] = tuple(planted)
     if duration_s is not None:
@@ -418,15 +461,29 @@ def write_pass(
     if seed is not None:
         kwargs['seed'] = int(seed)
     step = progress or (lambda _msg: None)
-    sc = LeoScenario(**kwargs)
-    step('simulate the sensors')
-    channels, truth = simulate_leo(sc)
+    sc = cls(**kwargs)
     out = Path(out)
+    stem = out.name.split('.')[0]
+    step('simulate the sensors')
+    if isinstance(sc, RendezvousScenario):
+        store = typestore_with_custom_types()
+        channels, truth, plan = simulate_rendezvous(sc)
+        from replay.guidance_plan import write_plan_json
+
+        plan_file = write_plan_json(plan, out.parent / f'{stem}.plan.json')
+        mission_text = mission_toml(
+            sc,
+            'ATV-like homing: gyro, sun sensors, star tracker, relative navigation, RDV-DIR plan',
+            rendezvous_mission_extra(sc, plan_file.name),
+        )
+    else:
+        store = get_typestore(Stores.ROS2_HUMBLE)
+        channels, truth = simulate_attitude_sensors(sc, store)
+        mission_text = leo_mission_toml(sc)
     step(f'write the {fmt} pass')
     if fmt == 'mcap':
         from ingest.mcap_writer import open_mcap_writer
 
-        store = get_typestore(Stores.ROS2_HUMBLE)
         with open_mcap_writer(out) as writer:
             for topic, msgtype, log_ns, rows, _ in channels:
                 cid = writer.add_channel(
@@ -442,14 +499,13 @@ def write_pass(
             for topic, msgtype, log_ns, rows, _ in channels
             for t, row in zip(log_ns, rows, strict=True)
         ]
-        (write_rosbag1 if fmt == 'rosbag1' else write_rosbag2)(out, records)
+        (write_rosbag1 if fmt == 'rosbag1' else write_rosbag2)(out, records, store=store)
     else:
         msg = f'simulate: expected a format among mcap, rosbag1, rosbag2, found {fmt!r}'
         raise ValueError(msg)
-    stem = out.name.split('.')[0]
     mission = out.parent / f'{stem}.mission.toml'
     with atomic_output(mission, 'w') as handle:
-        handle.write(leo_mission_toml(sc))
+        handle.write(mission_text)
     with atomic_output(out.parent / f'{stem}.planted.json', 'w') as handle:
         json.dump({**asdict(truth), 'scenario_parameters': asdict(sc)}, handle, indent=2)
     return out, mission, truth
@@ -457,9 +513,13 @@ def write_pass(
 
 __all__ = [
     'ANOMALIES',
+    'SCENARIOS',
+    'SENSORS',
     'LeoScenario',
     'PlantedTruth',
     'leo_mission_toml',
-    'simulate_leo',
+    'mission_toml',
+    'sample_grid',
+    'simulate_attitude_sensors',
     'write_pass',
 ]

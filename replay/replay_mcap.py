@@ -25,6 +25,8 @@ Our own channels (messages in package ``marmotte``, schemas embedded like Foxglo
   a reference (prediction, truth, onboard) to the reconstruction, body axes, deg, with the
   smoother's 3σ.
 - ``/gyro_bias`` (``marmotte.GyroBias``): the smoothed bias and its 3σ, rad/s.
+- ``/plan/deviation`` (``marmotte.PlanDeviation``), with a plan: flown − planned relative
+  state in the target's LVLH frame, m and m/s, and whether it is outside the terminal box.
 - ``/events`` and ``/expected_outages`` (``foxglove.Log``): one message at each event's start
   (level from its severity; ``name`` is the event kind), and each geometric outage.
 """
@@ -65,6 +67,16 @@ _MESSAGES: dict[str, list[tuple[str, int]]] = {
         ('sigma3_x_deg', _DOUBLE),
         ('sigma3_y_deg', _DOUBLE),
         ('sigma3_z_deg', _DOUBLE),
+    ],
+    'PlanDeviation': [
+        ('timestamp', _MESSAGE),
+        ('x', _DOUBLE),
+        ('y', _DOUBLE),
+        ('z', _DOUBLE),
+        ('vx', _DOUBLE),
+        ('vy', _DOUBLE),
+        ('vz', _DOUBLE),
+        ('outside_box', _DOUBLE),
     ],
     'GyroBias': [
         ('timestamp', _MESSAGE),
@@ -293,6 +305,16 @@ def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
         sigma3_x=b3[:, 0], sigma3_y=b3[:, 1], sigma3_z=b3[:, 2],
     )  # fmt: skip
     queue.add(_channel('/gyro_bias', 'GyroBias', ctx), '/gyro_bias', t, messages)
+
+    if res.plan is not None:
+        d, t_p = res.plan.deviation_lvlh, res.plan.t_utc_ns
+        messages = _records(
+            'PlanDeviation', t_p, x=d[:, 0], y=d[:, 1], z=d[:, 2], vx=d[:, 3], vy=d[:, 4],
+            vz=d[:, 5], outside_box=res.plan.outside_box.astype(float),
+        )  # fmt: skip
+        queue.add(
+            _channel('/plan/deviation', 'PlanDeviation', ctx), '/plan/deviation', t_p, messages
+        )
 
     level = {
         Severity.INFO: LogLevel.Info,

@@ -9,7 +9,8 @@
 - ``report.html``: one self-contained page (inline SVG, no network): the attitude as 3-2-1
   Cardan angles in LVLH against the prediction's, per-sensor availability with expected outages
   and the events timeline, attitude error against prediction and truth with the smoother's 3σ
-  envelope, gyro bias, per-sensor innovations; drag on a plot to zoom in time, double-click to
+  envelope, gyro bias, per-sensor innovations, and with a plan its impulses planned and executed
+  and the relative position's deviation from it; drag on a plot to zoom in time, double-click to
   reset.
 """
 
@@ -90,6 +91,8 @@ def summary(res: ReplayResult) -> dict[str, Any]:
             'angle_deg': _stats(np.degrees(c.angle)),
             'per_axis_rms_deg': np.degrees(np.sqrt(np.mean(c.error**2, axis=0))).tolist(),
             'inside_3sigma': c.inside_3sigma,
+            'inside_3sigma_axes': c.inside_3sigma_axes,
+            'mean_nees': float(np.mean(c.nees)) if c.t_ns.size else float('nan'),
         }
     if res.prediction_name:
         comparisons['prediction']['law'] = res.prediction_name
@@ -119,7 +122,47 @@ def summary(res: ReplayResult) -> dict[str, Any]:
         'events': [e.as_dict() for e in res.events],
         'expected_outages': res.expected_outages,
     }
+    if res.plan is not None:
+        doc['plan'] = _plan_summary(res)
     return json.loads(json.dumps(doc, default=float).replace('NaN', 'null'))
+
+
+def _plan_summary(res: ReplayResult) -> dict[str, Any]:
+    """The plan comparison: each impulse planned and executed, deviations, predicted miss."""
+    cmp, plan = res.plan, res.inputs.plan.plan
+    impulses = []
+    for k, ex in enumerate(cmp.executed, start=1):
+        entry: dict[str, Any] = {
+            'index': k,
+            'planned_t_ns': plan.epoch_utc_ns + round(ex.planned_t_s * 1e9),
+            'planned_dv_lvlh_m_s': ex.planned_dv_lvlh.tolist(),
+            'observed': ex.observed,
+        }
+        if ex.observed:
+            entry.update(
+                {
+                    'executed_t_ns': plan.epoch_utc_ns + round(ex.estimated_t_s * 1e9),
+                    'executed_dv_lvlh_m_s': ex.estimated_dv_lvlh.tolist(),
+                    'sigma_dv_lvlh_m_s': ex.sigma_dv_lvlh.tolist(),
+                    'magnitude_ratio': ex.magnitude_ratio,
+                    'direction_error_deg': float(np.degrees(ex.direction_error_rad)),
+                    'epoch_error_s': ex.epoch_error_s,
+                    'residual_rms': ex.residual_rms,
+                }
+            )
+        impulses.append(entry)
+    dev = cmp.deviation_lvlh
+    return {
+        'file': str(res.inputs.mission.path.parent / res.inputs.mission.raw['plan']['file']),
+        'navigation': res.inputs.plan.navigation,
+        'navigation_count': int(cmp.t_utc_ns.size),
+        'impulses': impulses,
+        'deviation_rms_lvlh': np.sqrt(np.nanmean(dev**2, axis=0)).tolist(),
+        'deviation_max_lvlh': np.nanmax(np.abs(dev), axis=0).tolist(),
+        'outside_box_fraction': float(np.mean(cmp.outside_box)),
+        'predicted_final_lvlh': cmp.predicted_final_lvlh.tolist(),
+        'predicted_miss_lvlh': cmp.predicted_miss_lvlh.tolist(),
+    }
 
 
 def write_summary(doc: dict[str, Any], path: Path) -> Path:
@@ -364,6 +407,15 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
             [(a, bias[:, i], _COLOURS[i]) for i, a in enumerate('xyz')],
         )
     )
+    if res.plan is not None:
+        pt = (res.plan.t_utc_ns - t0) * 1e-9
+        dev = res.plan.deviation_lvlh
+        plots.append(
+            _plot(
+                'relative position: flown − planned, target LVLH', 'm', pt,
+                [(a, dev[:, i], _COLOURS[i]) for i, a in enumerate(('x', 'y', 'z'))],
+            )
+        )  # fmt: skip
     for name, innov in res.record.innovations.items():
         norm = np.degrees(np.linalg.norm(innov, axis=1))
         plots.append(_plot(f'innovation {name}', 'deg', t_s, [(name, norm, _COLOURS[4])]))
@@ -386,6 +438,9 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
     def fmt(x, spec):
         return '' if x is None else format(x, spec)
 
+    def pct(x):
+        return '' if x is None else f'{100 * x:.2f} %'
+
     srows = ''.join(
         f'<tr><td class="l">{html.escape(n)}</td><td class="l">{html.escape(s["topic"])}</td><td>{s["count"]}</td>'
         f'<td>{s["rate_hz"]:.2f}</td><td>{s.get("accepted", "")}</td><td>{s.get("rejected_gate", "")}</td>'
@@ -393,14 +448,15 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
         for n, s in doc['sensors'].items()
     )
     crows = ''.join(
-        f'<tr><td class="l">{html.escape(k)}</td><td>{c["angle_deg"]["rms"]:.4f}</td><td>{c["angle_deg"]["max"]:.4f}</td>'
-        f'<td>{100 * c["inside_3sigma"]:.2f} %</td></tr>'
+        f'<tr><td class="l">{html.escape(k)}</td><td>{fmt(c["angle_deg"]["rms"], ".4f")}</td><td>{fmt(c["angle_deg"]["max"], ".4f")}</td>'
+        f'<td>{pct(c["inside_3sigma"])}</td><td>{pct(c["inside_3sigma_axes"])}</td><td>{fmt(c["mean_nees"], ".2f")}</td></tr>'
         for k, c in doc['comparisons'].items()
     )
     outages = ''.join(
         f'<li>{html.escape(o["channel"])}: {o["reason"]}, {(o["start_ns"] - t0) * 1e-9:.1f} s for {o["duration_s"]:.1f} s</li>'
         for o in doc['expected_outages']
     )
+    plan_html = _plan_table(doc['plan'], t0) if 'plan' in doc else ''
     p = doc['pass']
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>marmotte replay: {html.escape(p['mission'])}</title>
@@ -410,13 +466,42 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
 Times below are seconds from the start. Drag across a plot to zoom; double-click to reset.</p>
 <h2>Events</h2>{events}
 <h2>Expected outages</h2><ul>{outages or '<li>none</li>'}</ul>
-<h2>Attitude error</h2><table><tr><th class="l">against</th><th>RMS deg</th><th>max deg</th><th>inside 3σ</th></tr>{crows}</table>
+<h2>Attitude error</h2><table><tr><th class="l">against</th><th>RMS deg</th><th>max deg</th><th>inside 3σ ellipsoid</th><th>inside 3σ every axis</th><th>mean NEES</th></tr>{crows}</table>
+<p>Against the truth a consistent smoother has 99.73 % of epochs inside its 3σ ellipsoid, 99.19 % inside ±3σ on every axis at once, and a mean NEES of 3.</p>
+{plan_html}
 <h2>Sensors</h2><table><tr><th class="l">stream</th><th class="l">topic</th><th>count</th><th>Hz</th><th>accepted</th><th>gated</th><th>residual RMS deg</th></tr>{srows}</table>
 <h2>Plots</h2>
 {''.join(plots)}
 <script>{_JS}</script>
 </body></html>
 """
+
+
+def _plan_table(plan: dict[str, Any], t0_ns: int) -> str:
+    """The impulses planned and executed, and the predicted miss."""
+    rows = []
+    for imp in plan['impulses']:
+        planned = np.linalg.norm(imp['planned_dv_lvlh_m_s'])
+        if imp['observed']:
+            flown = (
+                f'<td>{(imp["executed_t_ns"] - t0_ns) * 1e-9:.1f}</td><td>{np.linalg.norm(imp["executed_dv_lvlh_m_s"]):.4f}</td>'
+                f'<td>{100 * imp["magnitude_ratio"]:.1f} %</td><td>{imp["direction_error_deg"]:.2f}</td>'
+            )
+        else:
+            flown = '<td colspan="4" class="l">not observable (no data after it)</td>'
+        rows.append(
+            f'<tr><td>{imp["index"]}</td><td>{(imp["planned_t_ns"] - t0_ns) * 1e-9:.1f}</td><td>{planned:.4f}</td>{flown}</tr>'
+        )
+    miss = plan['predicted_miss_lvlh']
+    return (
+        '<h2>Plan</h2><table><tr><th>impulse</th><th>planned s</th><th>planned m/s</th>'
+        '<th>executed s</th><th>executed m/s</th><th>ratio</th><th>direction error deg</th></tr>'
+        + ''.join(rows)
+        + '</table>'
+        + f"<p>Predicted miss at the plan's end (LVLH): position [{miss[0]:.1f}, {miss[1]:.1f}, {miss[2]:.1f}] m, "
+        f'velocity [{miss[3]:.4f}, {miss[4]:.4f}, {miss[5]:.4f}] m/s; {100 * plan["outside_box_fraction"]:.1f} % '
+        'of the navigation outside the terminal box.</p>'
+    )
 
 
 def _iso(t_ns: int) -> str:

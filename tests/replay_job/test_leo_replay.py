@@ -66,9 +66,12 @@ def test_error_against_truth_inside_the_smoother_3sigma(which, planted, clean, c
     with capsys.disabled():
         print(
             f'\n{which}: error against truth RMS {np.degrees(np.sqrt(np.mean(c.angle**2))):.4f} deg, '
-            f'{100 * c.inside_3sigma:.2f} % inside 3 sigma'
+            f'{100 * c.inside_3sigma:.2f} % inside the 3 sigma ellipsoid, '
+            f'{100 * c.inside_3sigma_axes:.2f} % inside 3 sigma on every axis, mean NEES {c.nees.mean():.2f}'
         )
     assert c.inside_3sigma >= 0.99
+    assert c.inside_3sigma_axes >= 0.99  # the stricter box holds here too
+    assert 2.5 < c.nees.mean() < 3.5  # χ², 3 degrees of freedom
     assert np.degrees(c.angle.max()) < 0.05
 
 
