@@ -445,6 +445,23 @@ def integrate_euler_angles(
 
     Returns the 1-2-3 angles (N, 3) at times t_s (s from the initial state), DOP853.
     """
+    return integrate_euler_state(A, B, C, model, angles0, rates0, t_s, rtol)[0]
+
+
+def integrate_euler_state(
+    A: float,
+    B: float,
+    C: float,
+    model: FourierTorque,
+    angles0: ArrayLike,
+    rates0: ArrayLike,
+    t_s: ArrayLike,
+    rtol: float = 1e-13,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``integrate_euler_angles`` with the body rate: angles (N, 3) rad and (p, q, r) (N, 3) rad/s.
+
+    (p, q, r) is the body's angular velocity in body axes (Bois eq. 1 from the angles' rates).
+    """
     a0, b0, g0 = np.asarray(angles0, float)
     ad, bd, gd = np.asarray(rates0, float)
     p0 = ad * np.cos(b0) * np.cos(g0) + bd * np.sin(g0)
@@ -474,7 +491,10 @@ def integrate_euler_angles(
         atol=1e-15,
         t_eval=t,
     )
-    return sol.y[:3].T
+    if not sol.success:
+        msg = f'Euler equations: integration failed ({sol.message})'
+        raise RuntimeError(msg)
+    return sol.y[:3].T, sol.y[3:].T
 
 
 def fit_to_angles(
@@ -539,4 +559,5 @@ __all__ = [
     'first_order',
     'fit_to_angles',
     'integrate_euler_angles',
+    'integrate_euler_state',
 ]

@@ -232,14 +232,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser('simulate', help='write a realistic recorded pass with its mission file')
-    p.add_argument('scenario', choices=('leo', 'rendezvous'))
+    p.add_argument('scenario', choices=('leo', 'hipparcos', 'rendezvous'))
     p.add_argument(
         '-o', '--output', required=True, help='the pass (.mcap, .bag or a bag directory)'
     )
     p.add_argument('--format', choices=('mcap', 'rosbag1', 'rosbag2'), default='mcap')
     p.add_argument(
         '--plant',
-        help='anomalies, comma-separated ("" for none): leo bias_step, stuck_mag, star_tracker_dropout, time_jump; rendezvous bias_step, star_tracker_dropout, misexecuted_impulse',
+        help='anomalies, comma-separated ("" for none): leo bias_step, stuck_mag, star_tracker_dropout, time_jump; hipparcos bias_step, star_tracker_dropout, misexecuted_jet; rendezvous bias_step, star_tracker_dropout, misexecuted_impulse',
     )
     p.add_argument('--duration', type=float, help='pass length, s (default 5400)')
     p.add_argument('--seed', type=int)

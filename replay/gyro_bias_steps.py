@@ -32,6 +32,23 @@ class BiasStep:
     noise_rad_s: float
 
 
+def quaternion_rates(
+    t_q: NDArray[np.int64], q: NDArray[np.float64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+    """Mean body rate between consecutive ``body_from_gcrf`` readings, body axes, rad/s.
+
+    Pairs farther apart than 1.5 times the median interval (outages) are left out. Returns
+    the pairs' start and end epochs and their rates (M, 3).
+    """
+    dt = np.diff(t_q)
+    if dt.size == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3))
+    ok = dt <= 1.5 * np.median(dt)
+    rel = rotvec_from_xyzw(compose_xyzw(q[1:], q[:-1] * _CONJ))
+    w = -rel / (dt * 1e-9)[:, None]
+    return t_q[:-1][ok], t_q[1:][ok], w[ok]
+
+
 def rate_residuals(
     t_gyro: NDArray[np.int64],
     w_gyro: NDArray[np.float64],
@@ -43,12 +60,9 @@ def rate_residuals(
     The gyro rate of sample j is held over [t_j, t_{j+1}). Pairs farther apart than 1.5 times
     the median interval (outages) are skipped. Returns the pairs' start epochs and (M, 3) rad/s.
     """
-    dt = np.diff(t_q)
-    if dt.size == 0:
-        return np.zeros(0, np.int64), np.zeros((0, 3))
-    ok = dt <= 1.5 * np.median(dt)
-    rel = rotvec_from_xyzw(compose_xyzw(q[1:], q[:-1] * _CONJ))
-    w_sensor = -rel / (dt * 1e-9)[:, None]
+    a, b, w_sensor = quaternion_rates(t_q, q)
+    if a.size == 0:
+        return a, w_sensor
     # ∫ gyro dt by zero-order hold, via cumulative sums at the gyro epochs
     step = np.diff(t_gyro) * 1e-9
     integral = np.vstack([np.zeros(3), np.cumsum(w_gyro[:-1] * step[:, None], axis=0)])
@@ -57,8 +71,8 @@ def rate_residuals(
         j = np.clip(np.searchsorted(t_gyro, t, side='right') - 1, 0, t_gyro.size - 1)
         return integral[j] + w_gyro[j] * ((t - t_gyro[j]) * 1e-9)[:, None]
 
-    inside = ok & (t_q[:-1] >= t_gyro[0]) & (t_q[1:] <= t_gyro[-1])
-    a, b = t_q[:-1][inside], t_q[1:][inside]
+    inside = (a >= t_gyro[0]) & (b <= t_gyro[-1])
+    a, b = a[inside], b[inside]
     w_mean = (at(b) - at(a)) / ((b - a) * 1e-9)[:, None]
     return a, w_mean - w_sensor[inside]
 
@@ -93,17 +107,31 @@ def detect_bias_steps(
     for a, b in intervals(change > limit):
         peak = a + int(np.argmax(change[a : b + 1]))
         i0, i1 = int(lo[peak]), int(hi[peak])
-        seg = residual[i0:i1]
-        n = seg.shape[0]
-        c = np.cumsum(seg, axis=0)
-        j = np.arange(1, n)
-        left = c[:-1] / j[:, None]
-        right = (c[-1] - c[:-1]) / (n - j)[:, None]
-        stat = np.sum((left - right) ** 2, axis=1) * j * (n - j) / n
-        tau = i0 + 1 + int(np.argmax(stat))
-        jb = int(np.argmax(stat)) + 1
-        steps.append(BiasStep(int(t_ns[tau]), right[jb - 1] - left[jb - 1], float(noise[peak])))
+        j, step = mean_change_point(residual[i0:i1])
+        steps.append(BiasStep(int(t_ns[i0 + j]), step, float(noise[peak])))
     return steps
 
 
-__all__ = ['BiasStep', 'detect_bias_steps', 'rate_residuals']
+def mean_change_point(values: NDArray[np.float64]) -> tuple[int, NDArray[np.float64]]:
+    """The maximum-likelihood split of a series (n, 3) into two constant means.
+
+    Returns the index of the first sample after the change and the change of the mean. A
+    constant offset of the whole series (a gyro bias) does not move the split.
+    """
+    n = values.shape[0]
+    c = np.cumsum(values, axis=0)
+    j = np.arange(1, n)
+    left = c[:-1] / j[:, None]
+    right = (c[-1] - c[:-1]) / (n - j)[:, None]
+    stat = np.sum((left - right) ** 2, axis=1) * j * (n - j) / n
+    k = int(np.argmax(stat))
+    return k + 1, right[k] - left[k]
+
+
+__all__ = [
+    'BiasStep',
+    'detect_bias_steps',
+    'mean_change_point',
+    'quaternion_rates',
+    'rate_residuals',
+]

@@ -15,12 +15,15 @@ Detectors (thresholds from the mission's ``[events]`` table):
   gate within ``burst_window_s``.
 - ``pointing_error``: the reconstructed attitude departs from the prediction by more than
   ``pointing_error_deg``.
+- ``rate_step``: with ``rate_step_rad_s`` set, a step of the star tracker's body rate away
+  from the predicted rate (a gas jet that delivered the wrong impulse).
 - ``impulse_misexecuted``, ``plan_deviation``, ``predicted_miss``: with a ``[plan]``, the
   relative navigation against the guidance plan (``replay.plan_comparison``).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -45,6 +48,7 @@ DEFAULTS = {
     'stuck_samples': 10,
     'burst_count': 5,
     'burst_window_s': 10.0,
+    'rate_step_rad_s': 0.0,  # off unless the mission sets it
 }
 
 
@@ -243,6 +247,51 @@ def pointing_errors(res: ReplayResult, cfg: dict) -> list[Event]:
     return events
 
 
+def rate_steps(res: ReplayResult, cfg: dict) -> list[Event]:
+    """Steps of the body rate away from the predicted rate, seen by the quaternion sensor.
+
+    The star tracker's rate between consecutive readings, minus the prediction's at the
+    pair's midpoint, is flat while the spacecraft follows its law; a jet that delivers the
+    wrong impulse (or a leak, a collision) steps it. Independent of the gyro, so a gyro bias
+    step does not show here.
+    """
+    from replay.gyro_bias_steps import detect_bias_steps, mean_change_point, quaternion_rates
+
+    quat = [s for s in res.inputs.sensors if s.kind == 'quaternion']
+    if cfg['rate_step_rad_s'] <= 0 or not quat or res.predictor is None:
+        return []
+    t_q, q = res.inputs.values(quat[0].name)
+    a, b, w = quaternion_rates(t_q, q[:, :4])
+    if a.size < 8:
+        return []
+    mid = a + (b - a) // 2
+    predicted = res.predictor.attitude(mid).omega_body
+    stream = res.inputs.recorded[quat[0].name]
+    t_g, w_g = res.inputs.values(res.inputs.gyro)
+    events = []
+    for st in detect_bias_steps(
+        mid, w - predicted, window_s=cfg['bias_window_s'], threshold_rad_s=cfg['rate_step_rad_s']
+    ):
+        # The tracker's pairs place the step within a pair (0.5 s at 2 Hz); the gyro's
+        # samples around it, less the predicted rate, place it within a sample. Its bias is
+        # constant over the few seconds and leaves the split where it is.
+        near = np.flatnonzero(np.abs(t_g - st.t_ns) <= 5e9)
+        if near.size >= 8:
+            j, _ = mean_change_point(w_g[near] - res.predictor.attitude(t_g[near]).omega_body)
+            st = replace(st, t_ns=int(t_g[near[j]]))
+        size = float(np.linalg.norm(st.step_rad_s))
+        arcsec = np.degrees(st.step_rad_s) * 3600
+        events.append(
+            Event(
+                'rate_step', st.t_ns, st.t_ns, Severity.ALARM, (stream.source.topic, 'predicted'),
+                f'body rate stepped by {np.degrees(size) * 3600:.1f}″/s away from the {res.prediction_name} prediction '
+                f'at {_s(res, st.t_ns):.1f} s ({np.round(arcsec, 1).tolist()} ″/s, body axes)',
+                {'step_rad_s': st.step_rad_s.tolist(), 'noise_rad_s': st.noise_rad_s},
+            )
+        )  # fmt: skip
+    return events
+
+
 def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
     """Every detector's events, in time order, and the expected (geometric) outages."""
     cfg = res.inputs.events
@@ -254,6 +303,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *bias_steps(res, cfg),
         *outlier_bursts(res, cfg),
         *pointing_errors(res, cfg),
+        *rate_steps(res, cfg),
         *(res.plan.events if res.plan is not None else []),
     ]
     events.sort(key=lambda e: (e.start_ns, e.kind))

@@ -343,14 +343,60 @@ def prediction_provider(inputs: ReplayInputs) -> tuple[str, AttitudeProvider] | 
 
         q = table.get('body_from_gcrf')
         return 'inertial', InertialLaw(Rotation.from_quat(q))
+    if law == 'bois':
+        return 'bois', _bois_prediction(table, path)
     if 'aem' in table:
         from replay.ccsds_aem import read_aem
         from replay.predicted_attitude import AemAttitude
 
         return 'aem', AemAttitude(read_aem(path.parent / table['aem']))
     raise MissionConfigError(
-        path, '[prediction] law', '"nadir", "lvlh", "qsw", "inertial" or aem = FILE', repr(law)
+        path,
+        '[prediction] law',
+        '"nadir", "lvlh", "qsw", "inertial", "bois" or aem = FILE',
+        repr(law),
     )
+
+
+_BOIS_KEYS = {
+    'law', 'order', 'torque', 'inertia_kg_m2', 'spin_rate_rad_s', 'epoch', 'gamma_bar_rad',
+    'n_gamma1_rad_s', 'gcrf_from_oxyz',
+}  # fmt: skip
+
+
+def _bois_prediction(table: dict[str, Any], path: Path) -> AttitudeProvider:
+    """Bois's analytic theory from a ``[prediction] law = "bois"`` table."""
+    from scipy.spatial.transform import Rotation
+
+    from replay.bois_theory import HIPPARCOS_TORQUE, BoisTheory
+    from sensors.timescales import utc_ns_from_iso
+
+    for key in table:
+        if key not in _BOIS_KEYS:
+            raise MissionConfigError(
+                path, f'[prediction] {key}', f'one of {sorted(_BOIS_KEYS)}', repr(key)
+            )
+    if table.get('torque', 'hipparcos') != 'hipparcos':
+        raise MissionConfigError(path, '[prediction] torque', '"hipparcos"', repr(table['torque']))
+    inertia = table.get('inertia_kg_m2')
+    if not (isinstance(inertia, list) and len(inertia) == 3):
+        raise MissionConfigError(
+            path, '[prediction] inertia_kg_m2', '[A, B, C] in kg·m²', repr(inertia)
+        )
+    q = table.get('gcrf_from_oxyz', [0.0, 0.0, 0.0, 1.0])
+    try:
+        return BoisTheory(
+            float(inertia[0]), float(inertia[1]), float(inertia[2]),
+            float(table['spin_rate_rad_s']), HIPPARCOS_TORQUE,
+            t0_ns=int(utc_ns_from_iso(str(table['epoch']))), order=int(table.get('order', 1)),
+            n_gamma1=float(table.get('n_gamma1_rad_s', 0.0)),
+            gamma_bar=float(table.get('gamma_bar_rad', 0.0)),
+            gcrf_from_oxyz=Rotation.from_quat(q),
+        )  # fmt: skip
+    except KeyError as err:
+        raise MissionConfigError(path, f'[prediction] {err.args[0]}', 'a value', 'none') from err
+    except ValueError as err:
+        raise MissionConfigError(path, '[prediction]', 'a valid Bois theory', str(err)) from err
 
 
 def attitude_error(q_ref: NDArray[np.float64], q_est: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -460,6 +506,7 @@ class ReplayResult:
     bias_steps: list[BiasStep] = field(default_factory=list)
     comparisons: dict[str, Comparison] = field(default_factory=dict)
     plan: PlanComparison | None = None
+    predictor: AttitudeProvider | None = None
     events: list = field(default_factory=list)
     expected_outages: list[dict] = field(default_factory=list)
 
@@ -546,6 +593,7 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
     if pred is not None:
         pred_q = pred[1].attitude(fi.t_ns).body_from_gcrf_xyzw
     res = ReplayResult(inputs, fi, rec, sm, pred[0] if pred else None, pred_q, steps)
+    res.predictor = pred[1] if pred else None
     cov = sm.p[:, :3, :3]
     if pred_q is not None:
         res.comparisons['prediction'] = Comparison(

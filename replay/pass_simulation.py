@@ -43,7 +43,7 @@ from sensors.targets import MagneticFieldTarget, in_eclipse
 from sensors.timescales import utc_ns_from_iso
 
 ANOMALIES = ('bias_step', 'stuck_mag', 'star_tracker_dropout', 'time_jump')
-SCENARIOS = ('leo', 'rendezvous')
+SCENARIOS = ('leo', 'hipparcos', 'rendezvous')
 SENSORS = ('gyro', 'mag', 'sun', 'earth', 'star_tracker', 'onboard')
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 
@@ -110,41 +110,52 @@ class LeoScenario:
             0.0,
         )
 
+    def prediction_toml(self) -> str:
+        """The mission file's ``[prediction]`` table."""
+        return '[prediction]\nlaw = "nadir"\n'
+
+    def events_toml(self) -> str:
+        """The mission file's ``[events]`` thresholds."""
+        return '[events]\npointing_error_deg = 0.5\nbias_step_rad_s = 5e-5\ndropout_factor = 5.0\n'
+
+    def true_attitude(
+        self, t_ns: NDArray[np.int64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``body_from_gcrf`` (N, 4) and the body rate (N, 3) rad/s: nadir law ∘ limit cycle."""
+        law = nadir_pointing(self.orbit())
+        nominal = law.attitude(t_ns)
+        s = (t_ns - self.t0_ns) * 1e-9
+        amp = np.radians(self.limit_cycle_deg)
+        periods = np.array([310.0, 430.0, 570.0])
+        phases = np.array([0.3, 1.1, 2.0])
+        arg = 2 * np.pi * s[:, None] / periods + phases
+        theta = amp * np.sin(arg)  # body_from_lvlh small rotation vector
+        theta_dot = amp * 2 * np.pi / periods * np.cos(arg)
+        offset = xyzw_from_rotvec(theta)
+        q = compose_xyzw(offset, nominal.body_from_gcrf_xyzw)
+        # ω_body = R_offset ω_nominal + ω_offset. With R = body_from_gcrf, Ṙ = −[ω]× R, and for
+        # the offset exp([θ]×) the rate is −θ̇ to first order in θ (1e-3 rad: errors of 1e-10 rad/s).
+        w = rotate_xyzw(offset, nominal.omega_body) - theta_dot
+        return q, w
+
 
 @dataclass
 class PlantedTruth:
-    """What the simulator planted, for the tests and the demo to check the replay against."""
+    """What the simulator planted, for the tests and the demo to check the replay against.
+
+    ``nominal`` holds what the scenario did on purpose (the Hipparcos gas jets' epochs).
+    """
 
     scenario: str
     t0_ns: int
     anomalies: dict[str, dict] = field(default_factory=dict)
+    nominal: dict[str, list] = field(default_factory=dict)
 
 
 def sample_grid(t0_ns: int, duration_s: float, rate_hz: float) -> NDArray[np.int64]:
     """Regular sample epochs from ``t0_ns`` over ``duration_s`` (end excluded), int64 ns."""
     step = round(1e9 / rate_hz)
     return t0_ns + np.arange(0, round(duration_s * 1e9), step, dtype=np.int64)
-
-
-def _true_attitude(
-    sc: LeoScenario, t_ns: NDArray[np.int64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``body_from_gcrf`` (N, 4) and the body rate (N, 3) rad/s: nadir law ∘ limit cycle."""
-    law = nadir_pointing(sc.orbit())
-    nominal = law.attitude(t_ns)
-    s = (t_ns - sc.t0_ns) * 1e-9
-    amp = np.radians(sc.limit_cycle_deg)
-    periods = np.array([310.0, 430.0, 570.0])
-    phases = np.array([0.3, 1.1, 2.0])
-    arg = 2 * np.pi * s[:, None] / periods + phases
-    theta = amp * np.sin(arg)  # body_from_lvlh small rotation vector
-    theta_dot = amp * 2 * np.pi / periods * np.cos(arg)
-    offset = xyzw_from_rotvec(theta)
-    q = compose_xyzw(offset, nominal.body_from_gcrf_xyzw)
-    # ω_body = R_offset ω_nominal + ω_offset. With R = body_from_gcrf, Ṙ = −[ω]× R, and for
-    # the offset exp([θ]×) the rate is −θ̇ to first order in θ (1e-3 rad: errors of 1e-10 rad/s).
-    w = rotate_xyzw(offset, nominal.omega_body) - theta_dot
-    return q, w
 
 
 def simulate_attitude_sensors(
@@ -170,7 +181,7 @@ def simulate_attitude_sensors(
 
     # The truth once, on the gyro's grid: every other sensor's rate divides the gyro's.
     t_g = sample_grid(t0, sc.duration_s, sc.gyro_rate_hz)
-    q_true, w = _true_attitude(sc, t_g)
+    q_true, w = sc.true_attitude(t_g)
     r_true, v_true = orbit.state_gcrf(t_g)
 
     def truth_at(t, magnetic_model=None):
@@ -385,18 +396,9 @@ initial_bias_sigma = 2e-4     # rad/s
     )
     parts += [_filter_sensor_toml(sc, n) for n in sc.sensors if n in _STREAMS and n != 'gyro']
     compare = 'truth = "truth"\n' + ('onboard = "onboard"\n' if 'onboard' in sc.sensors else '')
-    parts.append(
-        f"""[prediction]
-law = "nadir"
-
-[compare]
-{compare}
-[events]
-pointing_error_deg = 0.5
-bias_step_rad_s = 5e-5
-dropout_factor = 5.0
-"""
-    )
+    parts.append(sc.prediction_toml())
+    parts.append(f'[compare]\n{compare}')
+    parts.append(sc.events_toml())
     if extra:
         parts.append(extra)
     return '\n'.join(parts)
@@ -424,7 +426,7 @@ def write_pass(
     The ``rendezvous`` scenario also writes its guidance plan, ``<stem>.plan.json``.
 
     Args:
-        scenario: ``leo`` or ``rendezvous``.
+        scenario: ``leo``, ``hipparcos`` or ``rendezvous``.
         out: The pass to write (``.mcap``, ``.bag``, or a ROS 2 bag directory).
         fmt: ``mcap`` (ROS 2 CDR in MCAP), ``rosbag1`` or ``rosbag2``.
         planted: Anomalies among the scenario's ``anomalies`` (default: leo a bias step,
@@ -437,6 +439,7 @@ def write_pass(
         The pass, the mission file (``<stem>.mission.toml`` beside it) and the planted truth
         (also written as ``<stem>.planted.json``).
     """
+    from replay.hipparcos_scenario import HipparcosScenario, simulate_hipparcos
     from replay.rendezvous_scenario import (
         RendezvousScenario,
         rendezvous_mission_extra,
@@ -444,7 +447,7 @@ def write_pass(
         typestore_with_custom_types,
     )
 
-    classes = {'leo': LeoScenario, 'rendezvous': RendezvousScenario}
+    classes = {'leo': LeoScenario, 'hipparcos': HipparcosScenario, 'rendezvous': RendezvousScenario}
     if scenario not in classes:
         msg = f'simulate: expected a scenario among {", ".join(SCENARIOS)}, found {scenario!r}'
         raise ValueError(msg)
@@ -475,6 +478,12 @@ def write_pass(
             sc,
             'ATV-like homing: gyro, sun sensors, star tracker, relative navigation, RDV-DIR plan',
             rendezvous_mission_extra(sc, plan_file.name),
+        )
+    elif isinstance(sc, HipparcosScenario):
+        store = get_typestore(Stores.ROS2_HUMBLE)
+        channels, truth = simulate_hipparcos(sc, store)
+        mission_text = mission_toml(
+            sc, 'Hipparcos-like scanner: Bois torques, gas jets, gyro, sun sensors, star tracker'
         )
     else:
         store = get_typestore(Stores.ROS2_HUMBLE)
