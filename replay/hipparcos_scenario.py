@@ -13,7 +13,8 @@ of 0.05″/s, so the attitude stays within a few arcminutes of the prediction, a
 ±10′ dead-band kept it. The prediction in the mission file is Bois's analytic theory of
 order 2 with the nominal model: exactly what a flight-dynamics team would have propagated.
 
-The spacecraft carries a gyro (10 Hz), sun sensors (2 Hz), a star tracker with its boresight
+The spacecraft carries a gyro (10 Hz), a two-axis sun sensor along the spin axis (dihedral
+angles, ``marmotte_msgs/msg/SunSensorAngles``, 2 Hz), a star tracker with its boresight
 across the spin axis (2 Hz) and an onboard estimate, on a geostationary transfer orbit.
 Anomalies: a gyro bias step, a star-tracker dropout, and a mis-executed jet: one jet adds
 20″/s about the spin-plane axis α on top of its command, which the replay sees as a step of
@@ -54,6 +55,7 @@ class HipparcosScenario(LeoScenario):
     raan_deg: float = 10.0
     sensors: tuple[str, ...] = ('gyro', 'sun', 'star_tracker', 'onboard')
     star_boresight: tuple[float, float, float] = (1.0, 0.0, 0.0)  # across the spin axis
+    sun_sensor_output: str = 'angles'  # a two-axis sun sensor on the spin axis, Sun at 43°
     inertia: tuple[float, float, float] = (250.0, 280.0, HIPPARCOS_C)  # A, B, C kg·m²
     sun_angle_deg: float = 43.0  # spin axis to Sun
     torque_scale: float = 1.02  # truth / model

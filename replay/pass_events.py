@@ -3,7 +3,8 @@
 Detectors (thresholds from the mission's ``[events]`` table):
 - ``sensor_dropout``: a stream's gap longer than ``dropout_factor`` nominal periods, unless
   geometry explains it (a sun sensor in eclipse, a star tracker with the Sun in its exclusion
-  cone): those are listed as expected outages, not events.
+  cone, a target outside the sensor's field of view): those are listed as expected outages,
+  not events.
 - ``time_jump``: the log time minus the header stamp changes by more than
   ``time_jump_s`` between consecutive messages (a recorder clock jump), and header stamps
   that go backwards or repeat.
@@ -97,7 +98,10 @@ def dropouts(res: ReplayResult, cfg: dict) -> tuple[list[Event], list[dict]]:
 
 
 def _explained(res: ReplayResult, spec, lo: int, hi: int) -> str | None:
-    """Why a gap is expected (``eclipse``, ``sun in exclusion cone``), or None."""
+    """Why a gap is expected, or None.
+
+    The reasons: ``eclipse``, ``sun in exclusion cone``, ``target outside the field of view``.
+    """
     if spec is None:
         return None
     inner = np.arange(lo, hi, 1_000_000_000, dtype=np.int64)[1:]
@@ -114,6 +118,17 @@ def _explained(res: ReplayResult, spec, lo: int, hi: int) -> str | None:
         # the margin covers the attitude's uncertainty and the tracker's own hysteresis
         if np.mean(ang < spec.sun_exclusion_deg + 1.0) >= 0.9:
             return 'sun in exclusion cone'
+    if spec.field_of_view_deg is not None and spec.target is not None:
+        from replay.pass_replay import reference_direction
+
+        if spec.target == 'magnetic_field':
+            return None  # a field is not a target a field of view hides
+        q, _ = _attitude_at(res, inner)
+        seen = rotate_xyzw(q, reference_direction(spec, scene))
+        bore = np.asarray(spec.boresight) / np.linalg.norm(spec.boresight)
+        ang = np.degrees(np.arccos(np.clip(seen @ bore, -1, 1)))
+        if np.mean(ang > spec.field_of_view_deg - 1.0) >= 0.9:
+            return 'target outside the field of view'
     return None
 
 

@@ -40,6 +40,7 @@ from replay.gyro_bias_steps import BiasStep, detect_bias_steps, rate_residuals
 from replay.pass_events import event_settings
 from replay.plan_comparison import PlanComparison, compare_plan_to_flight
 from replay.predicted_attitude import AttitudeProvider, interpolate_attitude
+from sensors.dihedral_pair import DihedralPair
 from sensors.magnetic_field import bundled_wmm
 from sensors.orbit import OrbitSource
 from sensors.orbit_config import orbit_from_table
@@ -57,14 +58,21 @@ class SensorSpec:
 
     Attributes:
         name: The stream (``[streams.NAME]``) it reads.
-        kind: ``vector`` (a unit direction in body axes) or ``quaternion`` (``body_from_gcrf``).
-        target: For vectors: ``sun``, ``magnetic_field``, ``nadir`` or ``direction``.
+        kind: ``vector`` (a unit direction in body axes), ``dihedral_pair`` (two dihedral
+            angles, rad, of one target: a two-axis sun sensor, an Earth sensor's roll and
+            pitch) or ``quaternion`` (``body_from_gcrf``).
+        target: For vectors and dihedral pairs: ``sun``, ``magnetic_field``, ``nadir`` or
+            ``direction``.
         sigma: 1σ, rad.
         direction: The GCRF direction for ``target = "direction"``.
         eclipses: The sensor gives nothing in eclipse (an expected outage).
         boresight: Body-axes boresight, for a Sun exclusion.
         sun_exclusion_deg: The sensor is blinded with the Sun this close to its boresight.
         disturbance_threshold: Reject readings whose norm departs from the median by this.
+        pair: For ``dihedral_pair``: the two dihedral sensors (their sensitive axes and zero
+            references, body axes).
+        field_of_view_deg: Half-angle of the field about ``boresight``: the target outside it
+            is an expected outage.
     """
 
     name: str
@@ -76,6 +84,8 @@ class SensorSpec:
     boresight: tuple[float, float, float] | None = None
     sun_exclusion_deg: float | None = None
     disturbance_threshold: float | None = None
+    pair: DihedralPair | None = None
+    field_of_view_deg: float | None = None
 
 
 @dataclass(frozen=True)
@@ -186,11 +196,18 @@ def _sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], Filter
             raise MissionConfigError(
                 path, where, f'a stream among {sorted(mission.streams)}', repr(name)
             )
+        for key in t:
+            if key not in _SENSOR_KEYS:
+                raise MissionConfigError(
+                    path, f'{where} {key}', f'one of {sorted(_SENSOR_KEYS)}', repr(key)
+                )
         kind = t.get('kind')
-        if kind not in ('vector', 'quaternion'):
-            raise MissionConfigError(path, f'{where} kind', '"vector" or "quaternion"', repr(kind))
+        if kind not in ('vector', 'dihedral_pair', 'quaternion'):
+            raise MissionConfigError(
+                path, f'{where} kind', '"vector", "dihedral_pair" or "quaternion"', repr(kind)
+            )
         target = t.get('target')
-        if kind == 'vector' and target not in TARGETS:
+        if kind != 'quaternion' and target not in TARGETS:
             raise MissionConfigError(
                 path, f'{where} target', f'one of {list(TARGETS)}', repr(target)
             )
@@ -210,9 +227,51 @@ def _sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], Filter
                 tuple(float(x) for x in t['boresight']) if 'boresight' in t else None,
                 float(t['sun_exclusion_deg']) if 'sun_exclusion_deg' in t else None,
                 float(t['disturbance_threshold']) if 'disturbance_threshold' in t else None,
+                _dihedral_pair(t, name, path, where) if kind == 'dihedral_pair' else None,
+                float(t['field_of_view_deg']) if 'field_of_view_deg' in t else None,
             )
         )  # fmt: skip
+        if 'field_of_view_deg' in t and 'boresight' not in t:
+            raise MissionConfigError(
+                path, f'{where} boresight', 'a boresight for field_of_view_deg', 'none'
+            )
     return str(gyro), tuple(specs), settings
+
+
+_SENSOR_KEYS = {
+    'kind', 'target', 'sigma', 'direction', 'eclipses', 'boresight', 'sun_exclusion_deg',
+    'disturbance_threshold', 'sensitive_axes', 'zero_references', 'field_of_view_deg',
+}  # fmt: skip
+
+
+def _dihedral_pair(t: dict, name: str, path: Path, where: str) -> DihedralPair:
+    """The two dihedral sensors of a ``kind = "dihedral_pair"`` table (body axes)."""
+    from sensors.dihedral import DihedralSensor
+
+    axes, refs = t.get('sensitive_axes'), t.get('zero_references')
+    for key, v in (('sensitive_axes', axes), ('zero_references', refs)):
+        if not (
+            isinstance(v, list)
+            and len(v) == 2
+            and all(isinstance(a, list) and len(a) == 3 for a in v)
+        ):
+            raise MissionConfigError(
+                path, f'{where} {key}', 'two body-axes vectors [[x, y, z], [x, y, z]]', repr(v)
+            )
+    try:
+        sensors = [
+            DihedralSensor(
+                f'{name}[{k}]',
+                sensitive=np.asarray(axes[k], float),
+                zero_reference=np.asarray(refs[k], float),
+            )
+            for k in range(2)
+        ]
+        return DihedralPair(*sensors)
+    except ValueError as err:
+        raise MissionConfigError(
+            path, f'{where} sensitive_axes', 'two usable dihedral sensors', str(err)
+        ) from err
 
 
 def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInputs:
@@ -253,7 +312,8 @@ class FilterInputs:
     measurements: list[VectorMeasurements]
 
 
-def _reference(spec: SensorSpec, scene: Scene) -> NDArray[np.float64]:
+def reference_direction(spec: SensorSpec, scene: Scene) -> NDArray[np.float64]:
+    """The unit GCRF direction a vector or dihedral-pair sensor sees, (N, 3)."""
     if spec.target == 'sun':
         v = scene.sun_gcrf - scene.r_gcrf
     elif spec.target == 'magnetic_field':
@@ -288,13 +348,21 @@ def filter_inputs(inputs: ReplayInputs) -> FilterInputs:
         inside = (t >= lo) & (t <= hi)
         v = v[inside]
         r = rows[spec.name]
-        if spec.kind == 'vector':
+        sigma = spec.sigma
+        if spec.kind in ('vector', 'dihedral_pair'):
             body = np.full((n, 3), np.nan)
-            body[r] = v[:, :3]
+            if spec.kind == 'vector':
+                body[r] = v[:, :3]
+            else:
+                # a pair's two angles become the target's direction, with the angles' σ times
+                # the largest sensitivity met (conservative: see sensors.dihedral_pair)
+                body[r] = spec.pair.direction_body(v[:, :2])
+                worst = np.nanmax(spec.pair.sensitivity(v[:, :2]), initial=1.0)
+                sigma = spec.sigma * max(1.0, float(worst))
             ref = np.tile([1.0, 0.0, 0.0], (n, 1))
-            ref[r] = _reference(spec, scene_all.take(r))
+            ref[r] = reference_direction(spec, scene_all.take(r))
             measurements.append(
-                VectorMeasurements(spec.name, ref, body, spec.sigma, spec.disturbance_threshold)
+                VectorMeasurements(spec.name, ref, body, sigma, spec.disturbance_threshold)
             )
         else:
             q = v[:, :4] / np.linalg.norm(v[:, :4], axis=1, keepdims=True)
@@ -628,6 +696,7 @@ __all__ = [
     'load_replay_inputs',
     'lvlh_cardan_angles',
     'prediction_provider',
+    'reference_direction',
     'run_replay',
     'sorted_values',
 ]

@@ -30,16 +30,23 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
-from rosbags.typesys import Stores, get_typestore
+from scipy.spatial.transform import Rotation
 
 from ingest.atomic import atomic_output
 from ingest.fixed_encoding import encode_stamped, member_columns
 from replay.attitude_laws import nadir_pointing
+from replay.custom_messages import (
+    EARTH_SENSOR_ANGLES,
+    SUN_SENSOR_ANGLES,
+    typestore_with_custom_types,
+)
+from sensors.dihedral import DihedralSensor
+from sensors.dihedral_pair import DihedralPair
 from sensors.magnetic_field import bundled_wmm
 from sensors.orbit import KeplerJ2Orbit
 from sensors.quaternions import compose_xyzw, make_continuous, rotate_xyzw, xyzw_from_rotvec
 from sensors.scene import Scene
-from sensors.targets import MagneticFieldTarget, in_eclipse
+from sensors.targets import EarthTarget, MagneticFieldTarget, SunTarget, Target, in_eclipse
 from sensors.timescales import utc_ns_from_iso
 
 ANOMALIES = ('bias_step', 'stuck_mag', 'star_tracker_dropout', 'time_jump')
@@ -71,6 +78,8 @@ class LeoScenario:
     mag_noise_t: float = 1.5e-7
     sun_rate_hz: float = 2.0
     sun_noise: float = 5e-3  # rad
+    sun_sensor_output: str = 'vector'  # coarse sun sensors (a vector) or 'angles' (two-axis)
+    sun_fov_deg: float = 60.0  # half-angle of a two-axis sun sensor's field
     earth_rate_hz: float = 2.0
     earth_noise: float = 1.5e-3  # rad
     star_rate_hz: float = 2.0
@@ -168,7 +177,7 @@ def simulate_attitude_sensors(
         planted.
     """
     rng = np.random.default_rng(sc.seed)
-    store = store or get_typestore(Stores.ROS2_HUMBLE)
+    store = store or typestore_with_custom_types()
     t0 = sc.t0_ns
     orbit = sc.orbit()
     truth = PlantedTruth(sc.name, t0)
@@ -232,28 +241,37 @@ def simulate_attitude_sensors(
             member_columns('magnetic_field', b_body), 'body', header_ns=t_m,
         )  # fmt: skip
     if 'sun' in sc.sensors:
-        # sun sensors: unit Sun direction in body, none in eclipse
         t_s = sample_grid(t0, sc.duration_s, sc.sun_rate_hz)
         q_s, scene_s = truth_at(t_s)
         lit = ~in_eclipse(scene_s)
         to_sun = scene_s.sun_gcrf - scene_s.r_gcrf
         u = rotate_xyzw(q_s, to_sun / np.linalg.norm(to_sun, axis=1, keepdims=True))
-        u = _noisy_unit(u, sc.sun_noise, rng)
-        add(
-            '/sun_sensor', 'geometry_msgs/msg/Vector3Stamped', t_s[lit],
-            member_columns('vector', u[lit]), 'body',
-        )  # fmt: skip
+        if sc.sun_sensor_output == 'angles':
+            # a two-axis sun sensor, boresight +z: its dihedral angles, within its field
+            pair = two_axis_pair(SunTarget())
+            angles = pair.measure(scene_s, Rotation.from_quat(q_s))
+            angles += rng.normal(0.0, sc.sun_noise, angles.shape)
+            seen = lit & (u[:, 2] > np.cos(np.radians(sc.sun_fov_deg)))
+            add(
+                '/sun_sensor', SUN_SENSOR_ANGLES, t_s[seen],
+                {'alpha': angles[seen, 0], 'beta': angles[seen, 1]}, 'body',
+            )  # fmt: skip
+        else:
+            # coarse sun sensors: the unit Sun direction in body, none in eclipse
+            u = _noisy_unit(u, sc.sun_noise, rng)
+            add(
+                '/sun_sensor', 'geometry_msgs/msg/Vector3Stamped', t_s[lit],
+                member_columns('vector', u[lit]), 'body',
+            )  # fmt: skip
     if 'earth' in sc.sensors:
-        # Earth sensor: unit nadir direction in body
+        # Earth sensor, boresight +z: roll and pitch of the Earth's centre
         t_e = sample_grid(t0, sc.duration_s, sc.earth_rate_hz)
         q_e, scene_e = truth_at(t_e)
-        r_e = scene_e.r_gcrf
-        n = _noisy_unit(
-            rotate_xyzw(q_e, -r_e / np.linalg.norm(r_e, axis=1, keepdims=True)), sc.earth_noise, rng
-        )
+        angles = two_axis_pair(EarthTarget()).measure(scene_e, Rotation.from_quat(q_e))
+        angles += rng.normal(0.0, sc.earth_noise, angles.shape)
         add(
-            '/earth_sensor', 'geometry_msgs/msg/Vector3Stamped', t_e,
-            member_columns('vector', n), 'body',
+            '/earth_sensor', EARTH_SENSOR_ANGLES, t_e,
+            {'roll': angles[:, 0], 'pitch': angles[:, 1]}, 'body',
         )  # fmt: skip
     if 'star_tracker' in sc.sensors:
         # star tracker: blinded by the Sun near its boresight; planted dropout
@@ -305,6 +323,22 @@ def simulate_attitude_sensors(
     return channels, truth
 
 
+def two_axis_pair(target: Target) -> DihedralPair:
+    """A two-axis sensor of ``target`` with boresight +z: dihedral angles about x and y.
+
+    About x, from the zero reference z: atan2(−v_y, v_z); about y: atan2(v_x, v_z).
+    """
+    z = np.array([0.0, 0.0, 1.0])
+    return DihedralPair(
+        DihedralSensor(
+            'about_x', sensitive=np.array([1.0, 0.0, 0.0]), zero_reference=z, target=target
+        ),
+        DihedralSensor(
+            'about_y', sensitive=np.array([0.0, 1.0, 0.0]), zero_reference=z, target=target
+        ),
+    )
+
+
 def _noisy_unit(
     u: NDArray[np.float64], sigma: float, rng: np.random.Generator
 ) -> NDArray[np.float64]:
@@ -313,12 +347,21 @@ def _noisy_unit(
 
 
 _STREAMS = {
-    'gyro': ('/imu/data', 'angular_velocity', 'rad/s'),
-    'mag': ('/mag', 'magnetic_field', 'T'),
-    'sun': ('/sun_sensor', 'vector', None),
-    'earth': ('/earth_sensor', 'vector', None),
-    'star_tracker': ('/star_tracker', 'quaternion', None),
+    'gyro': ('/imu/data', '"angular_velocity"', 'rad/s'),
+    'mag': ('/mag', '"magnetic_field"', 'T'),
+    'sun': ('/sun_sensor', '"vector"', None),
+    'earth': ('/earth_sensor', '["roll", "pitch"]', None),
+    'star_tracker': ('/star_tracker', '"quaternion"', None),
 }
+
+
+def _fov(half_angle_deg: float) -> str:
+    return f'boresight = [0.0, 0.0, 1.0]\nfield_of_view_deg = {half_angle_deg}\n'
+
+
+_TWO_AXIS = """sensitive_axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]     # body axes: about x, about y
+zero_references = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]    # both zero on the boresight +z
+"""
 
 
 def _filter_sensor_toml(sc: LeoScenario, name: str) -> str:
@@ -329,18 +372,19 @@ target = "magnetic_field"
 sigma = {1.2 * sc.mag_noise_t / 2.5e-5:.3g}             # rad (noise over a 25 uT field)
 """
     if name == 'sun':
+        kind = 'vector' if sc.sun_sensor_output == 'vector' else 'dihedral_pair'
         return f"""[filter.sensors.sun]
-kind = "vector"
+kind = "{kind}"
 target = "sun"
 sigma = {sc.sun_noise}
 eclipses = true               # no reading in eclipse is expected, not a dropout
-"""
+{_TWO_AXIS + _fov(sc.sun_fov_deg) if kind == 'dihedral_pair' else ''}"""
     if name == 'earth':
         return f"""[filter.sensors.earth]
-kind = "vector"
+kind = "dihedral_pair"        # roll and pitch of the Earth's centre
 target = "nadir"
 sigma = {sc.earth_noise}
-"""
+{_TWO_AXIS}"""
     bore = ', '.join(f'{x:.16g}' for x in sc.star_boresight)
     return f"""[filter.sensors.star_tracker]
 kind = "quaternion"
@@ -370,9 +414,11 @@ description = "{description}"
         if name not in _STREAMS:
             continue
         topic, fld, unit = _STREAMS[name]
+        if name == 'sun' and sc.sun_sensor_output == 'angles':
+            fld = '["alpha", "beta"]'
         unit_line = f'unit = "{unit}"\n' if unit else ''
         parts.append(
-            f'[streams.{name}]\ntopic = "{topic}"\nfield = "{fld}"\n{unit_line}frame = "body"\n'
+            f'[streams.{name}]\ntopic = "{topic}"\nfield = {fld}\n{unit_line}frame = "body"\n'
         )
     if 'onboard' in sc.sensors:
         parts.append('[streams.onboard]\ntopic = "/onboard/body_from_gcrf"\nfield = "quaternion"\n')
@@ -444,7 +490,6 @@ def write_pass(
         RendezvousScenario,
         rendezvous_mission_extra,
         simulate_rendezvous,
-        typestore_with_custom_types,
     )
 
     classes = {'leo': LeoScenario, 'hipparcos': HipparcosScenario, 'rendezvous': RendezvousScenario}
@@ -468,9 +513,9 @@ def write_pass(
     out = Path(out)
     stem = out.name.split('.')[0]
     step('simulate the sensors')
+    store = typestore_with_custom_types()
     if isinstance(sc, RendezvousScenario):
-        store = typestore_with_custom_types()
-        channels, truth, plan = simulate_rendezvous(sc)
+        channels, truth, plan = simulate_rendezvous(sc, store)
         from replay.guidance_plan import write_plan_json
 
         plan_file = write_plan_json(plan, out.parent / f'{stem}.plan.json')
@@ -480,13 +525,11 @@ def write_pass(
             rendezvous_mission_extra(sc, plan_file.name),
         )
     elif isinstance(sc, HipparcosScenario):
-        store = get_typestore(Stores.ROS2_HUMBLE)
         channels, truth = simulate_hipparcos(sc, store)
         mission_text = mission_toml(
             sc, 'Hipparcos-like scanner: Bois torques, gas jets, gyro, sun sensors, star tracker'
         )
     else:
-        store = get_typestore(Stores.ROS2_HUMBLE)
         channels, truth = simulate_attitude_sensors(sc, store)
         mission_text = leo_mission_toml(sc)
     step(f'write the {fmt} pass')

@@ -22,9 +22,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from ingest.fixed_encoding import encode_stamped, member_columns
+from replay.custom_messages import RELATIVE_NAVIGATION, typestore_with_custom_types
 from replay.guidance_plan import GuidancePlan, plan_from_dict
 from replay.impulse_planning import ImpulsePlan, rdv_dir
 from replay.pass_simulation import (
@@ -34,22 +34,6 @@ from replay.pass_simulation import (
     simulate_attitude_sensors,
 )
 from replay.plan_comparison import propagate_plan
-
-RELATIVE_NAVIGATION = 'marmotte_msgs/msg/RelativeNavigation'
-RELATIVE_NAVIGATION_MSG = """# Chaser relative to the target, in the target's LVLH frame (header.frame_id).
-std_msgs/Header header
-geometry_msgs/Vector3 position   # m
-geometry_msgs/Vector3 velocity   # m/s, in the rotating LVLH frame
-float64 sigma_position           # 1 sigma per component, m
-float64 sigma_velocity           # 1 sigma per component, m/s
-"""
-
-
-def typestore_with_custom_types(store: Any = None) -> Any:
-    """A ROS 2 typestore that also knows ``marmotte_msgs`` (for writing the logs)."""
-    store = store or get_typestore(Stores.ROS2_HUMBLE)
-    store.register(get_types_from_msg(RELATIVE_NAVIGATION_MSG, RELATIVE_NAVIGATION))
-    return store
 
 
 @dataclass(frozen=True)
@@ -113,10 +97,10 @@ class RendezvousScenario(LeoScenario):
 
 
 def simulate_rendezvous(
-    sc: RendezvousScenario,
+    sc: RendezvousScenario, store: Any = None
 ) -> tuple[list[tuple[str, str, NDArray, NDArray, str]], PlantedTruth, GuidancePlan]:
     """Attitude sensors and relative navigation; returns the channels, the truth and the plan."""
-    store = typestore_with_custom_types()
+    store = store or typestore_with_custom_types()
     channels, truth = simulate_attitude_sensors(sc, store)
     plan = sc.plan()
     imp = plan.impulses
@@ -179,11 +163,4 @@ sigma_velocity_m_s = {sc.relnav_sigma_m_s}
 """
 
 
-__all__ = [
-    'RELATIVE_NAVIGATION',
-    'RELATIVE_NAVIGATION_MSG',
-    'RendezvousScenario',
-    'rendezvous_mission_extra',
-    'simulate_rendezvous',
-    'typestore_with_custom_types',
-]
+__all__ = ['RendezvousScenario', 'rendezvous_mission_extra', 'simulate_rendezvous']

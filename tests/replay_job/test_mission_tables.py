@@ -1,0 +1,64 @@
+"""Mission-file tables the replay reads: each mistake names the file, the key and what was expected."""
+
+from __future__ import annotations
+
+import pytest
+
+from ingest.errors import MissionConfigError
+from replay.pass_replay import load_replay_inputs, prediction_provider
+from replay.pass_simulation import write_pass
+
+
+@pytest.fixture(scope='module')
+def leo(tmp_path_factory):
+    d = tmp_path_factory.mktemp('mission')
+    path, mission, _ = write_pass('leo', d / 'p.mcap', duration_s=120.0, planted=())
+    return path, mission.read_text()
+
+
+def _load_and_predict(path, mission):
+    return prediction_provider(load_replay_inputs(path, mission))
+
+
+@pytest.mark.parametrize(
+    ('old', 'new', 'key'),
+    [
+        ('target = "nadir"', 'target = "nadir"\nsigmaa = 1.0', '[filter.sensors.earth] sigmaa'),
+        ('kind = "dihedral_pair"', 'kind = "dihedral"', '[filter.sensors.earth] kind'),
+        (
+            'sensitive_axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]',
+            'sensitive_axes = [[1.0, 0.0, 0.0]]',
+            '[filter.sensors.earth] sensitive_axes',
+        ),
+        (
+            'sensitive_axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]',
+            'sensitive_axes = [[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]',
+            '[filter.sensors.earth] sensitive_axes',
+        ),
+        (
+            'law = "nadir"',
+            'law = "bois"\nepoch = "2026-06-21T06:00:00Z"',
+            '[prediction] inertia_kg_m2',
+        ),
+        ('law = "nadir"', 'law = "bois"\ninertia = 3', '[prediction] inertia'),
+        ('law = "nadir"', 'law = "sideways"', '[prediction] law'),
+    ],
+)
+def test_a_broken_table_is_refused_with_its_key(leo, tmp_path, old, new, key):
+    path, text = leo
+    assert old in text
+    mission = tmp_path / 'broken.mission.toml'
+    mission.write_text(text.replace(old, new, 1))
+    with pytest.raises(MissionConfigError) as err:
+        _load_and_predict(path, mission)
+    assert err.value.key == key
+    assert 'broken.mission.toml' in str(err.value) and 'expected' in str(err.value)
+
+
+def test_plan_table_names_a_stream_and_a_plan(leo, tmp_path):
+    path, text = leo
+    mission = tmp_path / 'plan.mission.toml'
+    mission.write_text(text + '\n[plan]\nfile = "none.json"\nnavigation = "relnav"\n')
+    with pytest.raises(MissionConfigError) as err:
+        load_replay_inputs(path, mission)
+    assert err.value.key == '[plan] navigation'
