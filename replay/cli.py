@@ -156,9 +156,30 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_reconstruct(args: argparse.Namespace) -> int:
-    """Resolve the three control sensors of a pass into an attitude series."""
+    """Resolve the three control sensors of a pass into an attitude series, or filter it."""
     import numpy as np
 
+    if args.smooth and args.filter != 'ekf':
+        sys.stderr.write(
+            'marmotte reconstruct: --smooth needs --filter ekf (the UKF has no smoother)\n'
+        )
+        return EXIT_USAGE
+    if args.filter is not None:
+        from replay.filtered_reconstruction import run_filtered
+
+        est, written = run_filtered(
+            Path(args.file), Path(args.config), Path(args.output),
+            method=args.filter, smooth=args.smooth,
+        )  # fmt: skip
+        s3 = np.degrees(3 * np.median(est.attitude_sigma, axis=0))
+        sys.stdout.write(
+            f'{est.t_ns.size} steps, {est.method}{" + RTS smoother" if est.smoothed else ""}: '
+            f'median 3σ [{s3[0]:.4f}, {s3[1]:.4f}, {s3[2]:.4f}] deg; final bias '
+            f'{np.round(est.bias[-1] * 1e6, 2).tolist()} µrad/s\n'
+        )
+        for path in written:
+            sys.stdout.write(f'{path}\n')
+        return EXIT_OK
     from replay.reconstruct_command import run
 
     series, written = run(Path(args.file), Path(args.config), Path(args.output))
@@ -216,12 +237,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('-o', '--output', required=True, help='output file (one topic) or directory')
     p.set_defaults(func=cmd_export)
 
-    p = sub.add_parser('reconstruct', help='three-setpoint attitude resolution over a pass')
+    p = sub.add_parser(
+        'reconstruct', help='attitude over a pass: three-setpoint resolution, or --filter'
+    )
     p.add_argument('file', help='the recorded pass')
     p.add_argument(
-        '--config', required=True, help='mission file (streams, sensors, orbit, [reconstruct])'
-    )
+        '--config', required=True,
+        help='mission file (streams, sensors, orbit, [reconstruct]; [filter] with --filter)',
+    )  # fmt: skip
     p.add_argument('-o', '--output', required=True, help='output directory')
+    p.add_argument(
+        '--filter', choices=('ekf', 'ukf'),
+        help="filter the mission's [filter] sensors instead of the three-setpoint resolution",
+    )  # fmt: skip
+    p.add_argument('--smooth', action='store_true', help='RTS smoothing (with --filter ekf)')
     p.set_defaults(func=cmd_reconstruct)
 
     p = sub.add_parser(

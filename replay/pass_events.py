@@ -18,6 +18,9 @@ Detectors (thresholds from the mission's ``[events]`` table):
   ``pointing_error_deg``.
 - ``rate_step``: with ``rate_step_rad_s`` set, a step of the star tracker's body rate away
   from the predicted rate (a gas jet that delivered the wrong impulse).
+- ``solution_ambiguity``, ``branch_change``: with a ``[reconstruct]``, runs of ambiguous
+  three-setpoint solutions, and solutions off the smoothed attitude by more than
+  ``branch_change_deg`` (``replay.setpoint_solutions``).
 - ``impulse_misexecuted``, ``plan_deviation``, ``predicted_miss``: with a ``[plan]``, the
   relative navigation against the guidance plan (``replay.plan_comparison``).
 """
@@ -50,6 +53,8 @@ DEFAULTS = {
     'burst_count': 5,
     'burst_window_s': 10.0,
     'rate_step_rad_s': 0.0,  # off unless the mission sets it
+    'ambiguity_samples': 3,
+    'branch_change_deg': 5.0,
 }
 
 
@@ -307,6 +312,42 @@ def rate_steps(res: ReplayResult, cfg: dict) -> list[Event]:
     return events
 
 
+def solution_events(res: ReplayResult, cfg: dict) -> list[Event]:
+    """Runs of ambiguous three-setpoint solutions, and the resolution leaving the filter's branch."""
+    from reconstruct.status import SolutionStatus
+
+    sol = res.setpoints
+    if sol is None:
+        return []
+    series, names = sol.series, ', '.join(sol.series.sensors)
+    events = []
+    for a, b in intervals(series.status == SolutionStatus.AMBIGUOUS):
+        if b - a + 1 < cfg['ambiguity_samples']:
+            continue
+        events.append(
+            Event(
+                'solution_ambiguity', int(series.t_ns[a]), int(series.t_ns[b]), Severity.WARNING,
+                tuple(series.sensors),
+                f'{b - a + 1} epochs with up to {int(series.candidates[a : b + 1].max())} attitudes meeting the '
+                f'setpoints of {names} from {_s(res, int(series.t_ns[a])):.1f} s',
+                {'epochs': b - a + 1, 'max_candidates': int(series.candidates[a : b + 1].max())},
+            )
+        )  # fmt: skip
+    c = sol.comparison
+    off = np.degrees(c.angle) > cfg['branch_change_deg']
+    for a, b in intervals(off):
+        events.append(
+            Event(
+                'branch_change', int(c.t_ns[a]), int(c.t_ns[b]), Severity.WARNING,
+                tuple(series.sensors),
+                f'three-setpoint solution {np.degrees(c.angle[a : b + 1].max()):.1f}° from the smoothed attitude '
+                f'from {_s(res, int(c.t_ns[a])):.1f} s: another branch of {names}',
+                {'max_deg': float(np.degrees(c.angle[a : b + 1].max()))},
+            )
+        )  # fmt: skip
+    return events
+
+
 def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
     """Every detector's events, in time order, and the expected (geometric) outages."""
     cfg = res.inputs.events
@@ -319,6 +360,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *outlier_bursts(res, cfg),
         *pointing_errors(res, cfg),
         *rate_steps(res, cfg),
+        *solution_events(res, cfg),
         *(res.plan.events if res.plan is not None else []),
     ]
     events.sort(key=lambda e: (e.start_ns, e.kind))

@@ -575,6 +575,7 @@ class ReplayResult:
     comparisons: dict[str, Comparison] = field(default_factory=dict)
     plan: PlanComparison | None = None
     predictor: AttitudeProvider | None = None
+    setpoints: Any = None  # replay.setpoint_solutions.SetpointSolutions, with [reconstruct]
     events: list = field(default_factory=list)
     expected_outages: list[dict] = field(default_factory=list)
 
@@ -671,6 +672,12 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
         name = (inputs.config.get('compare') or {}).get(key)
         if name and name in inputs.recorded:
             res.comparisons[key] = _compare(name, inputs.values(name), fi.t_ns, sm.q, cov)
+    if 'reconstruct' in inputs.config:
+        from replay.setpoint_solutions import solve_setpoints
+
+        step('three-setpoint solutions')
+        res.setpoints = solve_setpoints(inputs, fi.t_ns, sm)
+        res.comparisons['three_setpoint'] = res.setpoints.comparison
     if inputs.plan is not None:
         step('plan comparison')
         res.plan = compare_with_plan(inputs)

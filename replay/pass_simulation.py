@@ -457,6 +457,54 @@ def leo_mission_toml(sc: LeoScenario) -> str:
     )
 
 
+def leo_setpoint_tables(sc: LeoScenario) -> str:
+    """Mission tables for a three-setpoint resolution of the ``leo`` pass in the replay.
+
+    MARMOTTES's classic Earth-pointing law: the Earth sensor's roll and pitch and the yaw
+    gyro. Not in the scenario's mission file by default: the mixed geometric-kinematic law is
+    solved epoch by epoch (about 45 ms each here), too slow for a whole pass in a routine
+    replay; append it for a cross-check of a span.
+    """
+    return _LEO_SETPOINTS.format(
+        earth=np.degrees(sc.earth_noise), gyro=np.degrees(sc.gyro_arw * np.sqrt(sc.gyro_rate_hz))
+    )
+
+
+_LEO_SETPOINTS = """[streams.earth_roll]
+topic = "/earth_sensor"
+field = "roll"
+
+[streams.earth_pitch]
+topic = "/earth_sensor"
+field = "pitch"
+
+[streams.yaw_gyro]
+topic = "/imu/data"
+field = "angular_velocity.z"
+
+[sensors.earth_roll]
+type = "earth"
+precision_deg = {earth:.4g}
+sensitive = [1, 0, 0]
+zero_reference = [0, 0, 1]
+
+[sensors.earth_pitch]
+type = "earth"
+precision_deg = {earth:.4g}
+sensitive = [0, 1, 0]
+zero_reference = [0, 0, 1]
+
+[sensors.yaw_gyro]
+type = "rate_gyro"
+precision_deg = {gyro:.4g}       # deg/s
+axis = [0, 0, 1]
+
+[reconstruct]
+control = ["earth_roll", "earth_pitch", "yaw_gyro"]
+remove_filter_bias = true
+"""
+
+
 def write_pass(
     scenario: str,
     out: Path | str,
@@ -570,6 +618,7 @@ __all__ = [
     'LeoScenario',
     'PlantedTruth',
     'leo_mission_toml',
+    'leo_setpoint_tables',
     'mission_toml',
     'sample_grid',
     'simulate_attitude_sensors',

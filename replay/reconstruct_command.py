@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+from numpy.typing import NDArray
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from scipy.spatial.transform import Rotation
 
@@ -28,13 +29,16 @@ from ingest.atomic import atomic_output, refuse_overwrite_input
 from ingest.errors import MissionConfigError
 from ingest.fixed_encoding import encode_stamped, member_columns
 from ingest.mcap_writer import open_mcap_writer
-from ingest.mission import load_mission, read_mission_pass
+from ingest.mission import Mission, load_mission, read_mission_pass
+from ingest.stream import Pass
 from reconstruct.pass_resolution import AttitudeSeries, interpolate_values, resolve_pass
 from reconstruct.status import SolutionStatus
 from sensors.catalogue import load_sensors
 from sensors.magnetic_field import MagneticModel
+from sensors.orbit import OrbitSource
 from sensors.orbit_config import orbit_from_table
 from sensors.scene import Scene
+from sensors.sensor import Sensor
 
 SOLUTION_MSG = """std_msgs/Header header
 geometry_msgs/Quaternion body_from_gcrf
@@ -52,39 +56,77 @@ def reconstruct_pass(log: Path, mission_path: Path) -> AttitudeSeries:
         MissionConfigError: When the ``[reconstruct]`` table or its sensors and streams do not fit.
     """
     mission = load_mission(mission_path)  # names the file and line on a TOML error
-    doc = mission.raw
-    table = doc.get('reconstruct')
+    names, sensors = control_sensors(mission)
+    if 'orbit' not in mission.raw:
+        raise MissionConfigError(
+            mission_path, '[orbit]', 'an orbit source (tle, oem or elements)', 'none'
+        )
+    orbit = orbit_from_table(mission.raw['orbit'], mission_path)
+    passed = read_mission_pass(log, mission)
+    table = mission.raw['reconstruct']
+    initial = None
+    if 'initial_attitude_xyzw' in table:
+        initial = Rotation.from_quat(np.asarray(table['initial_attitude_xyzw'], dtype=np.float64))
+    return resolve_mission_pass(mission, passed, orbit, names, sensors, initial=initial)
+
+
+def control_sensors(mission: Mission) -> tuple[list[str], dict[str, Sensor]]:
+    """The ``[reconstruct] control`` names and the mission's sensor catalogue, checked.
+
+    Raises:
+        MissionConfigError: When the table, a sensor or its stream is missing.
+    """
+    path = mission.path
+    table = mission.raw.get('reconstruct')
     if (
         not isinstance(table, dict)
         or not isinstance(table.get('control'), list)
         or len(table['control']) != 3
     ):
         raise MissionConfigError(
-            mission_path,
+            path,
             '[reconstruct] control',
             'three sensor names',
             repr(table and table.get('control')),
         )
     names = [str(x) for x in table['control']]
-    sensors = load_sensors(mission_path)
+    sensors = load_sensors(path)
     for name in names:
         if name not in sensors:
             raise MissionConfigError(
-                mission_path,
-                '[reconstruct] control',
-                f'sensors defined in [sensors.*] (have {sorted(sensors)})',
-                repr(name),
-            )
+                path, '[reconstruct] control',
+                f'sensors defined in [sensors.*] (have {sorted(sensors)})', repr(name),
+            )  # fmt: skip
         if name not in mission.streams:
             raise MissionConfigError(
-                mission_path, f'[streams.{name}]', "a stream giving the sensor's readings", 'none'
+                path, f'[streams.{name}]', "a stream giving the sensor's readings", 'none'
             )
-    if 'orbit' not in doc:
-        raise MissionConfigError(
-            mission_path, '[orbit]', 'an orbit source (tle, oem or elements)', 'none'
-        )
-    orbit = orbit_from_table(doc['orbit'], mission_path)
-    passed = read_mission_pass(log, mission)
+    return names, sensors
+
+
+def resolve_mission_pass(
+    mission: Mission,
+    passed: Pass,
+    orbit: OrbitSource,
+    names: list[str],
+    sensors: dict[str, Sensor],
+    *,
+    initial: Rotation | None = None,
+    correction: dict[str, NDArray[np.float64]] | None = None,
+) -> AttitudeSeries:
+    """Resolve the control sensors' readings at the first one's epochs.
+
+    Args:
+        mission: The mission file.
+        passed: Its streams, read from the log.
+        orbit: The spacecraft's orbit.
+        names: The three control sensors (each reads the single field of its stream).
+        sensors: The catalogue.
+        initial: Attitude before the first epoch.
+        correction: Per control sensor, values to subtract at the first sensor's epochs (a
+            rate gyro's bias as a filter estimated it).
+    """
+    path = mission.path
     first = passed[names[0]]
     t_ns = first.t_ns
     values = np.empty((t_ns.size, 3))
@@ -92,11 +134,9 @@ def reconstruct_pass(log: Path, mission_path: Path) -> AttitudeSeries:
         stream = passed[name]
         if len(stream.columns) != 1:
             raise MissionConfigError(
-                mission_path,
-                f'[streams.{name}] field',
-                'exactly one field (the sensor reading)',
+                path, f'[streams.{name}] field', 'exactly one field (the sensor reading)',
                 repr(list(stream.columns)),
-            )
+            )  # fmt: skip
         col = np.asarray(next(iter(stream.columns.values())), dtype=np.float64)
         values[:, j] = (
             col
@@ -105,15 +145,14 @@ def reconstruct_pass(log: Path, mission_path: Path) -> AttitudeSeries:
                 t_ns, stream.t_ns, col, angle=sensors[name].kind.value == 'geometric'
             )
         )
+        if correction and name in correction:
+            values[:, j] -= correction[name]
     magnetic = None
-    if 'magnetic_model' in doc.get('environment', {}):
+    if 'magnetic_model' in mission.raw.get('environment', {}):
         magnetic = MagneticModel.from_cof(
-            mission_path.parent / doc['environment']['magnetic_model']
+            path.parent / mission.raw['environment']['magnetic_model']
         )
     scene = Scene.from_orbit(orbit, t_ns, magnetic_model=magnetic)
-    initial = None
-    if 'initial_attitude_xyzw' in table:
-        initial = Rotation.from_quat(np.asarray(table['initial_attitude_xyzw'], dtype=np.float64))
     return resolve_pass([sensors[n] for n in names], values, scene, initial=initial)
 
 
@@ -179,4 +218,10 @@ def run(log: Path, mission: Path, out_dir: Path) -> tuple[AttitudeSeries, list[P
     return series, write_attitude_series(series, out_dir)
 
 
-__all__ = ['reconstruct_pass', 'run', 'write_attitude_series']
+__all__ = [
+    'control_sensors',
+    'reconstruct_pass',
+    'resolve_mission_pass',
+    'run',
+    'write_attitude_series',
+]

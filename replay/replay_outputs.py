@@ -124,6 +124,17 @@ def summary(res: ReplayResult) -> dict[str, Any]:
     }
     if res.plan is not None:
         doc['plan'] = _plan_summary(res)
+    if res.setpoints is not None:
+        from reconstruct.status import SolutionStatus
+
+        series = res.setpoints.series
+        counts = np.bincount(series.status, minlength=len(SolutionStatus))
+        doc['setpoint_solutions'] = {
+            'control': list(series.sensors),
+            'epochs': int(series.t_ns.size),
+            'status_counts': {st.name.lower(): int(counts[st]) for st in SolutionStatus},
+            'bias_removed': list(res.setpoints.bias_removed),
+        }
     return json.loads(json.dumps(doc, default=float).replace('NaN', 'null'))
 
 
