@@ -61,7 +61,9 @@ def encode_fixed(
             continue
         values = np.asarray(columns[leaf.path], dtype='<' + leaf.dtype).reshape(n, leaf.count)
         start = head + off
-        out[:, start : start + leaf.itemsize * leaf.count] = values.view(np.uint8).reshape(n, -1)
+        width = leaf.itemsize * leaf.count
+        # an explicit width: a channel with no message (a sun sensor a whole pass in eclipse)
+        out[:, start : start + width] = values.view(np.uint8).reshape(n, width)
     return out
 
 

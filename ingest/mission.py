@@ -28,11 +28,13 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
+from collections.abc import Collection
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from ingest.damage import Notice
 from ingest.errors import FieldError, MissionConfigError
 from ingest.read import read_pass
 from ingest.stream import Pass, TimeBasis
@@ -190,7 +192,11 @@ def load_mission(path: Path | str) -> Mission:
 
 
 def read_mission_pass(
-    log: Path | str, mission: Mission, *, types: tuple[Path | str, ...] = ()
+    log: Path | str,
+    mission: Mission,
+    *,
+    types: tuple[Path | str, ...] = (),
+    optional: Collection[str] = (),
 ) -> Pass:
     """Read the measurement streams a mission names from a log, in SI units.
 
@@ -198,13 +204,15 @@ def read_mission_pass(
         log: The recorded pass.
         mission: The mission.
         types: User-supplied message definitions.
+        optional: Streams that may be missing from the log: left out with a warning in the
+            pass's ``warnings`` instead of an error.
 
     Returns:
         A pass whose streams are named by measurement.
 
     Raises:
-        MissionConfigError: If a stream's field is not in its topic's type, or its topic is
-            absent from the log.
+        MissionConfigError: If a stream's field is not in its topic's type, or the topic of a
+            stream not in ``optional`` is absent from the log.
     """
     topics = sorted({s.topic for s in mission.streams.values()})
     fields = {
@@ -221,7 +229,14 @@ def read_mission_pass(
             f'{err.field!r} ({err})',
         ) from err
     streams = {}
+    warnings = list(raw.warnings)
     for spec in mission.streams.values():
+        if spec.topic not in raw.streams and spec.name in optional:
+            # a sensor that never reported (off, or its target hidden all pass): said, not fatal
+            warnings.append(
+                Notice(Path(log), f'[streams.{spec.name}]: no message on {spec.topic} in this log')
+            )
+            continue
         if spec.topic not in raw.streams:
             raise MissionConfigError(
                 mission.path,
@@ -245,7 +260,7 @@ def read_mission_pass(
             frame=frame,
         )
         streams[spec.name] = stream.with_time_basis(spec.time_basis)
-    return Pass(raw.path, raw.format, streams, raw.warnings)
+    return Pass(raw.path, raw.format, streams, warnings)
 
 
 __all__ = ['UNIT_TO_SI', 'Mission', 'StreamSpec', 'load_mission', 'read_mission_pass']

@@ -69,8 +69,24 @@ class FilterSettings:
     gate_probability: float = 0.999
 
 
+class ErrorCovariance:
+    """The 1σ envelopes of anything holding an [δθ, δb] error covariance ``p`` (N, 6, 6)."""
+
+    p: NDArray[np.float64]
+
+    @property
+    def attitude_sigma(self) -> NDArray[np.float64]:
+        """1σ of the attitude error about each body axis, rad (N, 3)."""
+        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, :3])
+
+    @property
+    def bias_sigma(self) -> NDArray[np.float64]:
+        """1σ of the bias, rad/s (N, 3)."""
+        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, 3:])
+
+
 @dataclass
-class FilterRecord:
+class FilterRecord(ErrorCovariance):
     """What the filter recorded, per step (arrays over N steps).
 
     Attributes:
@@ -99,16 +115,6 @@ class FilterRecord:
     innovations: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     nis: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     decision: dict[str, NDArray[np.int8]] = field(default_factory=dict)
-
-    @property
-    def attitude_sigma(self) -> NDArray[np.float64]:
-        """1σ of the attitude error about each body axis, rad (N, 3)."""
-        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, :3])
-
-    @property
-    def bias_sigma(self) -> NDArray[np.float64]:
-        """1σ of the bias, rad/s (N, 3)."""
-        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, 3:])
 
     def streams(self, prefix: str = '/filter') -> dict:
         """The record as ``ingest`` streams, for the report and the console.
@@ -353,6 +359,7 @@ __all__ = [
     'REASON_ACCEPTED',
     'REASON_DISTURBED',
     'REASON_GATED',
+    'ErrorCovariance',
     'FilterRecord',
     'FilterSettings',
     'VectorMeasurements',

@@ -17,30 +17,20 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from reconstruct.attitude_filter import FilterRecord
+from reconstruct.attitude_filter import ErrorCovariance, FilterRecord
 from sensors.quaternions import compose_xyzw, rotvec_from_xyzw, xyzw_from_rotvec
 
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 
 
 @dataclass(frozen=True)
-class SmoothedPass:
+class SmoothedPass(ErrorCovariance):
     """Smoothed attitude, bias and covariance (arrays over N steps)."""
 
     t_ns: NDArray[np.int64]
     q: NDArray[np.float64]
     bias: NDArray[np.float64]
     p: NDArray[np.float64]
-
-    @property
-    def attitude_sigma(self) -> NDArray[np.float64]:
-        """1σ of the attitude error about each body axis, rad (N, 3)."""
-        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, :3])
-
-    @property
-    def bias_sigma(self) -> NDArray[np.float64]:
-        """1σ of the bias, rad/s (N, 3)."""
-        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, 3:])
 
 
 def rts_smooth(rec: FilterRecord, *, backend: str = 'compiled') -> SmoothedPass:

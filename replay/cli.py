@@ -155,6 +155,34 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_archive(args: argparse.Namespace) -> int:
+    """Replay every changed pass of a directory on Dask and rewrite the catalog."""
+    from replay.pass_archive import archive
+
+    say = None if args.quiet else (lambda msg: sys.stderr.write(msg + '\n'))
+    report = archive(
+        Path(args.passes), Path(args.config), Path(args.out),
+        scheduler=args.scheduler, workers=args.workers, progress=say,
+    )  # fmt: skip
+    sys.stdout.write(
+        f'{len(report.outcomes)} passes: {report.count("replayed")} replayed, '
+        f'{report.count("skipped")} unchanged, {report.count("failed")} failed\n'
+    )
+    for name, error in report.errors.items():
+        sys.stdout.write(f'failed: {name}: {error}\n')
+    sys.stdout.write(f'{Path(args.out) / "passes.parquet"}\n')
+    return EXIT_BAD_INPUT if report.errors else EXIT_OK
+
+
+def cmd_trend(args: argparse.Namespace) -> int:
+    """Plot quantities across the passes of a catalog."""
+    from replay.pass_trend import write_trend
+
+    out = write_trend(Path(args.catalog), Path(args.output) if args.output else None)
+    sys.stdout.write(f'{out}\n')
+    return EXIT_OK
+
+
 def cmd_reconstruct(args: argparse.Namespace) -> int:
     """Resolve the three control sensors of a pass into an attitude series, or filter it."""
     import numpy as np
@@ -287,6 +315,20 @@ def build_parser() -> argparse.ArgumentParser:
         help='exit with 4 if an event at or above this severity is found',
     )
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser('archive', help='replay every pass of a directory on Dask, into a catalog')
+    p.add_argument('passes', help='directory of passes (MCAP, ROS 1 bags, ROS 2 bag directories)')
+    p.add_argument('--config', required=True, help='mission file, for every pass')
+    p.add_argument('--out', required=True, help='catalog directory')
+    p.add_argument('--scheduler', help='address of an existing Dask scheduler')
+    p.add_argument('--workers', type=int, default=2, help='local worker processes (default 2)')
+    p.add_argument('--quiet', action='store_true', help='no progress on stderr')
+    p.set_defaults(func=cmd_archive)
+
+    p = sub.add_parser('trend', help='quantities across the passes of a catalog, as a page')
+    p.add_argument('catalog', help='catalog directory (marmotte archive --out)')
+    p.add_argument('-o', '--output', help='the page (default CATALOG/trend.html)')
+    p.set_defaults(func=cmd_trend)
 
     p = sub.add_parser('demo', help='simulate a LEO pass with a gyro bias step, replay it, report')
     p.add_argument(

@@ -65,7 +65,6 @@ def run_demo(out: Path, progress: Callable[[str], None] | None = None) -> list[s
     lines.append(
         f'frames, residuals and events for Foxglove, Lichtblick or Rerun: {written["mcap"]}'
     )
-    lines.append(f'for Foxglove, Lichtblick or Rerun: {written["mcap"]}')
     return lines
 
 

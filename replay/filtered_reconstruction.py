@@ -25,6 +25,7 @@ from rosbags.typesys import get_types_from_msg
 from ingest.atomic import atomic_output, refuse_overwrite_input
 from ingest.fixed_encoding import encode_stamped, member_columns
 from ingest.mcap_writer import open_mcap_writer
+from reconstruct.attitude_filter import ErrorCovariance
 from replay.custom_messages import typestore_with_custom_types
 
 METHODS = ('ekf', 'ukf')
@@ -38,7 +39,7 @@ geometry_msgs/Vector3 bias_3sigma      # rad/s
 
 
 @dataclass(frozen=True)
-class AttitudeEstimate:
+class AttitudeEstimate(ErrorCovariance):
     """A filtered (or smoothed) attitude over a pass (arrays over N steps).
 
     Attributes:
@@ -57,16 +58,6 @@ class AttitudeEstimate:
     method: str
     smoothed: bool
 
-    @property
-    def attitude_sigma(self) -> NDArray[np.float64]:
-        """1σ of the attitude error about each body axis, rad (N, 3)."""
-        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, :3])
-
-    @property
-    def bias_sigma(self) -> NDArray[np.float64]:
-        """1σ of the bias, rad/s (N, 3)."""
-        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, 3:])
-
 
 def filter_pass(
     log: Path, mission: Path, *, method: str = 'ekf', smooth: bool = False
@@ -80,8 +71,8 @@ def filter_pass(
     from reconstruct.attitude_smoother import rts_smooth
     from reconstruct.attitude_ukf import run_ukf
     from replay.pass_replay import (
+        bias_step_kicks,
         filter_inputs,
-        find_bias_steps,
         initial_attitude,
         load_replay_inputs,
     )
@@ -98,10 +89,7 @@ def filter_pass(
     if method == 'ukf':
         q, b, p = run_ukf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings)
         return AttitudeEstimate(fi.t_ns, q, b, p, method, False)
-    kick = np.zeros(fi.t_ns.size)
-    for st in find_bias_steps(inputs):
-        k = min(int(np.searchsorted(fi.t_ns, st.t_ns)), fi.t_ns.size - 1)
-        kick[k] += float(np.sum(st.step_rad_s**2)) + 9 * st.noise_rad_s**2
+    _, kick = bias_step_kicks(inputs, fi.t_ns)
     rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
     if smooth:
         sm = rts_smooth(rec)

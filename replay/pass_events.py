@@ -75,8 +75,25 @@ def _s(res: ReplayResult, t_ns: int) -> float:
 
 
 def dropouts(res: ReplayResult, cfg: dict) -> tuple[list[Event], list[dict]]:
-    """Gaps of every stream the replay uses; geometric outages set apart."""
+    """Gaps of every stream the replay uses; geometric outages set apart.
+
+    A filter sensor with no message at all in the log is a gap over the whole pass.
+    """
     events, expected = [], []
+    lo, hi = int(res.fi.t_ns[0]), int(res.fi.t_ns[-1])
+    for spec in res.inputs.absent:
+        why = _explained(res, spec, lo, hi)
+        entry = {'channel': spec.name, 'start_ns': lo, 'end_ns': hi, 'duration_s': (hi - lo) * 1e-9}
+        if why:
+            expected.append({**entry, 'reason': why})
+            continue
+        topic = res.inputs.mission.streams[spec.name].topic
+        events.append(
+            Event(
+                'sensor_dropout', lo, hi, Severity.WARNING, (topic,),
+                f'{spec.name}: no message on {topic} in the whole pass', {'duration_s': (hi - lo) * 1e-9},
+            )
+        )  # fmt: skip
     specs = {s.name: s for s in res.inputs.sensors}
     names = [res.inputs.gyro, *specs]
     for name in names:

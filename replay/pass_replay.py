@@ -155,6 +155,7 @@ class ReplayInputs:
     config: dict[str, Any]
     events: dict[str, float]
     plan: PlanSettings | None = None
+    absent: tuple[SensorSpec, ...] = ()
     _values: dict = field(default_factory=dict, compare=False, repr=False)
 
     def values(self, name: str) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
@@ -285,9 +286,13 @@ def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInput
     gyro, sensors, settings = _sensor_specs(mission)
     events = event_settings(mission)
     plan = _plan_settings(mission)
-    recorded = read_mission_pass(log, mission)
+    # Only the gyro is indispensable: a sensor silent for a whole pass is a finding
+    # (sensor_dropout or an expected outage), not a reason to refuse the pass.
+    recorded = read_mission_pass(log, mission, optional=set(mission.streams) - {gyro})
+    absent = tuple(s for s in sensors if s.name not in recorded)
+    sensors = tuple(s for s in sensors if s.name in recorded)
     return ReplayInputs(
-        mission, recorded, orbit, gyro, sensors, settings, mission.raw, events, plan
+        mission, recorded, orbit, gyro, sensors, settings, mission.raw, events, plan, absent
     )
 
 
@@ -596,6 +601,22 @@ def find_bias_steps(inputs: ReplayInputs) -> list[BiasStep]:
     )
 
 
+def bias_step_kicks(
+    inputs: ReplayInputs, t_ns: NDArray[np.int64]
+) -> tuple[list[BiasStep], NDArray[np.float64]]:
+    """The gyro bias steps and the bias variance (rad/s)² to add at each filter step.
+
+    At a step the filter's bias covariance is re-opened by the step's size and three times
+    its noise, so the filter follows it instead of rejecting what shows it.
+    """
+    steps = find_bias_steps(inputs)
+    kick = np.zeros(t_ns.size)
+    for st in steps:
+        k = min(int(np.searchsorted(t_ns, st.t_ns)), t_ns.size - 1)
+        kick[k] += float(np.sum(st.step_rad_s**2)) + 9 * st.noise_rad_s**2
+    return steps, kick
+
+
 def _compare(
     name: str,
     values: tuple[NDArray[np.int64], NDArray[np.float64]],
@@ -647,11 +668,7 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
     fi = filter_inputs(inputs)
     q0 = initial_attitude(fi)
     step('bias steps')
-    steps = find_bias_steps(inputs)
-    kick = np.zeros(fi.t_ns.size)
-    for st in steps:  # re-open the bias covariance at each step: the filter follows it
-        k = min(int(np.searchsorted(fi.t_ns, st.t_ns)), fi.t_ns.size - 1)
-        kick[k] += float(np.sum(st.step_rad_s**2)) + 9 * st.noise_rad_s**2
+    steps, kick = bias_step_kicks(inputs, fi.t_ns)
     step('filter')
     rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
     step('smoother')
@@ -696,6 +713,7 @@ __all__ = [
     'ReplayResult',
     'SensorSpec',
     'attitude_error',
+    'bias_step_kicks',
     'compare_with_plan',
     'filter_inputs',
     'find_bias_steps',

@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -98,6 +99,7 @@ class LeoScenario:
     planted: tuple[str, ...] = ('bias_step',)
     seed: int = 7
     sensors: tuple[str, ...] = SENSORS
+    elements_epoch: str | None = None  # a series of passes shares one orbit's elements
 
     name: ClassVar[str] = 'leo'
     anomalies: ClassVar[tuple[str, ...]] = ANOMALIES
@@ -107,10 +109,15 @@ class LeoScenario:
         """The start, UTC int64 ns."""
         return int(utc_ns_from_iso(self.start))
 
+    @property
+    def orbit_epoch(self) -> str:
+        """The epoch of the orbit's elements: the start, unless ``elements_epoch`` is set."""
+        return self.elements_epoch or self.start
+
     def orbit(self) -> KeplerJ2Orbit:
-        """The orbit (osculating elements at the start, J2)."""
+        """The orbit (osculating elements at ``orbit_epoch``, J2)."""
         return KeplerJ2Orbit.from_elements(
-            self.t0_ns,
+            int(utc_ns_from_iso(self.orbit_epoch)),
             self.a_m,
             self.e,
             np.radians(self.i_deg),
@@ -425,7 +432,7 @@ description = "{description}"
     parts.append('[streams.truth]\ntopic = "/truth/body_from_gcrf"\nfield = "quaternion"\n')
     parts.append(
         f"""[orbit.elements]
-epoch = "{sc.start}"
+epoch = "{sc.orbit_epoch}"
 a_km = {sc.a_m / 1e3}
 e = {sc.e}
 i_deg = {sc.i_deg}
@@ -533,11 +540,9 @@ def write_pass(
         The pass, the mission file (``<stem>.mission.toml`` beside it) and the planted truth
         (also written as ``<stem>.planted.json``).
     """
-    from replay.hipparcos_scenario import HipparcosScenario, simulate_hipparcos
+    from replay.hipparcos_scenario import HipparcosScenario
     from replay.rendezvous_scenario import (
         RendezvousScenario,
-        rendezvous_mission_extra,
-        simulate_rendezvous,
     )
 
     classes = {'leo': LeoScenario, 'hipparcos': HipparcosScenario, 'rendezvous': RendezvousScenario}
@@ -556,8 +561,25 @@ def write_pass(
         kwargs['duration_s'] = float(duration_s)
     if seed is not None:
         kwargs['seed'] = int(seed)
+    return write_scenario(cls(**kwargs), out, fmt=fmt, progress=progress)
+
+
+def write_scenario(
+    sc: LeoScenario,
+    out: Path | str,
+    *,
+    fmt: str = 'mcap',
+    progress: Callable[[str], None] | None = None,
+) -> tuple[Path, Path, PlantedTruth]:
+    """``write_pass`` for a scenario object (any parameters: a series of passes, a study)."""
+    from replay.hipparcos_scenario import HipparcosScenario, simulate_hipparcos
+    from replay.rendezvous_scenario import (
+        RendezvousScenario,
+        rendezvous_mission_extra,
+        simulate_rendezvous,
+    )
+
     step = progress or (lambda _msg: None)
-    sc = cls(**kwargs)
     out = Path(out)
     stem = out.name.split('.')[0]
     step('simulate the sensors')
@@ -611,6 +633,50 @@ def write_pass(
     return out, mission, truth
 
 
+def write_leo_series(
+    out_dir: Path | str,
+    count: int,
+    *,
+    duration_s: float = 1200.0,
+    interval_s: float = 6 * 3600.0,
+    bias_drift_rad_s: tuple[float, float, float] = (2e-6, -1e-6, 5e-7),
+    seed: int = 100,
+) -> tuple[list[Path], Path, list[list[float]]]:
+    """A series of clean ``leo`` passes on one orbit, the gyro bias drifting from pass to pass.
+
+    Pass k starts ``k · interval_s`` after the first and its gyro bias is the scenario's plus
+    ``k · bias_drift_rad_s``: what a trend across an archive should show.
+
+    Returns:
+        The passes (``leo_000.mcap`` …), the series' mission file (``series.mission.toml``,
+        valid for every pass) and each pass's true initial bias (rad/s).
+    """
+    out_dir = Path(out_dir)
+    first = LeoScenario()
+    t0 = first.t0_ns
+    passes, biases = [], []
+    for k in range(count):
+        # whole seconds of UTC (the series' passes start on the second, no leap second met)
+        start = datetime.fromtimestamp(t0 // 10**9 + round(k * interval_s), UTC).strftime(
+            '%Y-%m-%dT%H:%M:%SZ'
+        )
+        bias = tuple(
+            float(b + k * d) for b, d in zip(first.gyro_bias, bias_drift_rad_s, strict=True)
+        )
+        sc = LeoScenario(
+            start=start, duration_s=duration_s, gyro_bias=bias, planted=(), seed=seed + k,
+            elements_epoch=first.start,
+        )  # fmt: skip
+        path, mission, _ = write_scenario(sc, out_dir / f'leo_{k:03d}.mcap')
+        passes.append(path)
+        biases.append(list(bias))
+        if k == 0:
+            series_mission = out_dir / 'series.mission.toml'
+            with atomic_output(series_mission, 'w') as handle:
+                handle.write(mission.read_text())
+    return passes, series_mission, biases
+
+
 __all__ = [
     'ANOMALIES',
     'SCENARIOS',
@@ -622,5 +688,7 @@ __all__ = [
     'mission_toml',
     'sample_grid',
     'simulate_attitude_sensors',
+    'write_leo_series',
     'write_pass',
+    'write_scenario',
 ]

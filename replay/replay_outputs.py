@@ -30,6 +30,7 @@ from ingest.atomic import atomic_output
 from replay.ccsds_aem import aem_from_attitude, write_aem
 from replay.pass_replay import ReplayResult, lvlh_cardan_angles
 from replay.replay_mcap import write_replay_mcap
+from replay.svg_plot import COLOURS, CSS, PAD, WIDTH, ZOOM_JS, line_plot
 
 SCHEMA_VERSION = '1.0'
 
@@ -202,111 +203,7 @@ def write_attitude_aem(res: ReplayResult, path: Path, *, every: int = 10) -> Pat
 
 # ---- report.html ---------------------------------------------------------------------------
 
-_W, _H, _PAD = 900, 220, 48
-
-
-def _decimate(x: NDArray, *ys: NDArray, keep: int = 1500):
-    """At most ~2·keep points: the min and the max of the first series per bucket, so spikes survive."""
-    n = x.size
-    if n <= 2 * keep:
-        return (x, *ys)
-    ref = np.where(np.isfinite(ys[0] if ys else x), ys[0] if ys else x, np.nan)
-    starts = np.linspace(0, n, keep, endpoint=False).astype(int)
-    bucket = np.repeat(np.arange(keep), np.diff(np.r_[starts, n]))
-    # index of each bucket's min and max by sorting on (bucket, value); NaN sorts last
-    order = np.lexsort((ref, bucket))
-    first = np.r_[0, np.flatnonzero(np.diff(bucket[order])) + 1]
-    finite_count = np.add.reduceat(np.isfinite(ref[order]).astype(int), first)
-    last = first + np.maximum(finite_count, 1) - 1
-    picks = np.unique(np.r_[order[first], order[last]])
-    return (x[picks], *(y[picks] for y in ys))
-
-
-def _plot(title: str, unit: str, t_s: NDArray, series: list[tuple], band=None) -> str:
-    """An SVG line plot; ``band`` = (t, upper) draws a ±envelope.
-
-    Each series is ``(name, values, colour)`` or ``(name, values, colour, dasharray)``.
-    """
-    finite = [y[np.isfinite(y)] for _, y, *_ in series]
-    vals = np.concatenate(
-        [*finite, band[1][np.isfinite(band[1])], -band[1][np.isfinite(band[1])]] if band else finite
-    )
-    lo, hi = (float(vals.min()), float(vals.max())) if vals.size else (0.0, 1.0)
-    if hi - lo < 1e-12:
-        lo, hi = lo - 1, hi + 1
-    t0, t1 = float(t_s[0]), float(t_s[-1]) if t_s[-1] > t_s[0] else float(t_s[0]) + 1
-
-    def px(t):
-        return _PAD + (np.asarray(t) - t0) / (t1 - t0) * (_W - 2 * _PAD)
-
-    def py(y):
-        return _H - 24 - (np.asarray(y) - lo) / (hi - lo) * (_H - 48)
-
-    parts = [
-        f'<svg class="plot" viewBox="0 0 {_W} {_H}" data-t0="{t0}" data-t1="{t1}" data-pad="{_PAD}">'
-    ]
-    parts.append(
-        f'<text x="{_PAD}" y="14" class="title">{html.escape(title)} [{html.escape(unit)}]</text>'
-    )
-    if band is not None:
-        bt, bu = _decimate(band[0], band[1])
-        up = ' '.join(f'{a:.1f},{b:.1f}' for a, b in zip(px(bt), py(bu), strict=True))
-        dn = ' '.join(f'{a:.1f},{b:.1f}' for a, b in zip(px(bt[::-1]), py(-bu[::-1]), strict=True))
-        parts.append(f'<polygon class="band" points="{up} {dn}"><title>±3σ</title></polygon>')
-    for name, y, colour, *dash in series:
-        xs, ys = _decimate(t_s, y)
-        ok = np.isfinite(ys)
-        pts = ' '.join(f'{a:.1f},{b:.1f}' for a, b in zip(px(xs[ok]), py(ys[ok]), strict=True))
-        style = f' stroke-dasharray="{dash[0]}"' if dash else ''
-        parts.append(
-            f'<polyline fill="none" stroke="{colour}" stroke-width="1"{style} points="{pts}"><title>{html.escape(name)}</title></polyline>'
-        )
-    for v in (lo, 0.0, hi) if lo < 0 < hi else (lo, hi):
-        parts.append(f'<text x="2" y="{py(v):.1f}" class="tick">{v:.3g}</text>')
-        parts.append(
-            f'<line x1="{_PAD}" x2="{_W - _PAD}" y1="{py(v):.1f}" y2="{py(v):.1f}" class="grid"/>'
-        )
-    for k in range(6):
-        tv = t0 + k * (t1 - t0) / 5
-        parts.append(
-            f'<text x="{px(tv):.1f}" y="{_H - 6}" class="tick" text-anchor="middle">{tv:.0f} s</text>'
-        )
-    # dashed series share their solid twin's colour: the title says what dashes mean
-    legend = ' '.join(
-        f'<tspan fill="{c}">■ {html.escape(n)}</tspan>' for n, _, c, *dash in series if not dash
-    )
-    parts.append(f'<text x="{_W - _PAD}" y="14" text-anchor="end" class="legend">{legend}</text>')
-    parts.append('</svg>')
-    return '\n'.join(parts)
-
-
-_COLOURS = ('#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#8c564b')
-_CSS = """body{font-family:system-ui,sans-serif;margin:1.5em;color:#222}h1{font-size:1.4em}
-h2{font-size:1.1em;margin-top:1.6em}table{border-collapse:collapse;font-size:.9em}
-td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}th{background:#f3f3f3}
-td.l,th.l{text-align:left}.plot{width:100%;max-width:1000px;display:block;border:1px solid #eee;
-margin:4px 0;cursor:crosshair}.title{font-size:12px;font-weight:600}.tick{font-size:10px;fill:#555}
-.legend{font-size:11px}.grid{stroke:#ddd;stroke-width:.5}.band{fill:#1f77b4;opacity:.15}
-.sev-alarm{color:#b00;font-weight:600}.sev-warning{color:#a60}.sev-info{color:#555}"""
-# Zoom: drag across a plot to narrow every plot's time axis to that interval (one viewBox
-# change per plot, so it stays smooth with thousands of points); double-click resets.
-_JS = """(function(){const plots=[...document.querySelectorAll('svg.plot')];
-function setRange(a,b){plots.forEach(p=>{const t0=+p.dataset.t0,t1=+p.dataset.t1,pad=+p.dataset.pad,
-w=900-2*pad;const x0=pad+(a-t0)/(t1-t0)*w,x1=pad+(b-t0)/(t1-t0)*w;
-p.setAttribute('viewBox',`${x0} 0 ${Math.max(x1-x0,1)} ${+(p.dataset.h||220)}`);p.setAttribute('preserveAspectRatio','none');});}
-plots.forEach(p=>{let start=null;const tAt=e=>{const r=p.getBoundingClientRect(),vb=p.viewBox.baseVal;
-const x=vb.x+(e.clientX-r.left)/r.width*vb.width,t0=+p.dataset.t0,t1=+p.dataset.t1,pad=+p.dataset.pad;
-return t0+(x-pad)/(900-2*pad)*(t1-t0);};
-p.addEventListener('mousedown',e=>{start=tAt(e);});
-p.addEventListener('mouseup',e=>{if(start===null)return;const end=tAt(e);if(Math.abs(end-start)>1e-3)
-setRange(Math.min(start,end),Math.max(start,end));start=null;});
-p.addEventListener('dblclick',()=>{plots.forEach(q=>{q.setAttribute('viewBox',`0 0 900 ${+(q.dataset.h||220)}`);
-q.removeAttribute('preserveAspectRatio');});});});
-document.querySelectorAll('[data-jump]').forEach(a=>a.addEventListener('click',e=>{e.preventDefault();
-const t=+a.dataset.jump;setRange(t-60,t+60);plots[0].scrollIntoView();}));})();"""
-
-
-_SEVERITY_COLOURS = {'info': '#777777', 'warning': '#e69f00', 'alarm': '#c00000'}
+_SEVERITYCOLOURS = {'info': '#777777', 'warning': '#e69f00', 'alarm': '#c00000'}
 
 
 def _timeline(res: ReplayResult, doc: dict[str, Any], t0_ns: int) -> str:
@@ -321,12 +218,12 @@ def _timeline(res: ReplayResult, doc: dict[str, Any], t0_ns: int) -> str:
     span = max((int(res.fi.t_ns[-1]) - t0_ns) * 1e-9, 1.0)
 
     def px(t_ns) -> float:
-        return _PAD + (t_ns - t0_ns) * 1e-9 / span * (_W - 2 * _PAD)
+        return PAD + (t_ns - t0_ns) * 1e-9 / span * (WIDTH - 2 * PAD)
 
     parts = [
-        f'<svg class="plot timeline" viewBox="0 0 {_W} {height}" data-t0="0.0" data-t1="{span}" '
-        f'data-pad="{_PAD}" data-h="{height}">',
-        f'<text x="{_PAD}" y="14" class="title">sensor availability, expected outages (grey) and events</text>',
+        f'<svg class="plot timeline" viewBox="0 0 {WIDTH} {height}" data-t0="0.0" data-t1="{span}" '
+        f'data-pad="{PAD}" data-h="{height}">',
+        f'<text x="{PAD}" y="14" class="title">sensor availability, expected outages (grey) and events</text>',
     ]
     for row, name in enumerate(names):
         y = top + row * row_h
@@ -340,7 +237,7 @@ def _timeline(res: ReplayResult, doc: dict[str, Any], t0_ns: int) -> str:
             for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
                 parts.append(
                     f'<rect x="{px(a):.2f}" y="{y + 2}" width="{max(px(b) - px(a), 0.5):.2f}" '
-                    f'height="{row_h - 6}" fill="{_COLOURS[row % len(_COLOURS)]}" opacity="0.7"/>'
+                    f'height="{row_h - 6}" fill="{COLOURS[row % len(COLOURS)]}" opacity="0.7"/>'
                 )
         for o in doc['expected_outages']:
             if o['channel'] == name:
@@ -354,7 +251,7 @@ def _timeline(res: ReplayResult, doc: dict[str, Any], t0_ns: int) -> str:
         x0, x1 = px(e['start_ns']), px(e['end_ns'])
         parts.append(
             f'<rect class="event" x="{x0 - 1:.2f}" y="{y + 1}" width="{max(x1 - x0, 0) + 2:.2f}" height="{row_h - 4}" '
-            f'fill="{_SEVERITY_COLOURS[e["severity"]]}"><title>{html.escape(e["kind"] + ": " + e["message"])}</title></rect>'
+            f'fill="{_SEVERITYCOLOURS[e["severity"]]}"><title>{html.escape(e["kind"] + ": " + e["message"])}</title></rect>'
         )
     for k in range(6):
         tv = k * span / 5
@@ -371,15 +268,15 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
     t_s = (res.fi.t_ns - t0) * 1e-9
     sig3 = np.degrees(3 * res.smoothed.attitude_sigma)
     angles = np.degrees(lvlh_cardan_angles(res.inputs.orbit, res.fi.t_ns, res.smoothed.q))
-    series = [(a, angles[:, i], _COLOURS[i]) for i, a in enumerate(('roll', 'pitch', 'yaw'))]
+    series = [(a, angles[:, i], COLOURS[i]) for i, a in enumerate(('roll', 'pitch', 'yaw'))]
     if res.predicted_q is not None:
         predicted = np.degrees(lvlh_cardan_angles(res.inputs.orbit, res.fi.t_ns, res.predicted_q))
         series += [
-            (f'{a} predicted', predicted[:, i], _COLOURS[i], '4 3')
+            (f'{a} predicted', predicted[:, i], COLOURS[i], '4 3')
             for i, a in enumerate(('roll', 'pitch', 'yaw'))
         ]
     plots = [
-        _plot(
+        line_plot(
             'attitude in LVLH: 3-2-1 Cardan angles, reconstructed and predicted (dashed)',
             'deg',
             t_s,
@@ -399,37 +296,37 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
         err = np.degrees(c.error)
         band = (ct, np.degrees(3 * np.max(c.sigma, axis=1))) if key == 'truth' else None
         plots.append(
-            _plot(
+            line_plot(
                 f'attitude error against {label} (body axes)', 'deg', ct,
-                [(f'{a}', err[:, i], _COLOURS[i]) for i, a in enumerate(('x', 'y', 'z'))], band,
+                [(f'{a}', err[:, i], COLOURS[i]) for i, a in enumerate(('x', 'y', 'z'))], band,
             )
         )  # fmt: skip
     plots.append(
-        _plot(
-            'smoother 3σ', 'deg', t_s, [(a, sig3[:, i], _COLOURS[i]) for i, a in enumerate('xyz')]
+        line_plot(
+            'smoother 3σ', 'deg', t_s, [(a, sig3[:, i], COLOURS[i]) for i, a in enumerate('xyz')]
         )
     )
     bias = res.smoothed.bias * 1e6
     plots.append(
-        _plot(
+        line_plot(
             'gyro bias (smoothed)',
             'µrad/s',
             t_s,
-            [(a, bias[:, i], _COLOURS[i]) for i, a in enumerate('xyz')],
+            [(a, bias[:, i], COLOURS[i]) for i, a in enumerate('xyz')],
         )
     )
     if res.plan is not None:
         pt = (res.plan.t_utc_ns - t0) * 1e-9
         dev = res.plan.deviation_lvlh
         plots.append(
-            _plot(
+            line_plot(
                 'relative position: flown − planned, target LVLH', 'm', pt,
-                [(a, dev[:, i], _COLOURS[i]) for i, a in enumerate(('x', 'y', 'z'))],
+                [(a, dev[:, i], COLOURS[i]) for i, a in enumerate(('x', 'y', 'z'))],
             )
         )  # fmt: skip
     for name, innov in res.record.innovations.items():
         norm = np.degrees(np.linalg.norm(innov, axis=1))
-        plots.append(_plot(f'innovation {name}', 'deg', t_s, [(name, norm, _COLOURS[4])]))
+        plots.append(line_plot(f'innovation {name}', 'deg', t_s, [(name, norm, COLOURS[4])]))
     rows = []
     for e in doc['events']:
         s = (e['start_ns'] - t0) * 1e-9
@@ -471,7 +368,7 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
     p = doc['pass']
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>marmotte replay: {html.escape(p['mission'])}</title>
-<style>{_CSS}</style></head><body>
+<style>{CSS}</style></head><body>
 <h1>Replay of {html.escape(Path(p['file']).name)} ({html.escape(p['mission'])})</h1>
 <p>{p['duration_s']:.1f} s from {html.escape(_iso(p['start_ns']))}, {p['filter_steps']} filter steps, format {html.escape(p['format'])}.
 Times below are seconds from the start. Drag across a plot to zoom; double-click to reset.</p>
@@ -483,7 +380,7 @@ Times below are seconds from the start. Drag across a plot to zoom; double-click
 <h2>Sensors</h2><table><tr><th class="l">stream</th><th class="l">topic</th><th>count</th><th>Hz</th><th>accepted</th><th>gated</th><th>residual RMS deg</th></tr>{srows}</table>
 <h2>Plots</h2>
 {''.join(plots)}
-<script>{_JS}</script>
+<script>{ZOOM_JS}</script>
 </body></html>
 """
 

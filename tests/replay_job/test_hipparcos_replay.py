@@ -15,6 +15,10 @@ from replay.hipparcos_scenario import ARCSEC, HipparcosScenario
 from replay.pass_replay import load_replay_inputs, prediction_provider, run_replay
 from replay.pass_simulation import sample_grid, write_pass
 from sensors.quaternions import compose_xyzw, rotvec_from_xyzw
+from tests.replay_job.scenario_checks import (
+    assert_inside_3sigma,
+    assert_planted_events_within_one_second,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -118,16 +122,7 @@ def test_every_planted_anomaly_is_an_event_within_one_second(planted, capsys):
         'bias_step': ('bias_step', truth.anomalies['bias_step']['t_ns']),
         'star_tracker_dropout': ('sensor_dropout', truth.anomalies['star_tracker_dropout']['start_ns']),
     }  # fmt: skip
-    t0 = int(res.fi.t_ns[0])
-    for name, (kind, t_true) in where.items():
-        found = [e for e in res.events if e.kind == kind]
-        assert found, name
-        err = min(abs(e.start_ns - t_true) for e in found) * 1e-9
-        with capsys.disabled():
-            print(
-                f'\n{name}: planted at {(t_true - t0) * 1e-9:.1f} s, event {kind} {err:.2f} s away'
-            )
-        assert err <= 1.0, name
+    assert_planted_events_within_one_second(res, where, capsys)
     jet = min((e for e in res.events if e.kind == 'rate_step'), key=lambda e: e.start_ns)
     # 20″/s about α, seen in body axes: its size, not only its date
     assert np.degrees(np.linalg.norm(jet.values['step_rad_s'])) * 3600 == pytest.approx(
@@ -143,12 +138,4 @@ def test_clean_scan_reports_no_event(clean):
 @pytest.mark.parametrize('which', ['planted', 'clean'])
 def test_error_against_truth_inside_the_smoother_3sigma(which, planted, clean, capsys):
     res = planted[0] if which == 'planted' else clean
-    c = res.comparisons['truth']
-    with capsys.disabled():
-        print(
-            f'\nhipparcos {which}: RMS {np.degrees(np.sqrt(np.mean(c.angle**2))):.4f} deg, '
-            f'{100 * c.inside_3sigma:.2f} % inside the 3 sigma ellipsoid, '
-            f'{100 * c.inside_3sigma_axes:.2f} % inside 3 sigma on every axis, mean NEES {c.nees.mean():.2f}'
-        )
-    assert c.inside_3sigma >= 0.99
-    assert 2.5 < c.nees.mean() < 3.5
+    assert_inside_3sigma(res, f'hipparcos {which}', capsys)

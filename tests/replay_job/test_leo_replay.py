@@ -15,6 +15,10 @@ from replay.ccsds_aem import read_aem
 from replay.pass_replay import load_replay_inputs, run_replay
 from replay.pass_simulation import write_pass
 from replay.predicted_attitude import AemAttitude
+from tests.replay_job.scenario_checks import (
+    assert_inside_3sigma,
+    assert_planted_events_within_one_second,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -37,16 +41,7 @@ def test_every_planted_anomaly_is_an_event_within_one_second(planted, capsys):
         ),
         'time_jump': ('time_jump', truth.anomalies['time_jump']['t_ns']),
     }
-    t0 = int(res.fi.t_ns[0])
-    for name, (kind, t_true) in where.items():
-        found = [e for e in res.events if e.kind == kind]
-        assert found, name
-        err = min(abs(e.start_ns - t_true) for e in found) * 1e-9
-        with capsys.disabled():
-            print(
-                f'\n{name}: planted at {(t_true - t0) * 1e-9:.1f} s, event {kind} {err:.2f} s away'
-            )
-        assert err <= 1.0, name
+    assert_planted_events_within_one_second(res, where, capsys)
     step = next(e for e in res.events if e.kind == 'bias_step')
     np.testing.assert_allclose(
         step.values['step_rad_s'], truth.anomalies['bias_step']['step_rad_s'], atol=3e-5
@@ -62,16 +57,8 @@ def test_clean_pass_reports_no_event(clean):
 @pytest.mark.parametrize('which', ['planted', 'clean'])
 def test_error_against_truth_inside_the_smoother_3sigma(which, planted, clean, capsys):
     res = planted[0] if which == 'planted' else clean
+    assert_inside_3sigma(res, which, capsys, every_axis=True)
     c = res.comparisons['truth']
-    with capsys.disabled():
-        print(
-            f'\n{which}: error against truth RMS {np.degrees(np.sqrt(np.mean(c.angle**2))):.4f} deg, '
-            f'{100 * c.inside_3sigma:.2f} % inside the 3 sigma ellipsoid, '
-            f'{100 * c.inside_3sigma_axes:.2f} % inside 3 sigma on every axis, mean NEES {c.nees.mean():.2f}'
-        )
-    assert c.inside_3sigma >= 0.99
-    assert c.inside_3sigma_axes >= 0.99  # the stricter box holds here too
-    assert 2.5 < c.nees.mean() < 3.5  # χ², 3 degrees of freedom
     assert np.degrees(c.angle.max()) < 0.05
 
 
