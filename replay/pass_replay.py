@@ -2,7 +2,8 @@
 
 Stages (each a function, so tests and the console can use one alone):
 
-1. ``load_replay_inputs``: the mission's streams (ingest), its orbit, its filter sensors.
+1. ``load_replay_inputs``: the mission's streams (ingest), its orbit, its filter sensors
+   (``replay.mission_tables`` reads and checks the tables).
 2. ``filter_inputs``: the filter's time grid (every gyro epoch and every measurement epoch in
    the gyro's span; the gyro rate held from its last sample) and, per sensor, the measured
    directions in body axes with their reference directions in GCRF (Sun with parallax, the
@@ -19,7 +20,6 @@ vectors in body axes, rad.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,112 +34,26 @@ from ingest.stream import Pass, Stream
 from reconstruct.attitude_filter import FilterRecord, FilterSettings, VectorMeasurements, run_mekf
 from reconstruct.attitude_smoother import SmoothedPass, rts_smooth
 from reconstruct.wahba import svd_wahba
-from replay.attitude_laws import InertialLaw, LocalOrbitalLaw, nadir_pointing
-from replay.guidance_plan import GuidancePlan, read_plan
+from replay.attitude_comparison import Comparison, attitude_error
 from replay.gyro_bias_steps import BiasStep, detect_bias_steps, rate_residuals
+from replay.mission_tables import (
+    PlanSettings,
+    SensorSpec,
+    plan_settings,
+    prediction_provider,
+    sensor_specs,
+)
 from replay.pass_events import event_settings
 from replay.plan_comparison import PlanComparison, compare_plan_to_flight
 from replay.predicted_attitude import AttitudeProvider, interpolate_attitude
-from sensors.dihedral_pair import DihedralPair
 from sensors.magnetic_field import bundled_wmm
 from sensors.orbit import OrbitSource
 from sensors.orbit_config import orbit_from_table
-from sensors.quaternions import compose_xyzw, rotate_xyzw, rotvec_from_xyzw
+from sensors.quaternions import rotate_xyzw
 from sensors.scene import Scene
 from sensors.targets import MagneticFieldTarget
 
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
-TARGETS = ('sun', 'magnetic_field', 'nadir', 'direction')
-
-
-@dataclass(frozen=True)
-class SensorSpec:
-    """One ``[filter.sensors.NAME]`` table.
-
-    Attributes:
-        name: The stream (``[streams.NAME]``) it reads.
-        kind: ``vector`` (a unit direction in body axes), ``dihedral_pair`` (two dihedral
-            angles, rad, of one target: a two-axis sun sensor, an Earth sensor's roll and
-            pitch) or ``quaternion`` (``body_from_gcrf``).
-        target: For vectors and dihedral pairs: ``sun``, ``magnetic_field``, ``nadir`` or
-            ``direction``.
-        sigma: 1σ, rad.
-        direction: The GCRF direction for ``target = "direction"``.
-        eclipses: The sensor gives nothing in eclipse (an expected outage).
-        boresight: Body-axes boresight, for a Sun exclusion.
-        sun_exclusion_deg: The sensor is blinded with the Sun this close to its boresight.
-        disturbance_threshold: Reject readings whose norm departs from the median by this.
-        pair: For ``dihedral_pair``: the two dihedral sensors (their sensitive axes and zero
-            references, body axes).
-        field_of_view_deg: Half-angle of the field about ``boresight``: the target outside it
-            is an expected outage.
-    """
-
-    name: str
-    kind: str
-    target: str | None
-    sigma: float
-    direction: tuple[float, float, float] | None = None
-    eclipses: bool = False
-    boresight: tuple[float, float, float] | None = None
-    sun_exclusion_deg: float | None = None
-    disturbance_threshold: float | None = None
-    pair: DihedralPair | None = None
-    field_of_view_deg: float | None = None
-
-
-@dataclass(frozen=True)
-class PlanSettings:
-    """The mission's ``[plan]`` table: the guidance plan and the navigation to compare with it.
-
-    Attributes:
-        plan: The plan, with its impulses (``file``, relative to the mission file).
-        navigation: The stream of relative navigation: position then velocity in the
-            target's LVLH frame, (N, 6) m and m/s (``navigation``).
-        sigma_position_m: Navigation 1σ per position component.
-        sigma_velocity_m_s: Navigation 1σ per velocity component.
-        misexecution_fraction: Relative Δv magnitude error reported as a mis-executed impulse.
-        misexecution_angle_deg: Δv direction error reported as a mis-executed impulse.
-    """
-
-    plan: GuidancePlan
-    navigation: str
-    sigma_position_m: float = 1.0
-    sigma_velocity_m_s: float = 0.01
-    misexecution_fraction: float = 0.02
-    misexecution_angle_deg: float = 2.0
-
-
-def _plan_settings(mission: Mission) -> PlanSettings | None:
-    table = mission.raw.get('plan')
-    if table is None:
-        return None
-    where = '[plan]'
-    known = {f for f in PlanSettings.__dataclass_fields__ if f != 'plan'} | {'file'}
-    for key in table:
-        if key not in known:
-            raise MissionConfigError(
-                mission.path, f'{where} {key}', f'one of {sorted(known)}', repr(key)
-            )
-    for key in ('file', 'navigation'):
-        if not isinstance(table.get(key), str):
-            raise MissionConfigError(
-                mission.path, f'{where} {key}', 'a string', repr(table.get(key))
-            )
-    if table['navigation'] not in mission.streams:
-        raise MissionConfigError(
-            mission.path,
-            f'{where} navigation',
-            f'a stream among {sorted(mission.streams)}',
-            repr(table['navigation']),
-        )
-    plan = read_plan(mission.path.parent / table['file'])
-    if plan.impulses is None:
-        raise MissionConfigError(
-            mission.path, f'{where} file', 'a plan with impulses (marmotte plan)', table['file']
-        )
-    numbers = {k: float(v) for k, v in table.items() if k not in ('file', 'navigation')}
-    return PlanSettings(plan, table['navigation'], **numbers)
 
 
 @dataclass(frozen=True)
@@ -165,116 +79,6 @@ class ReplayInputs:
         return self._values[name]
 
 
-def _sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterSettings]:
-    table = mission.raw.get('filter')
-    path = mission.path
-    if not isinstance(table, dict):
-        raise MissionConfigError(
-            path, '[filter]', 'a table naming the gyro and the sensors', repr(table)
-        )
-    gyro = table.get('gyro')
-    if gyro not in mission.streams:
-        raise MissionConfigError(
-            path, '[filter] gyro', f'a stream among {sorted(mission.streams)}', repr(gyro)
-        )
-    known = {
-        'gyro_noise',
-        'bias_walk',
-        'initial_attitude_sigma',
-        'initial_bias_sigma',
-        'gate_probability',
-    }
-    for key in table:
-        if key not in known | {'gyro', 'sensors'}:
-            raise MissionConfigError(
-                path, f'[filter] {key}', f'one of {sorted(known | {"gyro", "sensors"})}', repr(key)
-            )
-    settings = FilterSettings(**{k: float(table[k]) for k in known if k in table})
-    specs = []
-    for name, t in (table.get('sensors') or {}).items():
-        where = f'[filter.sensors.{name}]'
-        if name not in mission.streams:
-            raise MissionConfigError(
-                path, where, f'a stream among {sorted(mission.streams)}', repr(name)
-            )
-        for key in t:
-            if key not in _SENSOR_KEYS:
-                raise MissionConfigError(
-                    path, f'{where} {key}', f'one of {sorted(_SENSOR_KEYS)}', repr(key)
-                )
-        kind = t.get('kind')
-        if kind not in ('vector', 'dihedral_pair', 'quaternion'):
-            raise MissionConfigError(
-                path, f'{where} kind', '"vector", "dihedral_pair" or "quaternion"', repr(kind)
-            )
-        target = t.get('target')
-        if kind != 'quaternion' and target not in TARGETS:
-            raise MissionConfigError(
-                path, f'{where} target', f'one of {list(TARGETS)}', repr(target)
-            )
-        sigma = t.get('sigma')
-        if not isinstance(sigma, int | float) or sigma <= 0:
-            raise MissionConfigError(path, f'{where} sigma', 'a positive number (rad)', repr(sigma))
-        direction = t.get('direction')
-        if target == 'direction' and not (isinstance(direction, list) and len(direction) == 3):
-            raise MissionConfigError(
-                path, f'{where} direction', 'three GCRF components', repr(direction)
-            )
-        specs.append(
-            SensorSpec(
-                name, kind, target, float(sigma),
-                tuple(float(x) for x in direction) if direction else None,
-                bool(t.get('eclipses', False)),
-                tuple(float(x) for x in t['boresight']) if 'boresight' in t else None,
-                float(t['sun_exclusion_deg']) if 'sun_exclusion_deg' in t else None,
-                float(t['disturbance_threshold']) if 'disturbance_threshold' in t else None,
-                _dihedral_pair(t, name, path, where) if kind == 'dihedral_pair' else None,
-                float(t['field_of_view_deg']) if 'field_of_view_deg' in t else None,
-            )
-        )  # fmt: skip
-        if 'field_of_view_deg' in t and 'boresight' not in t:
-            raise MissionConfigError(
-                path, f'{where} boresight', 'a boresight for field_of_view_deg', 'none'
-            )
-    return str(gyro), tuple(specs), settings
-
-
-_SENSOR_KEYS = {
-    'kind', 'target', 'sigma', 'direction', 'eclipses', 'boresight', 'sun_exclusion_deg',
-    'disturbance_threshold', 'sensitive_axes', 'zero_references', 'field_of_view_deg',
-}  # fmt: skip
-
-
-def _dihedral_pair(t: dict, name: str, path: Path, where: str) -> DihedralPair:
-    """The two dihedral sensors of a ``kind = "dihedral_pair"`` table (body axes)."""
-    from sensors.dihedral import DihedralSensor
-
-    axes, refs = t.get('sensitive_axes'), t.get('zero_references')
-    for key, v in (('sensitive_axes', axes), ('zero_references', refs)):
-        if not (
-            isinstance(v, list)
-            and len(v) == 2
-            and all(isinstance(a, list) and len(a) == 3 for a in v)
-        ):
-            raise MissionConfigError(
-                path, f'{where} {key}', 'two body-axes vectors [[x, y, z], [x, y, z]]', repr(v)
-            )
-    try:
-        sensors = [
-            DihedralSensor(
-                f'{name}[{k}]',
-                sensitive=np.asarray(axes[k], float),
-                zero_reference=np.asarray(refs[k], float),
-            )
-            for k in range(2)
-        ]
-        return DihedralPair(*sensors)
-    except ValueError as err:
-        raise MissionConfigError(
-            path, f'{where} sensitive_axes', 'two usable dihedral sensors', str(err)
-        ) from err
-
-
 def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInputs:
     """Read the mission file and the streams it names from the log."""
     mission = load_mission(mission_path)
@@ -283,9 +87,9 @@ def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInput
             mission.path, '[orbit]', 'an orbit table (tle, oem or elements)', 'none'
         )
     orbit = orbit_from_table(mission.raw['orbit'], mission.path)
-    gyro, sensors, settings = _sensor_specs(mission)
+    gyro, sensors, settings = sensor_specs(mission)
     events = event_settings(mission)
-    plan = _plan_settings(mission)
+    plan = plan_settings(mission)
     # Only the gyro is indispensable: a sensor silent for a whole pass is a finding
     # (sensor_dropout or an expected outage), not a reason to refuse the pass.
     recorded = read_mission_pass(log, mission, optional=set(mission.streams) - {gyro})
@@ -398,172 +202,6 @@ def initial_attitude(fi: FilterInputs) -> NDArray[np.float64]:
             r.append(ref / np.linalg.norm(ref))
             wts.append(1.0 / m.sigma**2)
     return np.asarray(svd_wahba(np.array(b), np.array(r), np.array(wts)).as_quat()).reshape(4)
-
-
-def prediction_provider(inputs: ReplayInputs) -> tuple[str, AttitudeProvider] | None:
-    """The ``[prediction]`` law or file as an attitude provider (``None`` without one)."""
-    table = inputs.config.get('prediction')
-    if not table:
-        return None
-    path = inputs.mission.path
-    law = table.get('law')
-    if law == 'nadir':
-        return 'nadir', nadir_pointing(inputs.orbit)
-    if law in ('lvlh', 'qsw'):
-        return law, LocalOrbitalLaw(inputs.orbit, law)
-    if law == 'inertial':
-        from scipy.spatial.transform import Rotation
-
-        q = table.get('body_from_gcrf')
-        return 'inertial', InertialLaw(Rotation.from_quat(q))
-    if law == 'bois':
-        return 'bois', _bois_prediction(table, path)
-    if 'aem' in table:
-        from replay.ccsds_aem import read_aem
-        from replay.predicted_attitude import AemAttitude
-
-        return 'aem', AemAttitude(read_aem(path.parent / table['aem']))
-    raise MissionConfigError(
-        path,
-        '[prediction] law',
-        '"nadir", "lvlh", "qsw", "inertial", "bois" or aem = FILE',
-        repr(law),
-    )
-
-
-_BOIS_KEYS = {
-    'law', 'order', 'torque', 'inertia_kg_m2', 'spin_rate_rad_s', 'epoch', 'gamma_bar_rad',
-    'n_gamma1_rad_s', 'gcrf_from_oxyz',
-}  # fmt: skip
-
-
-def _bois_prediction(table: dict[str, Any], path: Path) -> AttitudeProvider:
-    """Bois's analytic theory from a ``[prediction] law = "bois"`` table."""
-    from scipy.spatial.transform import Rotation
-
-    from replay.bois_theory import HIPPARCOS_TORQUE, BoisTheory
-    from sensors.timescales import utc_ns_from_iso
-
-    for key in table:
-        if key not in _BOIS_KEYS:
-            raise MissionConfigError(
-                path, f'[prediction] {key}', f'one of {sorted(_BOIS_KEYS)}', repr(key)
-            )
-    if table.get('torque', 'hipparcos') != 'hipparcos':
-        raise MissionConfigError(path, '[prediction] torque', '"hipparcos"', repr(table['torque']))
-    inertia = table.get('inertia_kg_m2')
-    if not (isinstance(inertia, list) and len(inertia) == 3):
-        raise MissionConfigError(
-            path, '[prediction] inertia_kg_m2', '[A, B, C] in kg·m²', repr(inertia)
-        )
-    q = table.get('gcrf_from_oxyz', [0.0, 0.0, 0.0, 1.0])
-    try:
-        return BoisTheory(
-            float(inertia[0]), float(inertia[1]), float(inertia[2]),
-            float(table['spin_rate_rad_s']), HIPPARCOS_TORQUE,
-            t0_ns=int(utc_ns_from_iso(str(table['epoch']))), order=int(table.get('order', 1)),
-            n_gamma1=float(table.get('n_gamma1_rad_s', 0.0)),
-            gamma_bar=float(table.get('gamma_bar_rad', 0.0)),
-            gcrf_from_oxyz=Rotation.from_quat(q),
-        )  # fmt: skip
-    except KeyError as err:
-        raise MissionConfigError(path, f'[prediction] {err.args[0]}', 'a value', 'none') from err
-    except ValueError as err:
-        raise MissionConfigError(path, '[prediction]', 'a valid Bois theory', str(err)) from err
-
-
-def attitude_error(q_ref: NDArray[np.float64], q_est: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Rotation vector (body axes, rad) of ``q_ref ⊗ q_est⁻¹``: how far the estimate is off."""
-    return rotvec_from_xyzw(compose_xyzw(q_ref, q_est * _CONJ))
-
-
-def lvlh_cardan_angles(
-    orbit: OrbitSource, t_ns: NDArray[np.int64], body_from_gcrf: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Roll, pitch, yaw of the body in LVLH, rad (N, 3): the 3-2-1 Cardan angles.
-
-    ``lvlh_from_body = Rz(yaw) · Ry(pitch) · Rx(roll)``, LVLH as the nadir law defines it
-    (z towards the Earth's centre, y opposite the orbital momentum). An Earth-pointing
-    spacecraft on its law reads (0, 0, 0). At pitch ±90° roll and yaw are one rotation:
-    roll then reads 0 and yaw carries it.
-
-    Args:
-        orbit: The spacecraft's orbit (GCRF).
-        t_ns: Epochs, UTC int64 ns.
-        body_from_gcrf: Attitude quaternions (x, y, z, w), (N, 4); NaN rows give NaN angles.
-    """
-    from scipy.spatial.transform import Rotation
-
-    lvlh_from_gcrf = LocalOrbitalLaw(orbit, 'lvlh').attitude(t_ns).body_from_gcrf_xyzw
-    body_from_lvlh = compose_xyzw(
-        np.asarray(body_from_gcrf, dtype=np.float64), lvlh_from_gcrf * _CONJ
-    )
-    out = np.full((len(t_ns), 3), np.nan)
-    ok = np.all(np.isfinite(body_from_lvlh), axis=1)
-    if ok.any():
-        with warnings.catch_warnings():
-            # at pitch ±90° scipy folds roll into yaw and warns once per call: expected here
-            warnings.filterwarnings('ignore', 'Gimbal lock detected', UserWarning)
-            out[ok] = Rotation.from_quat(body_from_lvlh[ok]).inv().as_euler('ZYX')[:, ::-1]
-    return out
-
-
-# χ² quantile of 3 degrees of freedom at 99.73 %: the 3-D region that ±3σ is in one dimension
-CHI2_3DOF_3SIGMA = 14.156
-
-
-@dataclass
-class Comparison:
-    """An attitude series compared with the reconstruction at its epochs.
-
-    Attributes:
-        name: The reference (``prediction``, ``truth``, ``onboard``).
-        t_ns: Epochs, UTC int64 ns, (N,).
-        error: Rotation vector from the reconstruction to the reference, body axes, rad (N, 3).
-        cov: The smoother's attitude-error covariance at the same epochs, rad² (N, 3, 3).
-    """
-
-    name: str
-    t_ns: NDArray[np.int64]
-    error: NDArray[np.float64]
-    cov: NDArray[np.float64]
-
-    @property
-    def sigma(self) -> NDArray[np.float64]:
-        """The smoother's 1σ about each body axis, rad (N, 3)."""
-        return np.sqrt(np.diagonal(self.cov, axis1=1, axis2=2))
-
-    @property
-    def angle(self) -> NDArray[np.float64]:
-        """Total error angle, rad."""
-        return np.linalg.norm(self.error, axis=1)
-
-    @property
-    def nees(self) -> NDArray[np.float64]:
-        """Normalized estimation error squared, eᵀ P⁻¹ e (χ² with 3 degrees of freedom)."""
-        return np.einsum(
-            'ni,ni->n', self.error, np.linalg.solve(self.cov, self.error[..., None])[..., 0]
-        )
-
-    @property
-    def inside_3sigma(self) -> float:
-        """Fraction of epochs inside the smoother's 3σ ellipsoid (NEES ≤ 14.16).
-
-        That is the 3-D region holding 99.73 % of a consistent estimate's errors, as ±3σ does
-        in one dimension.
-        """
-        ok = self.nees <= CHI2_3DOF_3SIGMA
-        return float(ok.mean()) if ok.size else float('nan')
-
-    @property
-    def inside_3sigma_axes(self) -> float:
-        """Fraction of epochs inside ±3σ about every body axis at once.
-
-        A box, stricter than the ellipsoid: 99.19 % for a consistent estimate with
-        uncorrelated axes.
-        """
-        ok = np.all(np.abs(self.error) <= 3 * self.sigma, axis=1)
-        return float(ok.mean()) if ok.size else float('nan')
 
 
 @dataclass
@@ -704,23 +342,16 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
 
 
 __all__ = [
-    'CHI2_3DOF_3SIGMA',
     'REPLAY_STEPS',
-    'Comparison',
     'FilterInputs',
-    'PlanSettings',
     'ReplayInputs',
     'ReplayResult',
-    'SensorSpec',
-    'attitude_error',
     'bias_step_kicks',
     'compare_with_plan',
     'filter_inputs',
     'find_bias_steps',
     'initial_attitude',
     'load_replay_inputs',
-    'lvlh_cardan_angles',
-    'prediction_provider',
     'reference_direction',
     'run_replay',
     'sorted_values',

@@ -27,8 +27,9 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from ingest.atomic import atomic_output
+from replay.attitude_comparison import lvlh_cardan_angles
 from replay.ccsds_aem import aem_from_attitude, write_aem
-from replay.pass_replay import ReplayResult, lvlh_cardan_angles
+from replay.pass_replay import ReplayResult
 from replay.replay_mcap import write_replay_mcap
 from replay.svg_plot import COLOURS, CSS, PAD, WIDTH, ZOOM_JS, line_plot
 

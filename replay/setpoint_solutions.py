@@ -29,7 +29,8 @@ from sensors.gyros import RateGyro
 
 if TYPE_CHECKING:
     from reconstruct.attitude_smoother import SmoothedPass
-    from replay.pass_replay import Comparison, ReplayInputs
+    from replay.attitude_comparison import Comparison
+    from replay.pass_replay import ReplayInputs
 
 
 @dataclass(frozen=True)
@@ -51,7 +52,7 @@ def solve_setpoints(
     inputs: ReplayInputs, t_ns: NDArray[np.int64], smoothed: SmoothedPass
 ) -> SetpointSolutions | None:
     """The three-setpoint solutions, when the mission file has a ``[reconstruct]`` table."""
-    from replay.pass_replay import Comparison, attitude_error
+    from replay.attitude_comparison import Comparison, attitude_error
     from replay.reconstruct_command import control_sensors, resolve_mission_pass
 
     table = inputs.config.get('reconstruct')

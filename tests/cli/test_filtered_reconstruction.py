@@ -10,8 +10,9 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
+from replay.attitude_comparison import attitude_error
 from replay.cli import main
-from replay.pass_replay import attitude_error, load_replay_inputs
+from replay.pass_replay import load_replay_inputs
 from replay.pass_simulation import write_pass
 
 pytestmark = pytest.mark.slow

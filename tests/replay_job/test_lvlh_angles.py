@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from replay.pass_replay import lvlh_cardan_angles
+from replay.attitude_comparison import lvlh_cardan_angles
 from sensors.orbit import KeplerJ2Orbit
 from sensors.timescales import utc_ns_from_iso
 

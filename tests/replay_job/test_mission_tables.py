@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 from ingest.errors import MissionConfigError
-from replay.pass_replay import load_replay_inputs, prediction_provider
+from replay.mission_tables import prediction_provider
+from replay.pass_replay import load_replay_inputs
 from replay.pass_simulation import write_pass
 
 

@@ -12,7 +12,8 @@ import json
 import numpy as np
 import pytest
 
-from replay.pass_replay import attitude_error, load_replay_inputs, run_replay
+from replay.attitude_comparison import attitude_error
+from replay.pass_replay import load_replay_inputs, run_replay
 from replay.pass_simulation import LeoScenario, leo_setpoint_tables, write_pass
 from replay.replay_outputs import summary
 
@@ -78,7 +79,7 @@ def test_the_smoothed_bias_is_what_keeps_yaw_from_drifting(short_pass, corrected
 
 def _synthetic(res, status, angles_deg):
     from reconstruct.pass_resolution import AttitudeSeries
-    from replay.pass_replay import Comparison
+    from replay.attitude_comparison import Comparison
     from replay.setpoint_solutions import SetpointSolutions
 
     n = status.size
