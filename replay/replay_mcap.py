@@ -42,6 +42,7 @@ from numpy.typing import NDArray
 
 from ingest.atomic import atomic_output
 from replay.pass_replay import ReplayResult
+from replay.protobuf_rows import encode_rows, timestamp_columns
 
 # ---- our protobuf messages -----------------------------------------------------------------
 
@@ -93,9 +94,9 @@ DECISIONS = {0: 'accepted', 1: 'rejected_gate', 2: 'rejected_disturbed'}
 
 
 @cache
-def _marmotte_proto() -> tuple[bytes, dict[str, Any]]:
-    """The FileDescriptorSet of ``marmotte.proto`` (with its Timestamp import) and its classes."""
-    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory, timestamp_pb2
+def _marmotte_proto() -> tuple[bytes, Any]:
+    """The FileDescriptorSet of ``marmotte/replay.proto`` (with its Timestamp import) and its pool."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, timestamp_pb2
 
     fd = descriptor_pb2.FileDescriptorProto(
         name='marmotte/replay.proto',
@@ -114,37 +115,46 @@ def _marmotte_proto() -> tuple[bytes, dict[str, Any]]:
     pool = descriptor_pool.DescriptorPool()
     pool.Add(ts_fd)
     pool.Add(fd)
-    classes = {
-        name: message_factory.GetMessageClass(pool.FindMessageTypeByName(f'marmotte.{name}'))
-        for name in _MESSAGES
-    }
-    fds = descriptor_pb2.FileDescriptorSet(file=[ts_fd, fd])
-    return fds.SerializeToString(), classes
+    return descriptor_pb2.FileDescriptorSet(file=[ts_fd, fd]).SerializeToString(), pool
+
+
+@cache
+def _foxglove_schema(name: str) -> tuple[Any, Any]:
+    """A Foxglove message's schema (as the SDK ships it) and its protobuf descriptor."""
+    import foxglove.messages as messages
+    from google.protobuf import descriptor_pb2, descriptor_pool
+
+    schema = getattr(messages, name).get_schema()
+    pool = descriptor_pool.DescriptorPool()
+    for f in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
+        pool.Add(f)
+    return schema, pool.FindMessageTypeByName(schema.name)
 
 
 def _channel(topic: str, name: str, ctx: Any) -> Any:
+    """A protobuf channel of ``marmotte.<name>`` or, for ``foxglove.<name>``, the SDK's schema."""
     import foxglove
 
-    data, _ = _marmotte_proto()
-    schema = foxglove.Schema(name=f'marmotte.{name}', encoding='protobuf', data=data)
+    if name.startswith('foxglove.'):
+        schema = _foxglove_schema(name.removeprefix('foxglove.'))[0]
+    else:
+        data, _ = _marmotte_proto()
+        schema = foxglove.Schema(name=f'marmotte.{name}', encoding='protobuf', data=data)
     return foxglove.Channel(topic, schema=schema, message_encoding='protobuf', context=ctx)
 
 
 def _records(name: str, t_ns: NDArray[np.int64], **columns: Any) -> list[bytes]:
     """One encoded ``marmotte.<name>`` message per epoch; columns are arrays or one string."""
-    _, classes = _marmotte_proto()
-    msg = classes[name]()
-    arrays = {k: np.asarray(v).tolist() for k, v in columns.items() if not isinstance(v, str)}
-    for k, v in columns.items():
-        if isinstance(v, str):
-            setattr(msg, k, v)
-    out = []
-    for i, t in enumerate(t_ns.tolist()):
-        msg.timestamp.seconds, msg.timestamp.nanos = divmod(t, 1_000_000_000)
-        for k, col in arrays.items():
-            setattr(msg, k, col[i])
-        out.append(msg.SerializeToString())
-    return out
+    _, pool = _marmotte_proto()
+    return encode_rows(
+        pool.FindMessageTypeByName(f'marmotte.{name}'),
+        {'timestamp': timestamp_columns(t_ns), **columns},
+        len(t_ns),
+    )
+
+
+def _quaternion(q: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+    return {axis: q[:, i] for i, axis in enumerate('xyzw')}
 
 
 class _Queue:
@@ -165,22 +175,27 @@ class _Queue:
         self.counts[topic] = self.counts.get(topic, 0) + len(messages)
 
     def flush(self) -> None:
+        import foxglove
+
         if not self.times:
             return
         t = np.concatenate(self.times)
-        which = np.repeat(np.arange(len(self.items)), [len(m) for _, m in self.items])
-        index = np.concatenate([np.arange(len(m)) for _, m in self.items])
-        for k in np.argsort(t, kind='stable').tolist():
-            channel, messages = self.items[which[k]]
-            channel.log(messages[index[k]], log_time=int(t[k]))
+        order = np.argsort(t, kind='stable')
+        which = np.repeat(np.arange(len(self.items)), [len(m) for _, m in self.items])[order]
+        messages = [msg for _, m in self.items for msg in m]
+        # bytes go straight to the SDK's channel (``Channel.log`` re-checks the type each
+        # call, a third of the time at 400,000 messages); typed channels take their objects
+        raw = [isinstance(ch, foxglove.Channel) for ch, _ in self.items]
+        send = [ch.base.log if r else ch.log for (ch, _), r in zip(self.items, raw, strict=True)]
+        for k, item, when in zip(order.tolist(), which.tolist(), t[order].tolist(), strict=True):
+            if raw[item]:
+                send[item](messages[k], when, None)
+            else:
+                send[item](messages[k], log_time=when)
 
 
-# ---- Foxglove messages ---------------------------------------------------------------------
-
-
-def _conj(q_xyzw: NDArray[np.float64]) -> list[list[float]]:
-    """``gcrf_from_body`` (x, y, z, w) rows from ``body_from_gcrf`` ones."""
-    return (np.asarray(q_xyzw, dtype=np.float64) * [-1.0, -1.0, -1.0, 1.0]).tolist()
+# Conjugation: ``gcrf_from_body`` (x, y, z, w) rows from ``body_from_gcrf`` ones.
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 
 
 def _boresight_rotation(boresight: NDArray[np.float64]) -> list[float]:
@@ -196,15 +211,13 @@ def _boresight_rotation(boresight: NDArray[np.float64]) -> list[float]:
 def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
     """Write ``replay.mcap`` atomically; returns the message count per topic."""
     import foxglove
-    from foxglove.channels import FrameTransformsChannel, LogChannel, PoseInFrameChannel
+    from foxglove.channels import FrameTransformsChannel, LogChannel
     from foxglove.mcap import MCAPCompression, MCAPWriteOptions
     from foxglove.messages import (
         FrameTransform,
         FrameTransforms,
         Log,
         LogLevel,
-        Pose,
-        PoseInFrame,
         Quaternion,
         Timestamp,
         Vector3,
@@ -239,40 +252,41 @@ def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
         channel = FrameTransformsChannel('/tf_static', context=ctx)
         queue.add(channel, '/tf_static', t[:1], [FrameTransforms(transforms=static)])
 
-    # Body frames: reconstructed and predicted on the filter grid, onboard at its own epochs.
-    frames = [('body', 'reconstructed', t, _conj(res.smoothed.q))]
+    # Body frames: reconstructed and predicted on the filter grid, onboard at its own epochs;
+    # encoded for all epochs at once (replay.protobuf_rows), not one message object at a time.
+    frames = [('body', 'reconstructed', t, res.smoothed.q * _CONJ)]
     if res.predicted_q is not None:
-        frames.append(('body_predicted', 'predicted', t, _conj(res.predicted_q)))
+        frames.append(('body_predicted', 'predicted', t, res.predicted_q * _CONJ))
     onboard = (res.inputs.config.get('compare') or {}).get('onboard')
     if onboard and onboard in res.inputs.recorded:
         t_o, v_o = res.inputs.values(onboard)
-        frames.append(('body_onboard', 'onboard', t_o, _conj(v_o[:, :4])))
-    per_epoch: dict[int, list] = {}
-    for child, label, ft, rows in frames:
-        poses = []
-        for ti, (x, y, z, w) in zip(ft.tolist(), rows, strict=True):
-            ts, rot = stamp(ti), Quaternion(x=x, y=y, z=z, w=w)
-            per_epoch.setdefault(ti, []).append(
-                FrameTransform(
-                    timestamp=ts,
-                    parent_frame_id='gcrf',
-                    child_frame_id=child,
-                    translation=zero,
-                    rotation=rot,
-                )
-            )
-            poses.append(
-                PoseInFrame(
-                    timestamp=ts, frame_id='gcrf', pose=Pose(position=zero, orientation=rot)
-                )
-            )
+        frames.append(('body_onboard', 'onboard', t_o, v_o[:, :4] * _CONJ))
+    zero3 = {'x': 0.0, 'y': 0.0, 'z': 0.0}
+    _, pose_type = _foxglove_schema('PoseInFrame')
+    for _, label, ft, q in frames:
         topic = f'/attitude/{label}'
-        queue.add(PoseInFrameChannel(topic, context=ctx), topic, ft, poses)
-    epochs = sorted(per_epoch)
-    queue.add(
-        FrameTransformsChannel('/tf', context=ctx), '/tf', np.array(epochs, dtype=np.int64),
-        [FrameTransforms(transforms=per_epoch[ti]) for ti in epochs],
-    )  # fmt: skip
+        pose = {'position': zero3, 'orientation': _quaternion(q)}
+        rows = encode_rows(
+            pose_type,
+            {'timestamp': timestamp_columns(ft), 'frame_id': 'gcrf', 'pose': pose},
+            len(ft),
+        )
+        queue.add(_channel(topic, 'foxglove.PoseInFrame', ctx), topic, ft, rows)
+    # /tf: one FrameTransforms per epoch of any frame, holding the frames known then
+    epochs = np.unique(np.concatenate([ft for _, _, ft, _ in frames]))
+    elements = []
+    for child, _, ft, q in frames:
+        k = np.searchsorted(ft, epochs).clip(0, len(ft) - 1)
+        present = ft[k] == epochs
+        elements.append(
+            (present, {
+                'timestamp': timestamp_columns(epochs), 'parent_frame_id': 'gcrf',
+                'child_frame_id': child, 'translation': zero3, 'rotation': _quaternion(q[k]),
+            })
+        )  # fmt: skip
+    _, tf_type = _foxglove_schema('FrameTransforms')
+    rows = encode_rows(tf_type, {'transforms': elements}, len(epochs))
+    queue.add(_channel('/tf', 'foxglove.FrameTransforms', ctx), '/tf', epochs, rows)
 
     # Residuals of every measurement the filter saw.
     rec = res.record
@@ -282,7 +296,7 @@ def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
             continue
         topic = '/residuals/' + name.strip('/')
         v = innovations[seen]
-        decision = np.array([DECISIONS[int(d)] for d in rec.decision[name][seen]])
+        decision = np.array(list(DECISIONS.values()))[rec.decision[name][seen]]
         messages = _records(
             'SensorResidual', t[seen], sensor=name, x=v[:, 0], y=v[:, 1], z=v[:, 2],
             nis=rec.nis[name][seen], decision=decision,

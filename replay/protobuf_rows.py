@@ -1,0 +1,147 @@
+"""Protobuf messages for many rows at once: numpy columns in, one ``bytes`` per row out.
+
+The replay writes some 300,000 messages per 90-minute pass; building a protobuf object per
+message costs more than the whole filter. This encoder follows a message's descriptor (the
+field numbers and types are read from it, never written here) and lays out every row's wire
+bytes with array operations: scalars as fixed 8-byte or varint fields, strings and nested
+messages as length-delimited fields, repeated messages as a sequence of optional elements.
+Every field given is written, zero or not (a proto3 parser reads an explicit default as the
+default), and a nested message or an element marked absent in a row is left out of that row.
+
+Columns are keyed by field name; a nested message takes a dict of its own columns; a
+repeated message field takes a list of ``(present mask (N,), columns)`` per element. Values
+are arrays of N or scalars (one value for every row; a ``str`` for a string field).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+# FieldDescriptor type codes (google.protobuf.descriptor.FieldDescriptor.TYPE_*)
+_DOUBLE, _FLOAT, _INT64, _UINT64, _INT32, _BOOL, _STRING, _MESSAGE = 1, 2, 3, 4, 5, 8, 9, 11
+_UINT32, _ENUM = 13, 14
+# fixed-width numbers: type code → (numpy dtype, wire type)
+_FIXED = {
+    _DOUBLE: ('<f8', 1), _FLOAT: ('<f4', 5), 6: ('<u8', 1), 7: ('<u4', 5), 15: ('<i4', 5),
+    16: ('<i8', 1),
+}  # fmt: skip
+_VARINT_TYPES = {_INT64, _UINT64, _INT32, _BOOL, _UINT32, _ENUM}
+
+# (N, W) bytes and the (N, W) mask of those each row uses, in order: concatenating two parts
+# stacks both side by side, and nothing is packed until the very end
+Part = tuple[NDArray[np.uint8], NDArray[np.bool_]]
+
+
+def _varint(values: NDArray[np.uint64]) -> Part:
+    """Base-128 varints of non-negative integers (10 bytes wide, each row using its length)."""
+    v = np.asarray(values, dtype=np.uint64)
+    shifts = np.arange(10, dtype=np.uint64) * np.uint64(7)
+    groups = ((v[:, None] >> shifts[None, :]) & np.uint64(0x7F)).astype(np.uint8)
+    # one byte per started group of 7 bits: 1 + how many of 2⁷, 2¹⁴, … 2⁶³ the value reaches
+    lengths = 1 + (v[:, None] >= (np.uint64(1) << shifts[1:])[None, :]).sum(axis=1)
+    used = np.arange(10)[None, :] < lengths[:, None]
+    groups[np.arange(10)[None, :] < (lengths[:, None] - 1)] |= 0x80
+    width = int(lengths.max(initial=1))
+    return groups[:, :width], used[:, :width]
+
+
+def _fixed(values: NDArray, dtype: str, n: int) -> Part:
+    data = (
+        np.broadcast_to(np.asarray(values, dtype=dtype), (n,)).copy().view(np.uint8).reshape(n, -1)
+    )
+    return data, np.ones(data.shape, dtype=bool)
+
+
+def _concat(parts: list[Part], n: int) -> Part:
+    if not parts:
+        return np.zeros((n, 0), np.uint8), np.zeros((n, 0), bool)
+    return np.hstack([p[0] for p in parts]), np.hstack([p[1] for p in parts])
+
+
+def _key(number: int, wire: int, n: int) -> Part:
+    """A field's key, the same in every row: encoded once, repeated as a view."""
+    data, used = _varint(np.array([(number << 3) | wire], dtype=np.uint64))
+    width = int(used.sum())
+    return (
+        np.broadcast_to(data[:, :width], (n, width)),
+        np.broadcast_to(used[:, :width], (n, width)),
+    )
+
+
+def _length_delimited(number: int, body: Part, present: NDArray[np.bool_] | None) -> Part:
+    n = body[0].shape[0]
+    size = body[1].sum(axis=1).astype(np.uint64)
+    data, used = _concat([_key(number, 2, n), _varint(size), body], n)
+    if present is not None:
+        used = used & present[:, None]
+    return data, used
+
+
+def _encode(descriptor: Any, columns: dict[str, Any], n: int) -> Part:
+    parts = []
+    for fd in sorted(descriptor.fields, key=lambda f: f.number):
+        if fd.name not in columns:
+            continue
+        value = columns[fd.name]
+        if fd.type == _MESSAGE and fd.is_repeated:  # repeated message: optional elements
+            for present, sub in value:
+                body = _encode(fd.message_type, sub, n)
+                parts.append(_length_delimited(fd.number, body, np.asarray(present, bool)))
+        elif fd.type == _MESSAGE:
+            parts.append(_length_delimited(fd.number, _encode(fd.message_type, value, n), None))
+        elif fd.type == _STRING:
+            if isinstance(value, str):  # one string for every row: encoded once, repeated
+                parts.append(_strings(fd.number, np.array([value]), 1))
+                parts[-1] = (np.repeat(parts[-1][0], n, axis=0), np.repeat(parts[-1][1], n, axis=0))
+            else:
+                parts.append(_strings(fd.number, value, n))
+        elif fd.type in _FIXED:
+            dtype, wire = _FIXED[fd.type]
+            parts.append(_concat([_key(fd.number, wire, n), _fixed(value, dtype, n)], n))
+        elif fd.type in _VARINT_TYPES:
+            v = np.broadcast_to(np.asarray(value), (n,))
+            if np.any(v < 0):
+                msg = f'{descriptor.full_name}.{fd.name}: negative varints are not encoded here'
+                raise ValueError(msg)
+            parts.append(_concat([_key(fd.number, 0, n), _varint(v.astype(np.uint64))], n))
+        else:
+            msg = f'{descriptor.full_name}.{fd.name}: field type {fd.type} is not encoded here'
+            raise TypeError(msg)
+    unknown = set(columns) - {f.name for f in descriptor.fields}
+    if unknown:
+        msg = f'{descriptor.full_name}: no field {sorted(unknown)[0]!r}'
+        raise KeyError(msg)
+    return _concat(parts, n)
+
+
+def _strings(number: int, values: Any, n: int) -> Part:
+    """A string field that takes one of a few values per row (each encoded once)."""
+    uniques, index = np.unique(np.asarray(values), return_inverse=True)
+    encoded = [str(u).encode() for u in uniques]
+    width = max((len(e) for e in encoded), default=0)
+    table = np.zeros((len(encoded), width), np.uint8)
+    for i, e in enumerate(encoded):
+        table[i, : len(e)] = np.frombuffer(e, np.uint8)
+    lens = np.array([len(e) for e in encoded], np.int64)
+    body = (table[index], np.arange(width)[None, :] < lens[index][:, None])
+    return _length_delimited(number, body, None)
+
+
+def encode_rows(descriptor: Any, columns: dict[str, Any], n: int) -> list[bytes]:
+    """Each row's serialized message (see the module docstring for ``columns``)."""
+    data, used = _encode(descriptor, columns, n)
+    flat = data[used].tobytes()
+    ends = np.cumsum(used.sum(axis=1)).tolist()
+    return [flat[a:b] for a, b in zip([0, *ends[:-1]], ends, strict=True)]
+
+
+def timestamp_columns(t_ns: NDArray[np.int64]) -> dict[str, NDArray[np.int64]]:
+    """``google.protobuf.Timestamp`` columns of UTC ns epochs (seconds, nanos)."""
+    sec, nsec = np.divmod(np.asarray(t_ns, dtype=np.int64), 1_000_000_000)
+    return {'seconds': sec, 'nanos': nsec}
+
+
+__all__ = ['encode_rows', 'timestamp_columns']
