@@ -114,6 +114,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """Write a simulated pass with its mission file and what was planted."""
     from replay.pass_simulation import write_pass
 
+    if args.series is not None:
+        return _simulate_series(args)
     planted = (
         tuple(a for a in (args.plant or '').split(',') if a) if args.plant is not None else None
     )
@@ -125,6 +127,27 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     sys.stdout.write(f'{path}\n{mission}\n')
     for kind in truth.anomalies:
         sys.stdout.write(f'planted: {kind}\n')
+    return EXIT_OK
+
+
+def _simulate_series(args: argparse.Namespace) -> int:
+    """``simulate leo --series N -o DIR``: clean passes with a drifting gyro bias."""
+    from replay.pass_simulation import write_leo_series
+
+    if args.scenario != 'leo' or args.plant or args.format != 'mcap':
+        sys.stderr.write('marmotte simulate: --series takes the leo scenario, MCAP, no --plant\n')
+        return EXIT_USAGE
+    drift = tuple(float(x) for x in args.bias_drift.split(','))
+    if len(drift) != 3:
+        sys.stderr.write('marmotte simulate: --bias-drift takes three rad/s values: x,y,z\n')
+        return EXIT_USAGE
+    passes, mission, _ = write_leo_series(
+        Path(args.output), args.series, duration_s=args.duration or 1200.0,
+        interval_s=args.interval, bias_drift_rad_s=drift, seed=args.seed or 100,
+    )  # fmt: skip
+    for path in passes:
+        sys.stdout.write(f'{path}\n')
+    sys.stdout.write(f'{mission}\n')
     return EXIT_OK
 
 
@@ -301,6 +324,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--duration', type=float, help='pass length, s (default 5400)')
     p.add_argument('--seed', type=int)
     p.add_argument('--quiet', action='store_true', help='no progress bar')
+    p.add_argument(
+        '--series', type=int, metavar='N',
+        help='leo only: N clean passes into the directory -o, one orbit and mission file, the gyro bias drifting',
+    )  # fmt: skip
+    p.add_argument(
+        '--interval', type=float, default=6 * 3600.0, help='with --series: s between pass starts'
+    )
+    p.add_argument(
+        '--bias-drift',
+        default='2e-6,-1e-6,5e-7',
+        help='with --series: bias change per pass, rad/s x,y,z',
+    )
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser('replay', help='filter, smooth, predict, compare and find events in a pass')

@@ -77,10 +77,12 @@ def _s(res: ReplayResult, t_ns: int) -> float:
 def dropouts(res: ReplayResult, cfg: dict) -> tuple[list[Event], list[dict]]:
     """Gaps of every stream the replay uses; geometric outages set apart.
 
-    A filter sensor with no message at all in the log is a gap over the whole pass.
+    A stream silent from the start of the pass or until its end has a gap there too, and a
+    filter sensor with no message at all in the log is a gap over the whole pass.
     """
     events, expected = [], []
-    lo, hi = int(res.fi.t_ns[0]), int(res.fi.t_ns[-1])
+    lo_pass, hi_pass = int(res.fi.t_ns[0]), int(res.fi.t_ns[-1])
+    lo, hi = lo_pass, hi_pass
     for spec in res.inputs.absent:
         why = _explained(res, spec, lo, hi)
         entry = {'channel': spec.name, 'start_ns': lo, 'end_ns': hi, 'duration_s': (hi - lo) * 1e-9}
@@ -102,8 +104,10 @@ def dropouts(res: ReplayResult, cfg: dict) -> tuple[list[Event], list[dict]]:
         if t.size < 3:
             continue
         period = float(np.median(np.diff(t)))
-        for i in np.flatnonzero(np.diff(t) > cfg['dropout_factor'] * period):
-            lo, hi = int(t[i]), int(t[i + 1])
+        # the gaps between readings, and the silences before the first and after the last
+        edges = np.r_[min(int(t[0]), lo_pass), t, max(int(t[-1]), hi_pass)]
+        for i in np.flatnonzero(np.diff(edges) > cfg['dropout_factor'] * period):
+            lo, hi = int(edges[i]), int(edges[i + 1])
             why = _explained(res, specs.get(name), lo, hi)
             entry = {'channel': name, 'start_ns': lo, 'end_ns': hi, 'duration_s': (hi - lo) * 1e-9}
             if why:

@@ -134,3 +134,24 @@ def test_only_a_changed_pass_is_replayed(series):
     third = archive(d / 'passes', mission, d / 'catalog', workers=1)
     assert third.replayed_now == 1 and third.outcomes[passes[2].name] == 'replayed'
     assert third.count('skipped') == 4
+
+
+def test_command_line_series_archive_and_trend(tmp_path, capsys):
+    from replay.cli import main
+
+    assert (
+        main(['simulate', 'leo', '--series', '2', '--duration', '300', '-o', str(tmp_path / 'p')])
+        == 0
+    )
+    catalog = tmp_path / 'c'
+    args = ['archive', str(tmp_path / 'p'), '--config', str(tmp_path / 'p' / 'series.mission.toml')]
+    assert main([*args, '--out', str(catalog), '--workers', '1', '--quiet']) == 0
+    out = capsys.readouterr().out
+    assert '2 passes: 2 replayed, 0 unchanged, 0 failed' in out
+    (tmp_path / 'p' / 'bad.mcap').write_bytes(b'not an mcap at all')
+    assert main([*args, '--out', str(catalog), '--workers', '1', '--quiet']) == 1  # one failed
+    out = capsys.readouterr().out
+    assert '3 passes: 1 replayed, 2 unchanged, 1 failed' not in out  # the bad one alone ran
+    assert '3 passes: 0 replayed, 2 unchanged, 1 failed' in out and 'failed: bad.mcap' in out
+    assert main(['trend', str(catalog), '-o', str(tmp_path / 't.html')]) == 0
+    assert (tmp_path / 't.html').read_text().count('<svg class="plot"') >= 4
