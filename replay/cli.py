@@ -197,6 +197,45 @@ def cmd_archive(args: argparse.Namespace) -> int:
     return EXIT_BAD_INPUT if report.errors else EXIT_OK
 
 
+def cmd_serve(args: argparse.Namespace) -> int:
+    """Play a replay (or an MCAP) to Foxglove WebSocket clients until interrupted."""
+    import ipaddress
+    import time
+
+    from replay.pass_server import Player, load_recording, serve_paths
+
+    try:
+        loopback = ipaddress.ip_address(args.host).is_loopback
+    except ValueError:
+        loopback = args.host == 'localhost'
+    if not loopback:
+        sys.stderr.write(
+            f'marmotte serve: warning: listening on {args.host}, reachable from other machines; '
+            'the pass is served without authentication\n'
+        )
+    paths = serve_paths(Path(args.target))
+    recording = load_recording(paths)
+    player = Player(
+        recording, host=args.host, port=args.port, speed=args.speed, loop=args.loop,
+        backlog=args.backlog, playing=args.play,
+    )  # fmt: skip
+    start, end = recording.span
+    sys.stdout.write(
+        f'serving {len(recording.data)} messages on {len(recording.channels)} channels '
+        f'({(end - start) * 1e-9:.1f} s) from {", ".join(map(str, paths))}\n'
+        f'ws://{args.host}:{player.port} (Foxglove: Open connection, Foxglove WebSocket)\n'
+    )
+    sys.stdout.flush()
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        player.close()
+    return EXIT_OK
+
+
 def cmd_trend(args: argparse.Namespace) -> int:
     """Plot quantities across the passes of a catalog."""
     from replay.pass_trend import write_trend
@@ -359,6 +398,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--workers', type=int, default=2, help='local worker processes (default 2)')
     p.add_argument('--quiet', action='store_true', help='no progress on stderr')
     p.set_defaults(func=cmd_archive)
+
+    p = sub.add_parser(
+        'serve', help='play a replay to Foxglove WebSocket clients, with playback control'
+    )
+    p.add_argument(
+        'target', help='a replay directory (replay.mcap, and the pass it names) or an MCAP file'
+    )
+    p.add_argument('--host', default='127.0.0.1', help='address to bind (default 127.0.0.1)')
+    p.add_argument('--port', type=int, default=8765, help='port (default 8765; 0: any free one)')
+    p.add_argument('--speed', type=float, default=1.0, help='initial speed, times real time')
+    p.add_argument('--loop', action='store_true', help='start again at the end')
+    p.add_argument(
+        '--play', action='store_true', help='play at once (default: paused at the start)'
+    )
+    p.add_argument(
+        '--backlog', type=int, default=4096,
+        help="messages queued per client at most; a slow client loses its oldest first",
+    )  # fmt: skip
+    p.set_defaults(func=cmd_serve)
 
     p = sub.add_parser('trend', help='quantities across the passes of a catalog, as a page')
     p.add_argument('catalog', help='catalog directory (marmotte archive --out)')
