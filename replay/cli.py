@@ -219,12 +219,19 @@ def cmd_serve(args: argparse.Namespace) -> int:
         recording, host=args.host, port=args.port, speed=args.speed, loop=args.loop,
         backlog=args.backlog, playing=args.play,
     )  # fmt: skip
+    console = None
+    if Path(args.target).is_dir() and args.http_port >= 0:
+        from replay.console_page import ConsoleServer
+
+        console = ConsoleServer(Path(args.target), args.host, args.http_port, player.port)
     start, end = recording.span
     sys.stdout.write(
         f'serving {len(recording.data)} messages on {len(recording.channels)} channels '
         f'({(end - start) * 1e-9:.1f} s) from {", ".join(map(str, paths))}\n'
         f'ws://{args.host}:{player.port} (Foxglove: Open connection, Foxglove WebSocket)\n'
     )
+    if console is not None:
+        sys.stdout.write(f'console: http://{args.host}:{console.port}/\n')
     sys.stdout.flush()
     try:
         while True:
@@ -233,6 +240,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
         pass
     finally:
         player.close()
+        if console is not None:
+            console.close()
     return EXIT_OK
 
 
@@ -415,6 +424,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         '--backlog', type=int, default=4096,
         help="messages queued per client at most; a slow client loses its oldest first",
+    )  # fmt: skip
+    p.add_argument(
+        '--http-port', type=int, default=8766,
+        help='port of the web console for a replay directory (default 8766; 0: any; -1: none)',
     )  # fmt: skip
     p.set_defaults(func=cmd_serve)
 

@@ -6,6 +6,8 @@
 - ``replay.mcap``: frames, poses, residuals, errors, bias and events for Foxglove, Lichtblick
   and Rerun (``replay.replay_mcap``).
 - ``attitude.aem``: CCSDS AEM v2 (KVN) of the smoothed attitude with its rates, GCRF to body.
+- ``console.json``: the time series thinned for ``marmotte serve``'s console
+  (``replay.console_series``).
 - ``report.html``: one self-contained page (inline SVG, no network): the attitude as 3-2-1
   Cardan angles in LVLH against the prediction's, per-sensor availability with expected outages
   and the events timeline, attitude error against prediction and truth with the smoother's 3σ
@@ -29,6 +31,7 @@ from scipy.spatial.transform import Rotation
 from ingest.atomic import atomic_output
 from replay.attitude_comparison import lvlh_cardan_angles
 from replay.ccsds_aem import aem_from_attitude, write_aem
+from replay.console_series import write_console_series
 from replay.pass_replay import ReplayResult
 from replay.replay_mcap import write_replay_mcap
 from replay.svg_plot import COLOURS, CSS, PAD, WIDTH, ZOOM_JS, line_plot
@@ -426,7 +429,7 @@ def write_report(res: ReplayResult, doc: dict[str, Any], path: Path) -> Path:
     return path
 
 
-OUTPUT_STEPS = 4
+OUTPUT_STEPS = 5
 
 
 def write_outputs(
@@ -445,6 +448,8 @@ def write_outputs(
     written['aem'] = write_attitude_aem(res, out / 'attitude.aem')
     step('report.html')
     written['report'] = write_report(res, doc, out / 'report.html')
+    step('console.json')
+    written['console'] = write_console_series(res, out / 'console.json')
     return written
 
 
