@@ -431,23 +431,6 @@ class BoisTheory:
         return replace(self, model=model)
 
 
-def integrate_euler_angles(
-    A: float,
-    B: float,
-    C: float,
-    model: FourierTorque,
-    angles0: ArrayLike,
-    rates0: ArrayLike,
-    t_s: ArrayLike,
-    rtol: float = 1e-13,
-) -> NDArray[np.float64]:
-    """Numerical reference: Euler's equations (8) with kinematics (2), torques at the true γ.
-
-    Returns the 1-2-3 angles (N, 3) at times t_s (s from the initial state), DOP853.
-    """
-    return integrate_euler_state(A, B, C, model, angles0, rates0, t_s, rtol)[0]
-
-
 def integrate_euler_state(
     A: float,
     B: float,
@@ -458,9 +441,10 @@ def integrate_euler_state(
     t_s: ArrayLike,
     rtol: float = 1e-13,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``integrate_euler_angles`` with the body rate: angles (N, 3) rad and (p, q, r) (N, 3) rad/s.
+    """Numerical reference: Euler's equations (8) with kinematics (2), torques at the true γ.
 
-    (p, q, r) is the body's angular velocity in body axes (Bois eq. 1 from the angles' rates).
+    Returns the 1-2-3 angles (N, 3) rad and the body's angular velocity (p, q, r) (N, 3) rad/s
+    in body axes at times t_s (s from the initial state), DOP853.
     """
     a0, b0, g0 = np.asarray(angles0, float)
     ad, bd, gd = np.asarray(rates0, float)
@@ -558,6 +542,5 @@ __all__ = [
     'Series',
     'first_order',
     'fit_to_angles',
-    'integrate_euler_angles',
     'integrate_euler_state',
 ]

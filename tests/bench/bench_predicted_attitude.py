@@ -74,7 +74,7 @@ def main() -> None:
             line += f'; scipy Rotation construction {p:.2f} s, ratio {p / o:.1f}x'
         print(line + f' (median of {args.runs})')
     # the theory's peer: integrating the same equations, dense output at the same epochs
-    from replay.bois_theory import integrate_euler_angles
+    from replay.bois_theory import integrate_euler_state
 
     theory = BoisTheory(
         250.0, 280.0, HIPPARCOS_C, HIPPARCOS_OMEGA, HIPPARCOS_TORQUE, t0_ns=t0, order=1
@@ -83,7 +83,7 @@ def main() -> None:
     ang, rates = theory.angles(t0 + (span * 1e9).astype(np.int64))
     o = _median(lambda: theory.angles(t0 + (span * 1e9).astype(np.int64)), args.runs)
     p = _median(
-        lambda: integrate_euler_angles(
+        lambda: integrate_euler_state(
             250.0, 280.0, HIPPARCOS_C, HIPPARCOS_TORQUE, ang[0], rates[0], span
         ),
         1,

@@ -13,7 +13,7 @@ from replay.bois_theory import (
     FourierTorque,
     first_order,
     fit_to_angles,
-    integrate_euler_angles,
+    integrate_euler_state,
 )
 
 #: A and B are not in the thesis: assumed (C > max(A, B)), as the notes' §7.3 does.
@@ -25,7 +25,7 @@ def _errors(order, scale, t_s, A=A_ASSUMED, B=B_ASSUMED):
     model = HIPPARCOS_TORQUE.scaled(scale)
     theory = BoisTheory(A, B, HIPPARCOS_C, HIPPARCOS_OMEGA, model, order=order)
     angles, rates = theory.angles((np.asarray(t_s) * 1e9).astype(np.int64))
-    numeric = integrate_euler_angles(A, B, HIPPARCOS_C, model, angles[0], rates[0], t_s)
+    numeric, _ = integrate_euler_state(A, B, HIPPARCOS_C, model, angles[0], rates[0], t_s)
     return np.abs(numeric - angles)
 
 
@@ -129,7 +129,7 @@ def test_fitting_n_gamma1_and_the_initial_conditions():
         A_ASSUMED, B_ASSUMED, HIPPARCOS_C, HIPPARCOS_OMEGA, HIPPARCOS_TORQUE, order=2
     )
     ang, rates = theory.angles(t_ns)
-    data = integrate_euler_angles(
+    data, _ = integrate_euler_state(
         A_ASSUMED,
         B_ASSUMED,
         HIPPARCOS_C,
