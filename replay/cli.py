@@ -215,15 +215,27 @@ def cmd_serve(args: argparse.Namespace) -> int:
         )
     paths = serve_paths(Path(args.target))
     recording = load_recording(paths)
-    player = Player(
-        recording, host=args.host, port=args.port, speed=args.speed, loop=args.loop,
-        backlog=args.backlog, playing=args.play,
-    )  # fmt: skip
+    try:
+        player = Player(
+            recording, host=args.host, port=args.port, speed=args.speed, loop=args.loop,
+            backlog=args.backlog, playing=args.play, max_clients=args.max_clients,
+            max_buffer_bytes=args.max_buffer_mb << 20,
+        )  # fmt: skip
+    except OSError as err:
+        sys.stderr.write(f'marmotte serve: cannot listen on {args.host}:{args.port} ({err})\n')
+        return EXIT_BAD_INPUT
     console = None
     if Path(args.target).is_dir() and args.http_port >= 0:
         from replay.console_page import ConsoleServer
 
-        console = ConsoleServer(Path(args.target), args.host, args.http_port, player.port)
+        try:
+            console = ConsoleServer(Path(args.target), args.host, args.http_port, player.port)
+        except OSError as err:
+            player.close()
+            sys.stderr.write(
+                f'marmotte serve: cannot listen on {args.host}:{args.http_port} for the console ({err})\n'
+            )
+            return EXIT_BAD_INPUT
     start, end = recording.span
     sys.stdout.write(
         f'serving {len(recording.data)} messages on {len(recording.channels)} channels '
@@ -425,6 +437,10 @@ def build_parser() -> argparse.ArgumentParser:
         '--backlog', type=int, default=4096,
         help="messages queued per client at most; a slow client loses its oldest first",
     )  # fmt: skip
+    p.add_argument('--max-clients', type=int, default=32, help='clients at once (default 32)')
+    p.add_argument(
+        '--max-buffer-mb', type=int, default=4, help='unsent MiB held per client (default 4)'
+    )
     p.add_argument(
         '--http-port', type=int, default=8766,
         help='port of the web console for a replay directory (default 8766; 0: any; -1: none)',

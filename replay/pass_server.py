@@ -10,9 +10,11 @@ a seek the playback state carries ``did_seek`` (the protocol's clear), and messa
 the seek time, so no channel ever goes back in time without it. At the end of the data the
 player stops (``Ended``) or, with ``loop``, starts again from the beginning (a seek).
 
-Bounds: the server binds 127.0.0.1 unless told otherwise; each client's outgoing queue holds
-at most ``backlog`` messages (the SDK drops a slow client's oldest data first), so memory
-stays bounded however slow a client is.
+Bounds: the server binds 127.0.0.1 unless told otherwise; at most ``max_clients`` clients are
+served at once (``replay.connection_limit`` refuses the next with HTTP 503); each client has at
+most ``max_buffer_bytes`` unsent in front of the SDK and ``backlog`` messages queued in it (the
+SDK drops a slow client's oldest data first), so memory stays bounded however many clients
+connect and however slow they are.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from replay.connection_limit import ConnectionLimiter
 
 #: Wall time between two playback ticks, s.
 TICK_S = 0.02
@@ -99,8 +103,10 @@ class Player:
         port: Port (0: any free port; ``port`` tells which).
         speed: Initial speed, × real time.
         loop: Start again at the end.
-        backlog: Messages queued per client at most.
+        backlog: Messages queued per client at most in the SDK's server.
         playing: Start playing at once (else paused at the start).
+        max_clients: Clients served at once; more are refused (``replay.connection_limit``).
+        max_buffer_bytes: Unsent bytes held for one client in front of the SDK's queue.
     """
 
     def __init__(
@@ -113,6 +119,8 @@ class Player:
         loop: bool = False,
         backlog: int = 4096,
         playing: bool = False,
+        max_clients: int = 32,
+        max_buffer_bytes: int = 4 << 20,
     ) -> None:
         import foxglove
         from foxglove.websocket import Capability, ServerListener
@@ -148,19 +156,23 @@ class Player:
             def on_playback_control_request(self, request):
                 return player.control(request)
 
+        # the SDK's server on a loopback port of its own, the capped front on the public one
         self.server = foxglove.start_server(
-            name='marmotte', host=host, port=port, context=ctx,
+            name='marmotte', host='127.0.0.1', port=0, context=ctx,
             capabilities=[Capability.Time, Capability.PlaybackControl],
             server_listener=Listener(), playback_time_range=(self.start_ns, self.end_ns),
             message_backlog_size=backlog,
         )  # fmt: skip
+        self.front = ConnectionLimiter(
+            host, port, self.server.port, max_clients=max_clients, max_buffer_bytes=max_buffer_bytes
+        )
         self._thread = threading.Thread(target=self._run, name='marmotte-player', daemon=True)
         self._thread.start()
 
     @property
     def port(self) -> int:
-        """The port the server listens on."""
-        return self.server.port
+        """The port clients connect to."""
+        return self.front.port
 
     def _state(self, request_id: str | None, did_seek: bool) -> Any:
         from foxglove.websocket import PlaybackState, PlaybackStatus
@@ -229,6 +241,7 @@ class Player:
         """Stop playing and stop the server."""
         self._stop.set()
         self._thread.join(timeout=5)
+        self.front.close()
         self.server.stop()
 
 

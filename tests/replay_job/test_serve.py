@@ -43,7 +43,7 @@ def test_the_replay_and_the_recorded_pass_are_served(served):
     assert [p.name for p in paths] == ['replay.mcap', 'leo.mcap']
     topics = {c[0] for c in recording.channels}
     assert {'/tf', '/attitude/reconstructed', '/events', '/imu/data', '/star_tracker'} <= topics
-    assert player.server.port == player.port > 0
+    assert player.port > 0 and player.server.port != player.port  # clients reach the front
 
 
 def test_play_seek_speed_and_pause(served):
@@ -118,7 +118,7 @@ def test_command_serves_until_interrupted_and_warns_off_loopback(planted):
     import signal
 
     replay_dir = str(Path(planted[2]['summary']).parent)
-    proc, lines = _serve(replay_dir, '--port', '0', '--play', '--speed', '20')
+    proc, lines = _serve(replay_dir, '--port', '0', '--http-port', '0', '--play', '--speed', '20')
     try:
         assert lines[0].startswith('serving ') and 'replay.mcap' in lines[0]
         url = lines[1].split()[0]
@@ -130,10 +130,34 @@ def test_command_serves_until_interrupted_and_warns_off_loopback(planted):
     finally:
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=20) == 0
-    proc, lines = _serve(replay_dir, '--port', '0', '--host', '0.0.0.0')
+    proc, lines = _serve(replay_dir, '--port', '0', '--http-port', '0', '--host', '0.0.0.0')
     try:
         assert lines[1].startswith('ws://0.0.0.0:')
     finally:
         proc.send_signal(signal.SIGINT)
         err = proc.communicate(timeout=20)[1]
     assert 'warning: listening on 0.0.0.0' in err
+
+
+def test_clients_beyond_the_cap_are_refused_and_a_freed_place_is_taken(served):
+    from websockets.exceptions import InvalidStatus
+
+    _, recording, _, _ = served
+    small = Player(recording, port=0, max_clients=2)
+    try:
+        url = f'ws://127.0.0.1:{small.port}'
+        first, second = FoxgloveClient(url, 1), FoxgloveClient(url, 1)
+        with pytest.raises(InvalidStatus) as err:
+            FoxgloveClient(url, 1)
+        assert err.value.response.status_code == 503
+        assert small.front.refused == 1
+        first.close()
+        import time
+
+        time.sleep(0.3)  # the front sees the close
+        third = FoxgloveClient(url, 1)
+        assert third.server_info['name'] == 'marmotte'
+        second.close()
+        third.close()
+    finally:
+        small.close()

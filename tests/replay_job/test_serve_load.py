@@ -35,7 +35,7 @@ def _rss_mb(pid: int) -> float:
 def test_twenty_clients_one_slow_for_a_minute(planted, capsys):
     replay_dir = str(Path(planted[2]['summary']).parent)
     proc = subprocess.Popen(
-        [sys.executable, '-m', 'replay.cli', 'serve', replay_dir, '--port', '0', '--play',
+        [sys.executable, '-m', 'replay.cli', 'serve', replay_dir, '--port', '0', '--http-port', '0', '--play',
          '--loop', '--speed', str(SPEED), '--backlog', '2048'],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip

@@ -1,0 +1,116 @@
+"""A TCP front for the player's WebSocket server: at most N clients, bytes bounded per client.
+
+foxglove-sdk's server bounds each client's queue in messages and has no hook to refuse a
+connection, so the player runs it on a loopback port of its own and puts this front on the
+address clients use. The front forwards bytes both ways untouched (the WebSocket handshake and
+frames pass through), refuses a connection beyond ``max_clients`` with an HTTP 503 before the
+handshake, and stops reading from the server for a client whose unsent bytes reach
+``max_buffer_bytes``: TCP back-pressure then fills that client's queue in the SDK, which drops
+its oldest messages. Memory per client is thus at most the front's buffer plus the SDK's
+backlog, and the number of clients is capped.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+
+REFUSAL = b'HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\nConnection: close\r\n\r\n'
+
+
+class ConnectionLimiter:
+    """Listen on ``host:port`` and forward to ``127.0.0.1:target_port`` (see the module).
+
+    Args:
+        host: Address clients connect to.
+        port: Its port (0: any free port; ``port`` tells which).
+        target_port: The WebSocket server's loopback port.
+        max_clients: Connections served at once; more are refused with HTTP 503.
+        max_buffer_bytes: Unsent bytes held for one client before reading from the server
+            pauses.
+    """
+
+    def __init__(
+        self, host: str, port: int, target_port: int, *, max_clients: int, max_buffer_bytes: int
+    ) -> None:
+        self.target_port = target_port
+        self.max_clients = max_clients
+        self.max_buffer_bytes = max_buffer_bytes
+        self.active = 0
+        self.refused = 0
+        self._loop = asyncio.new_event_loop()
+        started = threading.Event()
+        self._thread = threading.Thread(
+            target=self._run, args=(host, port, started), name='marmotte-front', daemon=True
+        )
+        self._thread.start()
+        started.wait(timeout=10)
+        if self._error is not None:
+            raise self._error
+
+    def _run(self, host: str, port: int, started: threading.Event) -> None:
+        asyncio.set_event_loop(self._loop)
+        self._error: OSError | None = None
+        try:
+            self._server = self._loop.run_until_complete(
+                asyncio.start_server(self._client, host, port)
+            )
+            self.port = self._server.sockets[0].getsockname()[1]
+        except OSError as err:
+            self._error = err
+            started.set()
+            return
+        started.set()
+        self._loop.run_forever()
+
+    async def _client(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        if self.active >= self.max_clients:
+            self.refused += 1
+            writer.write(REFUSAL)
+            await writer.drain()
+            writer.close()
+            return
+        self.active += 1
+        try:
+            up_reader, up_writer = await asyncio.open_connection('127.0.0.1', self.target_port)
+        except OSError:
+            self.active -= 1
+            writer.close()
+            return
+        writer.transport.set_write_buffer_limits(high=self.max_buffer_bytes)
+
+        async def pipe(src: asyncio.StreamReader, dst: asyncio.StreamWriter) -> None:
+            try:
+                while data := await src.read(65536):
+                    dst.write(data)
+                    # waits while the destination holds more than its high-water mark
+                    await dst.drain()
+            except (ConnectionError, OSError):
+                pass
+            finally:
+                dst.close()
+
+        try:
+            await asyncio.gather(pipe(reader, up_writer), pipe(up_reader, writer))
+        finally:
+            self.active -= 1
+
+    async def _shutdown(self) -> None:
+        if getattr(self, '_server', None) is not None:
+            self._server.close()
+        tasks = [t for t in asyncio.all_tasks(self._loop) if t is not asyncio.current_task()]
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
+        self._loop.stop()
+
+    def close(self) -> None:
+        """Stop listening, close every forwarded connection, end the thread."""
+        if self._loop.is_running():
+            asyncio.run_coroutine_threadsafe(self._shutdown(), self._loop)
+        self._thread.join(timeout=5)
+        if not self._loop.is_running():
+            self._loop.close()
+
+
+__all__ = ['REFUSAL', 'ConnectionLimiter']
