@@ -161,3 +161,32 @@ def test_clients_beyond_the_cap_are_refused_and_a_freed_place_is_taken(served):
         third.close()
     finally:
         small.close()
+
+
+def test_a_step_while_paused_and_a_loop_at_the_end(served):
+    _, recording, truth, _ = served
+    start, end = recording.span
+    looping = Player(recording, port=0, loop=True, speed=2000.0, playing=False)
+    try:
+        client = FoxgloveClient(f'ws://127.0.0.1:{looping.port}', len(recording.channels))
+        # a step: paused, seek 0.1 s further; only what is at that instant comes
+        at = start + 100 * 10**9
+        st = client.state_for(client.request(play=False, speed=1.0, seek_ns=at))
+        assert st[0] == PAUSED and st[3] and st[1] == at
+        client.pump(0.5)
+        n = len(client.got.messages)
+        st = client.state_for(client.request(play=False, speed=1.0, seek_ns=at + 10**8))
+        client.pump(0.5)
+        stepped = client.got.messages[n:]
+        assert stepped and {t for _, t, _ in stepped} == {at + 10**8}
+        assert all(m in truth for m in stepped)
+        # the loop: ×2000 over 90 minutes wraps within about 3 s, and says so with a seek
+        client.request(play=True, speed=2000.0)
+        client.pump(4.0)
+        seeks = [s for s in client.got.states if s[3] and s[4] == '']
+        assert seeks and seeks[0][1] == start
+        t = np.array([t for _, t, _ in client.got.messages[n + len(stepped) :]])
+        assert t.max() > end - 60 * 10**9 and np.any(np.diff(t) < -3000 * 10**9)
+        client.close()
+    finally:
+        looping.close()
