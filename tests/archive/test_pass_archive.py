@@ -26,8 +26,9 @@ DRIFT = (4e-6, -2e-6, 1e-6)  # rad/s per pass
 @pytest.fixture(scope='module')
 def series(tmp_path_factory):
     d = tmp_path_factory.mktemp('archive')
+    # the acceptance's 20 passes: 19 good ones and a corrupt file
     passes, mission, biases = write_leo_series(
-        d / 'passes', 5, duration_s=600.0, bias_drift_rad_s=DRIFT
+        d / 'passes', 19, duration_s=300.0, bias_drift_rad_s=DRIFT
     )
     (d / 'passes' / 'broken.mcap').write_bytes(b'\x89MCAP0\r\n' + b'\x00garbage' * 64)
     report = archive(d / 'passes', mission, d / 'catalog', workers=2)
@@ -36,7 +37,7 @@ def series(tmp_path_factory):
 
 def test_every_good_pass_is_replayed_and_the_bad_one_reported(series):
     d, passes, _, _, report = series
-    assert report.count('replayed') == 5 and report.count('failed') == 1
+    assert report.count('replayed') == 19 and report.count('failed') == 1
     assert 'broken.mcap' in report.errors['broken.mcap']
     rows = {r['pass']: r for r in pq.read_table(d / 'catalog' / 'passes.parquet').to_pylist()}
     assert rows['broken.mcap']['status'] == 'failed' and rows['broken.mcap']['error']
@@ -47,7 +48,7 @@ def test_every_good_pass_is_replayed_and_the_bad_one_reported(series):
 def test_catalog_rows_are_those_of_replaying_each_pass_alone(series):
     d, passes, mission, _, _ = series
     rows = {r['pass']: r for r in pq.read_table(d / 'catalog' / 'passes.parquet').to_pylist()}
-    for p in (passes[0], passes[3]):
+    for p in passes:
         alone = pass_row(
             json.loads(json.dumps(summary(run_replay(load_replay_inputs(p, mission)))))
         )
@@ -59,7 +60,7 @@ def test_a_second_run_with_nothing_changed_does_no_work(series):
     d, _, mission, _, _ = series
     again = archive(d / 'passes', mission, d / 'catalog', workers=2)
     assert again.replayed_now == 0
-    assert again.count('skipped') == 5 and again.unchanged_failures == ['broken.mcap']
+    assert again.count('skipped') == 19 and again.unchanged_failures == ['broken.mcap']
 
     # the same catalog, from the stored summaries
     def strip(rows):
@@ -80,7 +81,7 @@ def test_sqlite_index_holds_the_same_tables(series):
             )
         ]
     con.close()
-    assert (n, failed) == (6, 1)
+    assert (n, failed) == (20, 1)
     parquet = sorted(
         (
             r
@@ -127,13 +128,13 @@ def test_only_a_changed_pass_is_replayed(series):
     d, passes, mission, _, _ = series
     before = input_digest(passes[2], mission)
     first = LeoScenario()
-    sc = LeoScenario(start=first.start, duration_s=600.0, planted=(), seed=999)
+    sc = LeoScenario(start=first.start, duration_s=300.0, planted=(), seed=999)
     write_scenario(sc, d / 'new' / passes[2].name)
     passes[2].write_bytes((d / 'new' / passes[2].name).read_bytes())
     assert input_digest(passes[2], mission) != before
     third = archive(d / 'passes', mission, d / 'catalog', workers=1)
     assert third.replayed_now == 1 and third.outcomes[passes[2].name] == 'replayed'
-    assert third.count('skipped') == 4
+    assert third.count('skipped') == 18
 
 
 def test_command_line_series_archive_and_trend(tmp_path, capsys):
