@@ -164,13 +164,18 @@ def test_clients_beyond_the_cap_are_refused_and_a_freed_place_is_taken(served):
 
 
 def test_a_step_while_paused_and_a_loop_at_the_end(served):
-    _, recording, truth, _ = served
+    from replay.pass_server import Recording
+
+    _, full, truth, _ = served
+    # the first minute of the pass: a loop at ×100 wraps in about 0.6 s, however busy the machine
+    k = int(np.searchsorted(full.log_time_ns, full.span[0] + 60 * 10**9))
+    recording = Recording(full.channels, full.log_time_ns[:k], full.channel[:k], full.data[:k])
     start, end = recording.span
-    looping = Player(recording, port=0, loop=True, speed=2000.0, playing=False)
+    looping = Player(recording, port=0, loop=True, speed=100.0, playing=False)
     try:
         client = FoxgloveClient(f'ws://127.0.0.1:{looping.port}', len(recording.channels))
         # a step: paused, seek 0.1 s further; only what is at that instant comes
-        at = start + 100 * 10**9
+        at = start + 10 * 10**9
         st = client.state_for(client.request(play=False, speed=1.0, seek_ns=at))
         assert st[0] == PAUSED and st[3] and st[1] == at
         client.pump(0.5)
@@ -180,13 +185,13 @@ def test_a_step_while_paused_and_a_loop_at_the_end(served):
         stepped = client.got.messages[n:]
         assert stepped and {t for _, t, _ in stepped} == {at + 10**8}
         assert all(m in truth for m in stepped)
-        # the loop: ×2000 over 90 minutes wraps within about 3 s, and says so with a seek
-        client.request(play=True, speed=2000.0)
-        client.pump(4.0)
+        # the loop: at the end, back to the start, said with a seek
+        client.request(play=True, speed=100.0)
+        client.pump(3.0)
         seeks = [s for s in client.got.states if s[3] and s[4] == '']
         assert seeks and seeks[0][1] == start
         t = np.array([t for _, t, _ in client.got.messages[n + len(stepped) :]])
-        assert t.max() > end - 60 * 10**9 and np.any(np.diff(t) < -3000 * 10**9)
+        assert t.max() > end - 5 * 10**9 and np.any(np.diff(t) < -40 * 10**9)
         client.close()
     finally:
         looping.close()
