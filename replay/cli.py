@@ -112,7 +112,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Write a simulated pass with its mission file and what was planted."""
-    from replay.pass_simulation import write_pass
+    from replay.pass_writer import write_pass
 
     if args.series is not None:
         return _simulate_series(args)
@@ -132,7 +132,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def _simulate_series(args: argparse.Namespace) -> int:
     """``simulate leo --series N -o DIR``: clean passes with a drifting gyro bias."""
-    from replay.pass_simulation import write_leo_series
+    from replay.pass_writer import write_leo_series
 
     if args.scenario != 'leo' or args.plant or args.format != 'mcap':
         sys.stderr.write('marmotte simulate: --series takes the leo scenario, MCAP, no --plant\n')

@@ -23,7 +23,7 @@ def run_demo(out: Path, progress: Callable[[str], None] | None = None) -> list[s
     import numpy as np
 
     from replay.pass_replay import load_replay_inputs, run_replay
-    from replay.pass_simulation import write_pass
+    from replay.pass_writer import write_pass
     from replay.replay_outputs import write_outputs
 
     say = progress or (lambda _m: None)

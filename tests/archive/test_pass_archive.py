@@ -15,7 +15,7 @@ import pytest
 
 from replay.pass_archive import archive, input_digest, pass_row
 from replay.pass_replay import load_replay_inputs, run_replay
-from replay.pass_simulation import write_leo_series
+from replay.pass_writer import write_leo_series
 from replay.replay_outputs import summary
 
 pytestmark = pytest.mark.slow
@@ -123,7 +123,8 @@ def test_trend_shows_the_planted_bias_drift(series, capsys):
 
 
 def test_only_a_changed_pass_is_replayed(series):
-    from replay.pass_simulation import LeoScenario, write_scenario
+    from replay.pass_simulation import LeoScenario
+    from replay.pass_writer import write_scenario
 
     d, passes, mission, _, _ = series
     before = input_digest(passes[2], mission)

@@ -13,7 +13,7 @@ import pytest
 from replay.attitude_comparison import attitude_error
 from replay.cli import main
 from replay.pass_replay import load_replay_inputs
-from replay.pass_simulation import write_pass
+from replay.pass_writer import write_pass
 
 pytestmark = pytest.mark.slow
 

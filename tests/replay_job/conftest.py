@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 from replay.pass_replay import load_replay_inputs, run_replay
-from replay.pass_simulation import ANOMALIES, write_pass
+from replay.pass_simulation import ANOMALIES
+from replay.pass_writer import write_pass
 from replay.replay_outputs import write_outputs
 
 

@@ -14,7 +14,8 @@ import pytest
 from replay.hipparcos_scenario import ARCSEC, HipparcosScenario
 from replay.mission_tables import prediction_provider
 from replay.pass_replay import load_replay_inputs, run_replay
-from replay.pass_simulation import sample_grid, write_pass
+from replay.pass_simulation import sample_grid
+from replay.pass_writer import write_pass
 from sensors.quaternions import compose_xyzw, rotvec_from_xyzw
 from tests.replay_job.scenario_checks import (
     assert_inside_3sigma,

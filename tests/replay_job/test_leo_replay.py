@@ -13,7 +13,7 @@ import pytest
 
 from replay.ccsds_aem import read_aem
 from replay.pass_replay import load_replay_inputs, run_replay
-from replay.pass_simulation import write_pass
+from replay.pass_writer import write_pass
 from replay.predicted_attitude import AemAttitude
 from tests.replay_job.scenario_checks import (
     assert_inside_3sigma,

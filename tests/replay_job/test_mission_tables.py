@@ -7,7 +7,7 @@ import pytest
 from ingest.errors import MissionConfigError
 from replay.mission_tables import prediction_provider
 from replay.pass_replay import load_replay_inputs
-from replay.pass_simulation import write_pass
+from replay.pass_writer import write_pass
 
 
 @pytest.fixture(scope='module')

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from replay.pass_replay import load_replay_inputs, run_replay
-from replay.pass_simulation import write_pass
+from replay.pass_writer import write_pass
 from replay.rendezvous_scenario import RendezvousScenario
 from replay.replay_outputs import summary, write_outputs
 from tests.replay_job.scenario_checks import (

@@ -14,8 +14,10 @@ import pytest
 
 from replay.attitude_comparison import attitude_error
 from replay.pass_replay import load_replay_inputs, run_replay
-from replay.pass_simulation import LeoScenario, leo_setpoint_tables, write_pass
+from replay.pass_simulation import LeoScenario
+from replay.pass_writer import write_pass
 from replay.replay_outputs import summary
+from replay.scenario_mission import leo_setpoint_tables
 
 pytestmark = pytest.mark.slow
 

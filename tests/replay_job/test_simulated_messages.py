@@ -11,7 +11,7 @@ import pytest
 from mcap.reader import make_reader
 
 from replay.pass_replay import load_replay_inputs
-from replay.pass_simulation import write_pass
+from replay.pass_writer import write_pass
 from sensors.ephemerides import sun_position_gcrf
 from sensors.quaternions import rotate_xyzw
 
