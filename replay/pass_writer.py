@@ -17,11 +17,18 @@ import numpy as np
 
 from ingest.atomic import atomic_output
 from replay.custom_messages import typestore_with_custom_types
+from replay.guidance_plan import write_plan_json
+from replay.hipparcos_scenario import HipparcosScenario, simulate_hipparcos
 from replay.pass_simulation import (
     SCENARIOS,
     LeoScenario,
     PlantedTruth,
     simulate_attitude_sensors,
+)
+from replay.rendezvous_scenario import (
+    RendezvousScenario,
+    rendezvous_mission_extra,
+    simulate_rendezvous,
 )
 from replay.scenario_mission import leo_mission_toml, mission_toml
 
@@ -54,11 +61,6 @@ def write_pass(
         The pass, the mission file (``<stem>.mission.toml`` beside it) and the planted truth
         (also written as ``<stem>.planted.json``).
     """
-    from replay.hipparcos_scenario import HipparcosScenario
-    from replay.rendezvous_scenario import (
-        RendezvousScenario,
-    )
-
     classes = {'leo': LeoScenario, 'hipparcos': HipparcosScenario, 'rendezvous': RendezvousScenario}
     if scenario not in classes:
         msg = f'simulate: expected a scenario among {", ".join(SCENARIOS)}, found {scenario!r}'
@@ -86,13 +88,6 @@ def write_scenario(
     progress: Callable[[str], None] | None = None,
 ) -> tuple[Path, Path, PlantedTruth]:
     """``write_pass`` for a scenario object (any parameters: a series of passes, a study)."""
-    from replay.hipparcos_scenario import HipparcosScenario, simulate_hipparcos
-    from replay.rendezvous_scenario import (
-        RendezvousScenario,
-        rendezvous_mission_extra,
-        simulate_rendezvous,
-    )
-
     step = progress or (lambda _msg: None)
     out = Path(out)
     stem = out.name.split('.')[0]
@@ -100,8 +95,6 @@ def write_scenario(
     store = typestore_with_custom_types()
     if isinstance(sc, RendezvousScenario):
         channels, truth, plan = simulate_rendezvous(sc, store)
-        from replay.guidance_plan import write_plan_json
-
         plan_file = write_plan_json(plan, out.parent / f'{stem}.plan.json')
         mission_text = mission_toml(
             sc,
