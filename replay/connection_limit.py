@@ -13,8 +13,11 @@ backlog, and the number of clients is capped.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import threading
 
+#: How long a refused client has to send its request's headers before the 503 goes anyway.
+REQUEST_TIMEOUT_S = 5.0
 REFUSAL = b'HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\nConnection: close\r\n\r\n'
 
 
@@ -66,9 +69,7 @@ class ConnectionLimiter:
     async def _client(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         if self.active >= self.max_clients:
             self.refused += 1
-            writer.write(REFUSAL)
-            await writer.drain()
-            writer.close()
+            await self._refuse(reader, writer)
             return
         self.active += 1
         try:
@@ -92,8 +93,26 @@ class ConnectionLimiter:
 
         try:
             await asyncio.gather(pipe(reader, up_writer), pipe(up_reader, writer))
+        except asyncio.CancelledError:
+            pass  # the front is shutting down; the pipes closed their sockets
         finally:
             self.active -= 1
+
+    @staticmethod
+    async def _refuse(reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        # Read the client's request before answering: closing a socket with unread bytes makes
+        # the kernel send a reset, and the client may then lose the 503 it was sent.
+        with contextlib.suppress(
+            asyncio.IncompleteReadError, asyncio.LimitOverrunError, TimeoutError, OSError
+        ):
+            await asyncio.wait_for(reader.readuntil(b'\r\n\r\n'), timeout=REQUEST_TIMEOUT_S)
+        try:
+            writer.write(REFUSAL)
+            await writer.drain()
+            writer.close()
+            await writer.wait_closed()
+        except (ConnectionError, OSError):
+            pass
 
     async def _shutdown(self) -> None:
         if getattr(self, '_server', None) is not None:
