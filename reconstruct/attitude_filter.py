@@ -10,11 +10,18 @@ Propagation over dt with the bias-corrected rate ω = ω_meas − b:
   q ← exp(ω dt) applied in body axes;  Φ = [[exp(−[ω]× dt), −dt (I − ½[ω]× dt)], [0, I]];
   Q = [[σ_g² dt + σ_b² dt³/3, −σ_b² dt²/2], [−σ_b² dt²/2, σ_b² dt]]  (σ_g angle random walk,
   rad/√s; σ_b bias random walk, rad/s/√s).
-Vector measurement z (unit, body) of a reference direction r (unit, reference frame):
-  h = R r, H = [[h]×, 0], innovation y = z − h, covariance S = H P Hᵀ + σ² I.
-Every update is gated on the normalized innovation squared ν = yᵀS⁻¹y against the χ²
-quantile of ``gate_probability`` (3 degrees of freedom); rejected measurements are recorded
-with their reason.
+Measurements (``reconstruct.filter_measurements``): unit vectors, measured quaternions with a
+full covariance (star trackers, three-setpoint solutions), and dihedral angle pairs (two-axis
+sun sensors, Earth sensors). Every update is gated on the normalized innovation squared
+ν = yᵀS⁻¹y against the χ² quantile of ``gate_probability`` (as many degrees of freedom as the
+measurement has components); rejected measurements are recorded with their reason.
+
+Re-initialization (``reinit_after_s``): when no measurement has been accepted for that long,
+after a gap in every sensor or because every reading was rejected (the filter diverged, its
+covariance no longer covering its error), the filter restarts its attitude at the first epoch
+with a deterministic solution: a measured quaternion, or the SVD solution of Wahba's problem
+for two or more directions, with that solution's covariance (Shuster's for the directions);
+the bias and its covariance are kept. The readings used are recorded as ``REASON_REINIT``.
 """
 
 from __future__ import annotations
@@ -25,28 +32,30 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.stats import chi2
 
+from reconstruct.filter_measurements import (
+    KIND_DIHEDRAL_PAIR,
+    KIND_QUATERNION,
+    KIND_VECTOR,
+    DihedralPairMeasurements,
+    Measurement,
+    PackedMeasurements,
+    QuaternionMeasurements,
+    VectorMeasurements,
+    model,
+    pack,
+    rotation_matrix,
+    skew,
+    vector_model,
+)
 from sensors.quaternions import compose_xyzw, rotate_xyzw, xyzw_from_rotvec
 
 REASON_ACCEPTED = 0
 REASON_GATED = 1
 REASON_DISTURBED = 2
+REASON_REINIT = 3
 
-
-def skew(v: NDArray[np.float64]) -> NDArray[np.float64]:
-    """[v]×, (3, 3)."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
-def rotation_matrix(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Matrix of a scalar-last quaternion (active, as scipy's ``as_matrix``)."""
-    x, y, z, w = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+#: Directions closer than this sine to parallel do not make a deterministic attitude.
+MIN_DIRECTION_SINE = 0.05
 
 
 @dataclass(frozen=True)
@@ -60,6 +69,8 @@ class FilterSettings:
         initial_bias_sigma: 1σ of the initial bias, rad/s.
         gate_probability: χ² gate (0.999: a measurement is rejected when its normalized
             innovation is beyond the 99.9 % quantile).
+        reinit_after_s: Re-initialize from a deterministic solution when no measurement has
+            been accepted for this long, s (None: never; see the module).
     """
 
     gyro_noise: float = 1e-3
@@ -67,6 +78,7 @@ class FilterSettings:
     initial_attitude_sigma: float = 0.1
     initial_bias_sigma: float = 0.01
     gate_probability: float = 0.999
+    reinit_after_s: float | None = None
 
 
 class ErrorCovariance:
@@ -98,10 +110,12 @@ class FilterRecord(ErrorCovariance):
         q_pred: Attitude after propagation, (N, 4).
         bias_pred: Bias after propagation, (N, 3).
         phi: Transition of the step, (N, 6, 6).
-        innovations: Per sensor: (N, 3) innovations (NaN when no measurement).
+        innovations: Per sensor: (N, 3) innovations (NaN when no measurement; a dihedral
+            pair's two angles in the first two components, the third 0).
         nis: Per sensor: (N,) normalized innovation squared.
         decision: Per sensor: (N,) REASON_* code (−1: no measurement, 0 accepted, 1 rejected
-            by the χ² gate, 2 rejected as disturbed).
+            by the χ² gate, 2 rejected as disturbed, 3 used to re-initialize).
+        reinitialized: Epoch indices where the filter re-initialized.
     """
 
     t_ns: NDArray[np.int64]
@@ -115,6 +129,7 @@ class FilterRecord(ErrorCovariance):
     innovations: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     nis: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     decision: dict[str, NDArray[np.int8]] = field(default_factory=dict)
+    reinitialized: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
 
     def streams(self, prefix: str = '/filter') -> dict:
         """The record as ``ingest`` streams, for the report and the console.
@@ -160,33 +175,6 @@ class FilterRecord(ErrorCovariance):
         return out
 
 
-@dataclass(frozen=True)
-class VectorMeasurements:
-    """A vector sensor's readings over the pass.
-
-    Attributes:
-        name: Sensor name.
-        reference: Reference direction(s) in the reference frame, (3,) or (N, 3), unit.
-        body: Measured directions in body axes, (N, 3) (normalized here; NaN rows: no reading).
-        sigma: 1σ of each component of the unit vector (≈ angle noise, rad).
-        disturbance_threshold: Optional: readings whose norm departs from the median by more
-            than this fraction are flagged as disturbed and not used (a magnetometer near
-            iron, an accelerometer under linear acceleration).
-        heading_only: Let the sensor correct only the rotation about ``vertical`` (a
-            magnetometer: its errors then cannot tilt the estimate; the vertical comes from
-            the accelerometer).
-        vertical: The reference frame's vertical, for ``heading_only``.
-    """
-
-    name: str
-    reference: NDArray[np.float64]
-    body: NDArray[np.float64]
-    sigma: float
-    disturbance_threshold: float | None = None
-    heading_only: bool = False
-    vertical: tuple[float, float, float] = (0.0, 0.0, 1.0)
-
-
 def _propagate(q, b, p, w_meas, dt, s: FilterSettings):
     w = w_meas - b
     # body-frame increment: body_{k+1} = exp(−ω dt) body_k for body_from_ref
@@ -206,33 +194,141 @@ def _propagate(q, b, p, w_meas, dt, s: FilterSettings):
     return q, b, p, phi
 
 
-def _update(q, b, p, z, ref, sigma, gate, vertical=None):
-    h = rotation_matrix(q) @ ref
-    hm = np.zeros((3, 6))
-    hm[:, :3] = skew(h)
-    if vertical is not None:  # heading only: the rotation about the vertical, in body axes
-        v = rotation_matrix(q) @ vertical
-        hm[:, :3] = hm[:, :3] @ np.outer(v, v)
-    y = z - h
-    s_mat = hm @ p @ hm.T + np.eye(3) * sigma**2
+def _apply(q, b, p, y, hm, rm, gate):
+    """Gate, then the Kalman update in the Joseph form and the injection of δx into q, b."""
+    s_mat = hm @ p @ hm.T + rm
     s_inv = np.linalg.inv(s_mat)
     nis = float(y @ s_inv @ y)
     if nis > gate:
-        return q, b, p, y, nis, REASON_GATED
+        return q, b, p, nis, REASON_GATED
     k = p @ hm.T @ s_inv
     dx = k @ y
     ikh = np.eye(6) - k @ hm
-    p = ikh @ p @ ikh.T + (k @ k.T) * sigma**2  # Joseph form
+    p = ikh @ p @ ikh.T + k @ rm @ k.T  # Joseph form
     # inject: R ← (I − [δθ]×) R, i.e. q ← exp(−δθ) ⊗ q
     q = compose_xyzw(xyzw_from_rotvec(-dx[:3]), q)
     q = q / np.linalg.norm(q)
-    return q, b + dx[3:], p, y, nis, REASON_ACCEPTED
+    return q, b + dx[3:], p, nis, REASON_ACCEPTED
+
+
+def _update(q, b, p, z, ref, sigma, gate, vertical=None):
+    """One unit-vector update (``filter_measurements.vector_model``)."""
+    y, hm = vector_model(q, ref, z, vertical)
+    q, b, p, nis, reason = _apply(q, b, p, y, hm, np.eye(3) * sigma**2, gate)
+    return q, b, p, y, nis, reason
+
+
+def _segment_numpy(k0, t_ns, dts, gyro, packed, gates, s, bias_kick, solvable, reinit_after_ns,
+                   t_last_ns, q, b, p, out):  # fmt: skip
+    """``mekf_kernel.mekf_segment`` in numpy, one Python call per step: the reference."""
+    q_out, b_out, p_out, qp_out, bp_out, pp_out, phi_out, innov, nis_out, decision = out
+    n = len(gyro)
+    phi = np.eye(6)
+    for k in range(k0, n):
+        if k > 0:
+            q, b, p, phi = _propagate(q, b, p, gyro[k - 1], dts[k - 1], s)
+            p[3:, 3:] += np.eye(3) * bias_kick[k]
+        qp_out[k], bp_out[k], pp_out[k], phi_out[k] = q, b, p, phi
+        if reinit_after_ns > 0 and solvable[k] and t_ns[k] - t_last_ns > reinit_after_ns:
+            return k, t_last_ns
+        for i in range(len(packed.kind)):
+            if packed.usable[i, k] < 0:
+                continue
+            if packed.usable[i, k] == 2:
+                decision[i, k] = REASON_DISTURBED
+                continue
+            y, hm, rm = model(packed, i, k, q)
+            m = len(y)
+            q, b, p, nis, reason = _apply(q, b, p, y, hm, rm, gates[m - 1])
+            innov[i, k] = 0.0
+            innov[i, k, :m] = y
+            nis_out[i, k] = nis
+            decision[i, k] = reason
+            if reason == REASON_ACCEPTED:
+                t_last_ns = t_ns[k]
+        q_out[k], b_out[k], p_out[k] = q, b, p
+    return n, t_last_ns
+
+
+def _directions_at(measurements: list[Measurement], packed: PackedMeasurements, k: int):
+    """The usable directions at epoch k: (body (M, 3), reference (M, 3), σ (M,), sensors)."""
+    body, ref, sig, used = [], [], [], []
+    for i, m in enumerate(measurements):
+        if packed.usable[i, k] != 0:
+            continue
+        if packed.kind[i] == KIND_VECTOR:
+            body.append(packed.z[i, k, :3])
+            sig.append(m.sigma)
+        elif packed.kind[i] == KIND_DIHEDRAL_PAIR:
+            angles = packed.z[i, k, :2][None]
+            d = m.pair.direction_body(angles)[0]
+            if not np.all(np.isfinite(d)):
+                continue
+            body.append(d)
+            # the angles' σ times the direction's largest sensitivity there (conservative)
+            sig.append(m.sigma * max(1.0, float(m.pair.sensitivity(angles)[0])))
+        else:
+            continue
+        ref.append(packed.reference[i, k])
+        used.append(i)
+    return np.array(body), np.array(ref), np.array(sig), used
+
+
+def deterministic_attitude(
+    measurements: list[Measurement], packed: PackedMeasurements, k: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], list[int]] | None:
+    """A deterministic ``body_from_ref`` at epoch k with its error covariance, and the sensors used.
+
+    The most precise measured quaternion if there is one, otherwise the SVD solution of Wahba's
+    problem for the usable directions (two or more, not all parallel), weighted by 1/σ², with
+    Shuster's covariance. None when the epoch has neither.
+    """
+    from reconstruct.wahba import shuster_covariance, svd_wahba
+
+    quats = [
+        i for i in range(len(measurements))
+        if packed.kind[i] == KIND_QUATERNION and packed.usable[i, k] == 0
+    ]  # fmt: skip
+    if quats:
+        i = min(quats, key=lambda j: float(np.trace(packed.covariance[j, k])))
+        return packed.z[i, k].copy(), packed.covariance[i, k].copy(), [i]
+    body, ref, sig, used = _directions_at(measurements, packed, k)
+    if len(used) < 2:
+        return None
+    sines = np.linalg.norm(np.cross(body[:, None], body[None, :]), axis=2)
+    if sines.max() < MIN_DIRECTION_SINE:
+        return None
+    q = np.asarray(svd_wahba(body, ref, sig**-2).as_quat()).reshape(4)
+    return q, shuster_covariance(body[None], sig[None])[0], used
+
+
+def solvable_epochs(packed: PackedMeasurements) -> NDArray[np.bool_]:
+    """Epochs that may have a deterministic attitude: a quaternion, or two or more directions."""
+    ok = packed.usable == 0
+    quat = (ok & (packed.kind == KIND_QUATERNION)[:, None]).any(axis=0)
+    directions = (ok & (packed.kind != KIND_QUATERNION)[:, None]).sum(axis=0)
+    return quat | (directions >= 2)
+
+
+def first_deterministic_attitude(
+    measurements: list[Measurement], n: int
+) -> tuple[int, NDArray[np.float64], NDArray[np.float64]] | None:
+    """The first of ``n`` epochs with a deterministic attitude (``deterministic_attitude``).
+
+    Returns (epoch, ``body_from_ref``, covariance), or None.
+    """
+    packed = pack(measurements, n)
+    for k in np.flatnonzero(solvable_epochs(packed)):
+        solution = deterministic_attitude(measurements, packed, int(k))
+        if solution is not None:
+            return int(k), solution[0], solution[1]
+    return None
 
 
 def run_mekf(
     t_ns: NDArray[np.int64],
     gyro_body: NDArray[np.float64],
-    measurements: list[VectorMeasurements],
+    measurements: list[Measurement],
     q0_xyzw: NDArray[np.float64],
     *,
     settings: FilterSettings | None = None,
@@ -246,9 +342,10 @@ def run_mekf(
         t_ns: Epochs, int64 ns, increasing (the gyro's; measurements are given at the same
             epochs, NaN rows where a sensor has no reading).
         gyro_body: Gyro rates, rad/s (N, 3); the rate of step k is applied over [t_k, t_{k+1}).
-        measurements: Vector sensors.
+        measurements: Vector, quaternion and dihedral-pair sensors
+            (``reconstruct.filter_measurements``), updated in this order at each epoch.
         q0_xyzw: Initial ``body_from_ref``.
-        settings: Noise model and gating.
+        settings: Noise model, gating and re-initialization.
         bias0: Initial bias (zero by default).
         bias_kick: Optional (N,) variance, (rad/s)², added to each bias axis when propagating
             into step k: a known or detected bias step re-opens the bias covariance there,
@@ -259,92 +356,77 @@ def run_mekf(
     Returns:
         The record of every step.
     """
+    if backend not in ('compiled', 'numpy'):
+        msg = f'run_mekf: expected backend compiled or numpy, found {backend!r}'
+        raise ValueError(msg)
     s = settings or FilterSettings()
+    t_ns = np.asarray(t_ns, np.int64)
     n = len(t_ns)
-    gate = float(chi2.ppf(s.gate_probability, 3))
+    packed = pack(measurements, n)
+    ns = len(measurements)
+    gates = np.asarray(chi2.ppf(s.gate_probability, [1, 2, 3]), dtype=np.float64)
     q = np.asarray(q0_xyzw, float) / np.linalg.norm(q0_xyzw)
     b = np.zeros(3) if bias0 is None else np.asarray(bias0, float).copy()
     p = np.diag([s.initial_attitude_sigma**2] * 3 + [s.initial_bias_sigma**2] * 3)
-    rec = FilterRecord(
-        np.asarray(t_ns, np.int64),
-        np.empty((n, 4)),
-        np.empty((n, 3)),
-        np.empty((n, 6, 6)),
-        np.empty((n, 6, 6)),
-        np.empty((n, 4)),
-        np.empty((n, 3)),
-        np.empty((n, 6, 6)),
-    )
-    prepared = []
-    for m in measurements:
-        body = np.asarray(m.body, float)
-        norm = np.linalg.norm(body, axis=1)
-        unit = body / norm[:, None]
-        disturbed = np.zeros(n, dtype=bool)
-        if m.disturbance_threshold is not None:
-            med = np.nanmedian(norm)
-            disturbed = np.abs(norm / med - 1) > m.disturbance_threshold
-        ref = np.broadcast_to(np.asarray(m.reference, float), (n, 3))
-        ref = ref / np.linalg.norm(ref, axis=1, keepdims=True)
-        prepared.append((m, unit, disturbed, ref))
-        rec.innovations[m.name] = np.full((n, 3), np.nan)
-        rec.nis[m.name] = np.full(n, np.nan)
-        rec.decision[m.name] = np.full(n, -1, dtype=np.int8)
-    dts = np.diff(np.asarray(t_ns, np.int64)) * 1e-9
+    out = (
+        np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 6, 6)), np.empty((n, 4)),
+        np.empty((n, 3)), np.empty((n, 6, 6)), np.empty((n, 6, 6)),
+        np.full((ns, n, 3), np.nan), np.full((ns, n), np.nan), np.full((ns, n), -1, np.int8),
+    )  # fmt: skip
+    dts = np.diff(t_ns) * 1e-9
+    gyro = np.ascontiguousarray(gyro_body, dtype=np.float64)
     kick = np.zeros(n) if bias_kick is None else np.ascontiguousarray(bias_kick, dtype=np.float64)
+    reinit_ns = 0 if s.reinit_after_s is None else max(1, round(s.reinit_after_s * 1e9))
+    solvable = solvable_epochs(packed) if reinit_ns else np.zeros(n, dtype=np.bool_)
     if backend == 'compiled':
-        from reconstruct.mekf_kernel import mekf_loop
+        from reconstruct.mekf_kernel import mekf_segment
 
-        units = np.stack([u for _, u, _, _ in prepared]) if prepared else np.zeros((0, n, 3))
-        refs = (
-            np.ascontiguousarray(np.stack([r for _, _, _, r in prepared]))
-            if prepared
-            else np.zeros((0, n, 3))
-        )
-        usable = np.full((len(prepared), n), -1, dtype=np.int8)
-        for i, (_, u, dist, _) in enumerate(prepared):
-            usable[i, np.isfinite(u[:, 0])] = 0
-            usable[i, np.isfinite(u[:, 0]) & dist] = 2
-        sig = np.array([m.sigma for m, _, _, _ in prepared], dtype=np.float64)
-        heading = np.array([m.heading_only for m, _, _, _ in prepared], dtype=np.bool_)
-        vertical = np.asarray(
-            prepared[0][0].vertical if prepared else (0.0, 0.0, 1.0), dtype=np.float64
-        )
-        out = mekf_loop(
-            dts, np.ascontiguousarray(gyro_body, dtype=np.float64), np.ascontiguousarray(units),
-            refs, usable, sig, heading, vertical, gate, s.gyro_noise**2, s.bias_walk**2, q, b, p,
-            kick,
-        )  # fmt: skip
-        rec.q, rec.bias, rec.p, rec.q_pred, rec.bias_pred, rec.p_pred, rec.phi = out[:7]
-        for i, (m, _, _, _) in enumerate(prepared):
-            rec.innovations[m.name], rec.nis[m.name], rec.decision[m.name] = (
-                out[7][i],
-                out[8][i],
-                out[9][i],
-            )
-        return rec
-    if backend != 'numpy':
-        msg = f'run_mekf: expected backend compiled or numpy, found {backend!r}'
-        raise ValueError(msg)
-    phi = np.eye(6)
-    for k in range(n):
-        if k > 0:
-            q, b, p, phi = _propagate(q, b, p, gyro_body[k - 1], dts[k - 1], s)
-            p[3:, 3:] += np.eye(3) * kick[k]
-        rec.q_pred[k], rec.bias_pred[k], rec.p_pred[k], rec.phi[k] = q, b, p, phi
-        for m, unit, disturbed, ref in prepared:
-            z = unit[k]
-            if not np.isfinite(z[0]):
-                continue
-            if disturbed[k]:
-                rec.decision[m.name][k] = REASON_DISTURBED
-                continue
-            vert = np.asarray(m.vertical, float) if m.heading_only else None
-            q, b, p, y, nis, reason = _update(q, b, p, z, ref[k], m.sigma, gate, vert)
-            rec.innovations[m.name][k] = y
-            rec.nis[m.name][k] = nis
-            rec.decision[m.name][k] = reason
-        rec.q[k], rec.bias[k], rec.p[k] = q, b, p
+        def segment(k0, t_last, q, b, p):
+            return mekf_segment(
+                k0, t_ns, dts, gyro, packed.kind, packed.z, packed.reference, packed.covariance,
+                packed.planes, packed.usable, packed.heading_only, packed.vertical, gates,
+                s.gyro_noise**2, s.bias_walk**2, kick, solvable, reinit_ns, t_last, q, b, p, out,
+            )  # fmt: skip
+    else:
+
+        def segment(k0, t_last, q, b, p):
+            return _segment_numpy(
+                k0, t_ns, dts, gyro, packed, gates, s, kick, solvable, reinit_ns, t_last, q, b,
+                p, out,
+            )  # fmt: skip
+
+    q_out, b_out, p_out, _, bp_out, pp_out = out[:6]
+    decision = out[9]
+    reinitialized = []
+    k0, t_last = 0, int(t_ns[0]) if n else 0
+    while k0 < n:
+        stop, t_last = segment(k0, t_last, q, b, p)
+        if stop >= n:
+            break
+        solution = deterministic_attitude(measurements, packed, stop)
+        if solution is None:
+            # not solvable after all (parallel directions): run this epoch as usual
+            solvable[stop] = False
+            k0 = stop
+            q, b, p = q_out[stop - 1].copy(), b_out[stop - 1].copy(), p_out[stop - 1].copy()
+            continue
+        q, p_att, used = solution
+        b = bp_out[stop].copy()
+        p = pp_out[stop].copy()
+        p[:3, :3] = p_att
+        p[:3, 3:] = p[3:, :3] = 0.0
+        decision[used, stop] = REASON_REINIT
+        q_out[stop], b_out[stop], p_out[stop] = q, b, p
+        reinitialized.append(stop)
+        t_last = int(t_ns[stop])
+        k0 = stop + 1
+    q_pred, phi = out[3], out[6]
+    rec = FilterRecord(t_ns, q_out, b_out, p_out, pp_out, q_pred, bp_out, phi)
+    rec.reinitialized = np.asarray(reinitialized, dtype=np.int64)
+    for i, m in enumerate(measurements):
+        rec.innovations[m.name] = out[7][i]
+        rec.nis[m.name] = out[8][i]
+        rec.decision[m.name] = out[9][i]
     return rec
 
 
@@ -356,15 +438,23 @@ def predicted_vectors(
 
 
 __all__ = [
+    'MIN_DIRECTION_SINE',
     'REASON_ACCEPTED',
     'REASON_DISTURBED',
     'REASON_GATED',
+    'REASON_REINIT',
+    'DihedralPairMeasurements',
     'ErrorCovariance',
     'FilterRecord',
     'FilterSettings',
+    'Measurement',
+    'QuaternionMeasurements',
     'VectorMeasurements',
+    'deterministic_attitude',
+    'first_deterministic_attitude',
     'predicted_vectors',
     'rotation_matrix',
     'run_mekf',
     'skew',
+    'solvable_epochs',
 ]

@@ -7,7 +7,10 @@ propagated with the gyro, and the propagated points are expressed again as rotat
 about the propagated nominal (``fx``). Means of rotation vectors are taken by a custom
 ``x_mean_fn`` that averages them about the sigma-point centre, residuals by ``residual_x``;
 after each step the mean attitude error is folded into the nominal and reset to zero, so the
-error coordinates stay small. Measurements are the same unit vectors as the MEKF's.
+error coordinates stay small. Measurements are the MEKF's (``reconstruct.filter_measurements``):
+unit vectors; quaternions, as −rotvec(q_m ⊗ q̂⁻¹) against the points' δθ; dihedral angle
+pairs, with residuals wrapped to [−π, π). Disturbed readings are skipped, as in the MEKF;
+the UKF has no χ² gate.
 """
 
 from __future__ import annotations
@@ -16,7 +19,14 @@ import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 from numpy.typing import NDArray
 
-from reconstruct.attitude_filter import FilterSettings, VectorMeasurements
+from reconstruct.attitude_filter import FilterSettings
+from reconstruct.filter_measurements import (
+    KIND_QUATERNION,
+    KIND_VECTOR,
+    Measurement,
+    pack,
+    wrap_angle,
+)
 from sensors.quaternions import compose_xyzw, rotate_xyzw, rotvec_from_xyzw, xyzw_from_rotvec
 
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
@@ -30,7 +40,7 @@ def _points_attitudes(q_nominal: NDArray, dtheta: NDArray) -> NDArray:
 def run_ukf(
     t_ns: NDArray[np.int64],
     gyro_body: NDArray[np.float64],
-    measurements: list[VectorMeasurements],
+    measurements: list[Measurement],
     q0_xyzw: NDArray[np.float64],
     *,
     settings: FilterSettings | None = None,
@@ -60,22 +70,31 @@ def run_ukf(
         d = -rotvec_from_xyzw(compose_xyzw(q[None], state['q_next'][None] * _CONJ))[0]
         return np.concatenate([d, x[3:]])
 
-    refs = [np.broadcast_to(np.asarray(m.reference, float), (n, 3)) for m in measurements]
-    units = [
-        np.asarray(m.body, float) / np.linalg.norm(m.body, axis=1, keepdims=True)
-        for m in measurements
-    ]
+    packed = pack(measurements, n)
 
-    def make_hx(r):
+    def vector_hx(r):
         def hx(x):
             return rotate_xyzw(_points_attitudes(state['q'], x[None, :3]), r[None])[0]
 
         return hx
 
+    def pair_hx(r, planes):
+        def hx(x):
+            u = rotate_xyzw(_points_attitudes(state['q'], x[None, :3]), r[None])[0]
+            return np.array([np.arctan2(u @ planes[1], u @ planes[0]),
+                             np.arctan2(u @ planes[3], u @ planes[2])])  # fmt: skip
+
+        return hx
+
+    def rotation_hx(x):
+        # a point's attitude exp(−δθ) ⊗ q̂ seen as −rotvec(q ⊗ q̂⁻¹) = δθ: linear in the state
+        return x[:3].copy()
+
+    def angle_residual(a, b):
+        return wrap_angle(np.asarray(a) - np.asarray(b))
+
     points = MerweScaledSigmaPoints(6, alpha=alpha, beta=2.0, kappa=0.0)
-    ukf = UnscentedKalmanFilter(
-        dim_x=6, dim_z=3, dt=0.1, hx=make_hx(refs[0][0]) if refs else None, fx=fx, points=points
-    )
+    ukf = UnscentedKalmanFilter(dim_x=6, dim_z=3, dt=0.1, hx=rotation_hx, fx=fx, points=points)
     ukf.x = np.zeros(6)
     ukf.P = np.diag([s.initial_attitude_sigma**2] * 3 + [s.initial_bias_sigma**2] * 3)
     q_out, b_out, p_out = np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 6, 6))
@@ -107,11 +126,21 @@ def run_ukf(
             ukf.predict(dt=dt)
             state['q'] = state['q_next']
             reset()
-        for m, u, r in zip(measurements, units, refs, strict=True):
-            z = u[k]
-            if not np.isfinite(z[0]):
+        for i in range(len(measurements)):
+            if packed.usable[i, k] != 0:
                 continue
-            ukf.update(z, R=np.eye(3) * m.sigma**2, hx=make_hx(r[k]))
+            z, rm = packed.z[i, k], packed.covariance[i, k]
+            if packed.kind[i] == KIND_VECTOR:
+                ukf.residual_z = np.subtract
+                ukf.update(z[:3], R=rm, hx=vector_hx(packed.reference[i, k]))
+            elif packed.kind[i] == KIND_QUATERNION:
+                ukf.residual_z = np.subtract
+                y = -rotvec_from_xyzw(compose_xyzw(z, state['q'] * _CONJ))
+                ukf.update(y, R=rm, hx=rotation_hx)
+            else:
+                ukf.residual_z = angle_residual
+                hx = pair_hx(packed.reference[i, k], packed.planes[i])
+                ukf.update(z[:2], R=rm[:2, :2], hx=hx)
             reset()
         q_out[k], b_out[k], p_out[k] = state['q'], ukf.x[3:], ukf.P
     return q_out, b_out, p_out

@@ -1,7 +1,8 @@
 """The MEKF's step loop and the RTS recursion, compiled with numba.
 
-The same equations as ``attitude_filter``'s ``_propagate`` and ``_update`` (which ``tests/``
-checks against filterpy) and ``attitude_smoother``, without Python's per-step overhead (a few
+The same equations as ``attitude_filter``'s ``_propagate`` and ``_update`` with the models of
+``filter_measurements`` (which ``tests/`` checks against filterpy and finite differences) and
+``attitude_smoother``, without Python's per-step overhead (a few
 microseconds per step instead of a few hundred). Compiled once and cached (``cache=True``).
 """
 
@@ -50,29 +51,46 @@ def _qmat(q):
 
 
 @njit(cache=True)
-def mekf_loop(
-    dts, gyro, units, refs, usable, sigmas, heading_only, vertical, gate, g2, b2, q0, b0, p0,
-    bias_kick,
+def _rotvec(e):
+    """The minimal rotation vector of a unit quaternion."""
+    if e[3] < 0:
+        e = -e
+    sn = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+    f = 2.0 if sn < 1e-12 else 2.0 * np.arctan2(sn, e[3]) / sn
+    out = np.empty(3)
+    out[0], out[1], out[2] = e[0] * f, e[1] * f, e[2] * f
+    return out
+
+
+@njit(cache=True)
+def _cross_row(g, u):
+    """gᵀ [u]× (the row that maps δθ to g·δu for δu = [u]× δθ)."""
+    out = np.empty(3)
+    out[0] = g[1] * u[2] - g[2] * u[1]
+    out[1] = g[2] * u[0] - g[0] * u[2]
+    out[2] = g[0] * u[1] - g[1] * u[0]
+    return out
+
+
+@njit(cache=True)
+def mekf_segment(
+    k0, t_ns, dts, gyro, kind, z, refs, cov, planes, usable, heading_only, vertical, gates, g2,
+    b2, bias_kick, solvable, reinit_after_ns, t_last_ns, q, b, p, out,
 ):  # fmt: skip
-    """The filter over N steps and S vector sensors; see ``attitude_filter.run_mekf``."""
+    """Run the filter from epoch ``k0`` until the end or a due re-initialization.
+
+    ``q, b, p`` is the state of epoch ``k0 − 1`` (the initial state when ``k0 = 0``); the
+    arrays are those of ``attitude_filter.run_mekf`` and ``filter_measurements.pack``.
+
+    Returns (the epoch where it stopped: N at the end, otherwise the epoch to re-initialize
+    at, propagated but not updated; the last epoch with an accepted measurement).
+    """
+    q_out, b_out, p_out, qp_out, bp_out, pp_out, phi_out, innov, nis_out, decision = out
     n = gyro.shape[0]
-    ns = units.shape[0]
-    q_out = np.empty((n, 4))
-    b_out = np.empty((n, 3))
-    p_out = np.empty((n, 6, 6))
-    qp_out = np.empty((n, 4))
-    bp_out = np.empty((n, 3))
-    pp_out = np.empty((n, 6, 6))
-    phi_out = np.empty((n, 6, 6))
-    innov = np.full((ns, n, 3), np.nan)
-    nis_out = np.full((ns, n), np.nan)
-    decision = np.full((ns, n), -1, dtype=np.int8)
-    q = q0.copy()
-    b = b0.copy()
-    p = p0.copy()
+    ns = kind.shape[0]
     eye6 = np.eye(6)
     phi = np.eye(6)
-    for k in range(n):
+    for k in range(k0, n):
         if k > 0:
             dt = dts[k - 1]
             w = gyro[k - 1] - b
@@ -97,46 +115,73 @@ def mekf_loop(
         bp_out[k] = b
         pp_out[k] = p
         phi_out[k] = phi
+        if reinit_after_ns > 0 and solvable[k] and t_ns[k] - t_last_ns > reinit_after_ns:
+            return k, t_last_ns
         for s in range(ns):
             if usable[s, k] < 0:
                 continue
             if usable[s, k] == 2:
                 decision[s, k] = 2
                 continue
-            z = units[s, k]
-            h = _qmat(q) @ refs[s, k]
-            hm = np.zeros((3, 6))
-            hm[0, 1], hm[0, 2] = -h[2], h[1]
-            hm[1, 0], hm[1, 2] = h[2], -h[0]
-            hm[2, 0], hm[2, 1] = -h[1], h[0]
-            if heading_only[s]:
-                # only the rotation about the vertical (seen in body axes) is observed
-                v = _qmat(q) @ vertical
-                hm[:, :3] = np.ascontiguousarray(hm[:, :3]) @ np.outer(v, v)
-            y = z - h
+            zs = z[s, k]
+            kd = kind[s]
+            if kd == 1:
+                m = 3
+                qc = q.copy()
+                qc[:3] = -qc[:3]
+                y = -_rotvec(_qmul(zs, qc))
+                hm = np.zeros((3, 6))
+                hm[0, 0], hm[1, 1], hm[2, 2] = 1.0, 1.0, 1.0
+            elif kd == 2:
+                m = 2
+                u = _qmat(q) @ refs[s, k]
+                y = np.empty(2)
+                hm = np.zeros((2, 6))
+                for j in range(2):
+                    d0 = planes[s, 2 * j]
+                    n0 = planes[s, 2 * j + 1]
+                    c = u[0] * d0[0] + u[1] * d0[1] + u[2] * d0[2]
+                    sn = u[0] * n0[0] + u[1] * n0[1] + u[2] * n0[2]
+                    a = zs[j] - np.arctan2(sn, c)
+                    y[j] = (a + np.pi) % (2 * np.pi) - np.pi
+                    hm[j, :3] = _cross_row((c * n0 - sn * d0) / (c * c + sn * sn), u)
+            else:
+                m = 3
+                h = _qmat(q) @ refs[s, k]
+                hm = np.zeros((3, 6))
+                hm[0, 1], hm[0, 2] = -h[2], h[1]
+                hm[1, 0], hm[1, 2] = h[2], -h[0]
+                hm[2, 0], hm[2, 1] = -h[1], h[0]
+                if heading_only[s]:
+                    # only the rotation about the vertical (seen in body axes) is observed
+                    v = _qmat(q) @ vertical
+                    hm[:, :3] = np.ascontiguousarray(hm[:, :3]) @ np.outer(v, v)
+                y = zs[:3] - h
+            rm = np.ascontiguousarray(cov[s, k, :m, :m])
             ph = p @ hm.T
-            smat = hm @ ph
-            for i in range(3):
-                smat[i, i] += sigmas[s] ** 2
+            smat = hm @ ph + rm
             sinv = np.linalg.inv(smat)
             nis = y @ (sinv @ y)
-            innov[s, k] = y
+            innov[s, k, :m] = y
+            if m < 3:
+                innov[s, k, m:] = 0.0
             nis_out[s, k] = nis
-            if nis > gate:
+            if nis > gates[m - 1]:
                 decision[s, k] = 1
                 continue
             decision[s, k] = 0
+            t_last_ns = t_ns[k]
             kg = ph @ sinv
             dx = kg @ y
             ikh = eye6 - kg @ hm
-            p = ikh @ p @ ikh.T + (kg @ kg.T) * sigmas[s] ** 2
+            p = ikh @ p @ ikh.T + kg @ rm @ kg.T
             q = _qmul(_qexp(-dx[:3]), q)
             q /= np.sqrt(np.sum(q * q))
             b = b + dx[3:]
         q_out[k] = q
         b_out[k] = b
         p_out[k] = p
-    return q_out, b_out, p_out, qp_out, bp_out, pp_out, phi_out, innov, nis_out, decision
+    return n, t_last_ns
 
 
 @njit(cache=True)
@@ -151,13 +196,8 @@ def rts_loop(q_f, b_f, p_f, q_p, b_p, p_p, gains):
         # δθ = −rotvec(q_s(k+1) ⊗ q_p(k+1)⁻¹)
         qc = q_p[k + 1].copy()
         qc[:3] = -qc[:3]
-        e = _qmul(q_s[k + 1], qc)
-        if e[3] < 0:
-            e = -e
-        sn = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
         d = np.empty(6)
-        f = 2.0 if sn < 1e-12 else 2.0 * np.arctan2(sn, e[3]) / sn
-        d[0], d[1], d[2] = -e[0] * f, -e[1] * f, -e[2] * f
+        d[:3] = -_rotvec(_qmul(q_s[k + 1], qc))
         d[3:] = b_s[k + 1] - b_p[k + 1]
         dx = c @ d
         q = _qmul(_qexp(-dx[:3]), q_f[k])
@@ -167,4 +207,4 @@ def rts_loop(q_f, b_f, p_f, q_p, b_p, p_p, gains):
     return q_s, b_s, p_s
 
 
-__all__ = ['mekf_loop', 'rts_loop']
+__all__ = ['mekf_segment', 'rts_loop']

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ingest.errors import MissionConfigError
 from ingest.mission import Mission
@@ -52,6 +53,8 @@ class SensorSpec:
             references, body axes).
         field_of_view_deg: Half-angle of the field about ``boresight``: the target outside it
             is an expected outage.
+        roll_sigma: For ``quaternion``: 1σ about ``boresight``, rad (``sigma`` is then the 1σ
+            across it): a star tracker's error covariance is this anisotropic.
     """
 
     name: str
@@ -65,6 +68,16 @@ class SensorSpec:
     disturbance_threshold: float | None = None
     pair: DihedralPair | None = None
     field_of_view_deg: float | None = None
+    roll_sigma: float | None = None
+
+    def quaternion_covariance(self) -> NDArray[np.float64]:
+        """A quaternion sensor's error covariance in body axes, rad² (3, 3)."""
+        if self.roll_sigma is None:
+            return np.eye(3) * self.sigma**2
+        b = np.asarray(self.boresight, dtype=np.float64)
+        b = b / np.linalg.norm(b)
+        along = np.outer(b, b)
+        return self.sigma**2 * (np.eye(3) - along) + self.roll_sigma**2 * along
 
 
 @dataclass(frozen=True)
@@ -141,6 +154,7 @@ def sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterS
         'initial_attitude_sigma',
         'initial_bias_sigma',
         'gate_probability',
+        'reinit_after_s',
     }
     for key in table:
         if key not in known | {'gyro', 'sensors'}:
@@ -188,6 +202,7 @@ def sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterS
                 float(t['disturbance_threshold']) if 'disturbance_threshold' in t else None,
                 _dihedral_pair(t, name, path, where) if kind == 'dihedral_pair' else None,
                 float(t['field_of_view_deg']) if 'field_of_view_deg' in t else None,
+                _roll_sigma(t, kind, path, where),
             )
         )  # fmt: skip
         if 'field_of_view_deg' in t and 'boresight' not in t:
@@ -200,7 +215,26 @@ def sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterS
 _SENSOR_KEYS = {
     'kind', 'target', 'sigma', 'direction', 'eclipses', 'boresight', 'sun_exclusion_deg',
     'disturbance_threshold', 'sensitive_axes', 'zero_references', 'field_of_view_deg',
+    'roll_sigma',
 }  # fmt: skip
+
+
+def _roll_sigma(t: dict, kind: str, path: Path, where: str) -> float | None:
+    """A quaternion sensor's ``roll_sigma``, checked (it needs a boresight)."""
+    if 'roll_sigma' not in t:
+        return None
+    value = t['roll_sigma']
+    if kind != 'quaternion':
+        raise MissionConfigError(
+            path, f'{where} roll_sigma', 'no roll_sigma but on a quaternion sensor', repr(value)
+        )
+    if not isinstance(value, int | float) or value <= 0:
+        raise MissionConfigError(
+            path, f'{where} roll_sigma', 'a positive number (rad)', repr(value)
+        )
+    if 'boresight' not in t:
+        raise MissionConfigError(path, f'{where} boresight', 'a boresight for roll_sigma', 'none')
+    return float(value)
 
 
 def _dihedral_pair(t: dict, name: str, path: Path, where: str) -> DihedralPair:

@@ -241,10 +241,7 @@ def outlier_bursts(res: ReplayResult, cfg: dict) -> list[Event]:
     t = res.fi.t_ns
     window = round(cfg['burst_window_s'] * 1e9)
     for spec in res.inputs.sensors:
-        names = [n for n in res.record.decision if n == spec.name or n.startswith(spec.name + '.')]
-        gated = np.zeros(t.size, bool)
-        for n in names:
-            gated |= res.record.decision[n] == REASON_GATED
+        gated = res.record.decision[spec.name] == REASON_GATED
         idx = np.flatnonzero(gated)
         if idx.size < cfg['burst_count']:
             continue

@@ -7,9 +7,9 @@ Stages (each a function, so tests and the console can use one alone):
 2. ``filter_inputs``: the filter's time grid (every gyro epoch and every measurement epoch in
    the gyro's span; the gyro rate held from its last sample) and, per sensor, the measured
    directions in body axes with their reference directions in GCRF (Sun with parallax, the
-   World Magnetic Model field at the spacecraft, nadir, a fixed direction). A star tracker's
-   quaternion enters as its three body axes, each a vector measurement with σ√2: per axis of
-   rotation the same information as the quaternion with σ.
+   World Magnetic Model field at the spacecraft, nadir, a fixed direction). A dihedral pair's
+   two angles enter as they are read, a star tracker's quaternion with its covariance (σ
+   across the boresight and ``roll_sigma`` about it; ``reconstruct.filter_measurements``).
 3. ``run_replay``: MEKF (attitude + gyro bias, χ² gating) and RTS smoother, prediction from
    the mission's law, comparison against truth and onboard estimate when the log has them,
    events (``replay.pass_events``).
@@ -31,9 +31,17 @@ from numpy.typing import NDArray
 from ingest.errors import MissionConfigError
 from ingest.mission import Mission, load_mission, read_mission_pass
 from ingest.stream import Pass, Stream
-from reconstruct.attitude_filter import FilterRecord, FilterSettings, VectorMeasurements, run_mekf
+from reconstruct.attitude_filter import (
+    DihedralPairMeasurements,
+    FilterRecord,
+    FilterSettings,
+    Measurement,
+    QuaternionMeasurements,
+    VectorMeasurements,
+    first_deterministic_attitude,
+    run_mekf,
+)
 from reconstruct.attitude_smoother import SmoothedPass, rts_smooth
-from reconstruct.wahba import svd_wahba
 from replay.attitude_comparison import Comparison, attitude_error
 from replay.gyro_bias_steps import BiasStep, detect_bias_steps, rate_residuals
 from replay.mission_tables import (
@@ -49,7 +57,6 @@ from replay.predicted_attitude import AttitudeProvider, interpolate_attitude
 from sensors.magnetic_field import bundled_wmm
 from sensors.orbit import OrbitSource
 from sensors.orbit_config import orbit_from_table
-from sensors.quaternions import rotate_xyzw
 from sensors.scene import Scene
 from sensors.targets import MagneticFieldTarget
 
@@ -118,7 +125,7 @@ class FilterInputs:
 
     t_ns: NDArray[np.int64]
     gyro: NDArray[np.float64]
-    measurements: list[VectorMeasurements]
+    measurements: list[Measurement]
 
 
 def reference_direction(spec: SensorSpec, scene: Scene) -> NDArray[np.float64]:
@@ -157,51 +164,42 @@ def filter_inputs(inputs: ReplayInputs) -> FilterInputs:
         inside = (t >= lo) & (t <= hi)
         v = v[inside]
         r = rows[spec.name]
-        sigma = spec.sigma
-        if spec.kind in ('vector', 'dihedral_pair'):
+        if spec.kind == 'quaternion':
+            q = np.full((n, 4), np.nan)
+            q[r] = v[:, :4]
+            measurements.append(QuaternionMeasurements(spec.name, q, spec.quaternion_covariance()))
+            continue
+        ref = np.tile([1.0, 0.0, 0.0], (n, 1))
+        ref[r] = reference_direction(spec, scene_all.take(r))
+        if spec.kind == 'vector':
             body = np.full((n, 3), np.nan)
-            if spec.kind == 'vector':
-                body[r] = v[:, :3]
-            else:
-                # a pair's two angles become the target's direction, with the angles' σ times
-                # the largest sensitivity met (conservative: see sensors.dihedral_pair)
-                body[r] = spec.pair.direction_body(v[:, :2])
-                worst = np.nanmax(spec.pair.sensitivity(v[:, :2]), initial=1.0)
-                sigma = spec.sigma * max(1.0, float(worst))
-            ref = np.tile([1.0, 0.0, 0.0], (n, 1))
-            ref[r] = reference_direction(spec, scene_all.take(r))
+            body[r] = v[:, :3]
             measurements.append(
-                VectorMeasurements(spec.name, ref, body, sigma, spec.disturbance_threshold)
+                VectorMeasurements(spec.name, ref, body, spec.sigma, spec.disturbance_threshold)
             )
         else:
-            q = v[:, :4] / np.linalg.norm(v[:, :4], axis=1, keepdims=True)
-            for i, axis in enumerate('xyz'):
-                e = np.zeros(3)
-                e[i] = 1.0
-                body = np.full((n, 3), np.nan)
-                body[r] = rotate_xyzw(q, np.broadcast_to(e, (len(q), 3)))
-                measurements.append(
-                    VectorMeasurements(f'{spec.name}.{axis}', e, body, spec.sigma * np.sqrt(2.0))
-                )
+            angles = np.full((n, 2), np.nan)
+            angles[r] = v[:, :2]
+            measurements.append(
+                DihedralPairMeasurements(spec.name, spec.pair, ref, angles, spec.sigma)
+            )
     return FilterInputs(grid, gyro, measurements)
 
 
 def initial_attitude(fi: FilterInputs) -> NDArray[np.float64]:
-    """``body_from_gcrf`` at the first epoch with two or more directions (SVD Wahba solution)."""
-    have = np.stack([np.isfinite(m.body[:, 0]) for m in fi.measurements])
-    count = have.sum(axis=0)
-    k = int(np.argmax(count >= 2)) if (count >= 2).any() else -1
-    if k < 0:
-        msg = 'replay: expected an epoch with two directions to start the filter from, found none'
-        raise ValueError(msg)
-    b, r, wts = [], [], []
-    for m in fi.measurements:
-        if np.isfinite(m.body[k, 0]):
-            b.append(m.body[k] / np.linalg.norm(m.body[k]))
-            ref = np.broadcast_to(m.reference, m.body.shape)[k]
-            r.append(ref / np.linalg.norm(ref))
-            wts.append(1.0 / m.sigma**2)
-    return np.asarray(svd_wahba(np.array(b), np.array(r), np.array(wts)).as_quat()).reshape(4)
+    """``body_from_gcrf`` at the first epoch with a deterministic attitude.
+
+    A quaternion reading, or the SVD Wahba solution of two or more directions
+    (``reconstruct.attitude_filter.deterministic_attitude``).
+    """
+    first = first_deterministic_attitude(fi.measurements, len(fi.t_ns))
+    if first is not None:
+        return first[1]
+    msg = (
+        'replay: expected an epoch with a quaternion or two directions to start the filter '
+        'from, found none'
+    )
+    raise ValueError(msg)
 
 
 @dataclass

@@ -70,10 +70,7 @@ def summary(res: ReplayResult) -> dict[str, Any]:
             'last_ns': int(ts[-1]) if ts.size else 0,
         }
         if spec is not None:
-            names = [n for n in rec.decision if n == spec.name or n.startswith(spec.name + '.')]
-            dec = np.concatenate([rec.decision[n] for n in names])
-            innov = np.concatenate([rec.innovations[n] for n in names])
-            nis = np.concatenate([rec.nis[n] for n in names])
+            dec, innov, nis = (rec.decision[name], rec.innovations[name], rec.nis[name])
             ok = dec == REASON_ACCEPTED
             entry.update(
                 {
