@@ -3,8 +3,10 @@
 Between consecutive quaternion readings (a star tracker's ``body_from_gcrf``) the body turned
 by ``rotvec(q_{k+1} ⊗ q_k⁻¹) = −ω Δt``; the gyro's mean over the same interval minus that rate
 is the bias plus noise. A bias step is a change in the mean of this residual: windowed means
-before and after each sample flag it when they differ by more than the threshold (or six
-times the residual's own noise on the difference of means, whichever is larger), and the
+before and after each sample flag it when they differ by more than the threshold and by more
+than six times the residual's own noise on the difference of means (measured with the
+noise's covariance, estimated robustly from the series: a star tracker's rates are noisier
+about its boresight), and the
 epoch is the maximum-likelihood change point of the mean within a window around the flag
 (the standard two-segment statistic: with a per-sample noise σ and a step δ its error is
 about (σ/δ)² samples).
@@ -77,6 +79,21 @@ def rate_residuals(
     return a, w_mean - w_sensor[inside]
 
 
+def _sample_covariance(residual: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per-sample noise covariance of a residual series, from its differences (robust).
+
+    Differences remove a slowly varying mean and double the variance; rows beyond 5 median
+    absolute deviations on any axis (the steps themselves, outliers) are left out.
+    """
+    d = np.diff(residual, axis=0)
+    dev = np.abs(d - np.median(d, axis=0))
+    mad = np.maximum(np.median(dev, axis=0) * 1.4826, 1e-300)
+    kept = d[np.all(dev <= 5.0 * mad, axis=1)]
+    if len(kept) < 4:
+        return np.diag(mad**2 / 2.0)
+    return np.cov(kept.T) / 2.0 + np.eye(3) * 1e-30
+
+
 def detect_bias_steps(
     t_ns: NDArray[np.int64],
     residual: NDArray[np.float64],
@@ -89,9 +106,9 @@ def detect_bias_steps(
     if m < 8:
         return []
     s = (t_ns - t_ns[0]) * 1e-9
-    # per-sample noise from the differences (robust: the median absolute deviation)
-    d = np.diff(residual, axis=0)
-    sigma = float(np.median(np.abs(d - np.median(d, axis=0))) * 1.4826 / np.sqrt(2.0))
+    cov = _sample_covariance(residual)
+    info = np.linalg.inv(cov)
+    sigma = float(np.sqrt(np.trace(cov) / 3.0))
     csum = np.vstack([np.zeros(3), np.cumsum(residual, axis=0)])
     lo = np.searchsorted(s, s - window_s)
     hi = np.searchsorted(s, s + window_s)
@@ -100,12 +117,24 @@ def detect_bias_steps(
     full = (s - window_s >= 0.0) & (s + window_s <= s[-1])
     before = (csum[k] - csum[lo]) / np.maximum(n_before, 1)[:, None]
     after = (csum[hi] - csum[k]) / np.maximum(n_after, 1)[:, None]
-    change = np.where(full, np.linalg.norm(after - before, axis=1), 0.0)
-    noise = sigma * np.sqrt(1.0 / np.maximum(n_before, 1) + 1.0 / np.maximum(n_after, 1))
-    limit = np.maximum(threshold_rad_s, 6.0 * noise)
+    delta = after - before
+    change = np.where(full, np.linalg.norm(delta, axis=1), 0.0)
+    spread = 1.0 / np.maximum(n_before, 1) + 1.0 / np.maximum(n_after, 1)
+    noise = sigma * np.sqrt(spread)
+    # the change in its own noise's units: 6σ of the mean's difference, whatever the axis
+    # (a star tracker's rates are several times noisier about its boresight)
+    whitened = np.where(full, np.einsum('ni,ij,nj->n', delta, info, delta) / spread, 0.0)
+    peaks: list[int] = []
+    for a, b in intervals((change > threshold_rad_s) & (whitened > 36.0)):
+        peak = a + int(np.argmax(whitened[a : b + 1]))
+        if peaks and s[peak] - s[peaks[-1]] < window_s:
+            # the same step flagged again past a dip of the statistic: keep its stronger peak
+            if whitened[peak] > whitened[peaks[-1]]:
+                peaks[-1] = peak
+            continue
+        peaks.append(peak)
     steps = []
-    for a, b in intervals(change > limit):
-        peak = a + int(np.argmax(change[a : b + 1]))
+    for peak in peaks:
         i0, i1 = int(lo[peak]), int(hi[peak])
         j, step = mean_change_point(residual[i0:i1])
         steps.append(BiasStep(int(t_ns[i0 + j]), step, float(noise[peak])))

@@ -288,32 +288,35 @@ def pointing_errors(res: ReplayResult, cfg: dict) -> list[Event]:
 def rate_steps(res: ReplayResult, cfg: dict) -> list[Event]:
     """Steps of the body rate away from the predicted rate, seen by the quaternion sensor.
 
-    The star tracker's rate between consecutive readings, minus the prediction's at the
-    pair's midpoint, is flat while the spacecraft follows its law; a jet that delivers the
-    wrong impulse (or a leak, a collision) steps it. Independent of the gyro, so a gyro bias
-    step does not show here.
+    The star tracker's attitude minus the prediction drifts smoothly while the spacecraft
+    follows its law; a jet that delivers the wrong impulse (or a leak, a collision) bends it
+    (``replay.slope_changes``). Independent of the gyro, so a gyro bias step does not show
+    here; the gyro then dates the step within a sample.
     """
-    from replay.gyro_bias_steps import detect_bias_steps, mean_change_point, quaternion_rates
+    from replay.gyro_bias_steps import mean_change_point
+    from replay.slope_changes import detect_slope_changes
+    from sensors.quaternions import compose_xyzw, rotvec_from_xyzw
 
     quat = [s for s in res.inputs.sensors if s.kind == 'quaternion']
     if cfg['rate_step_rad_s'] <= 0 or not quat or res.predictor is None:
         return []
     t_q, q = res.inputs.values(quat[0].name)
-    a, b, w = quaternion_rates(t_q, q[:, :4])
-    if a.size < 8:
+    if t_q.size < 8:
         return []
-    mid = a + (b - a) // 2
-    predicted = res.predictor.attitude(mid).omega_body
+    predicted = res.predictor.attitude(t_q).body_from_gcrf_xyzw
+    conj = np.array([-1.0, -1.0, -1.0, 1.0])
+    error = -rotvec_from_xyzw(compose_xyzw(q[:, :4], predicted * conj))
     stream = res.inputs.recorded[quat[0].name]
     t_g, w_g = res.inputs.values(res.inputs.gyro)
     events = []
-    for st in detect_bias_steps(
-        mid, w - predicted, window_s=cfg['bias_window_s'], threshold_rad_s=cfg['rate_step_rad_s']
+    for st in detect_slope_changes(
+        t_q, error, window_s=cfg['bias_window_s'], threshold_rad_s=cfg['rate_step_rad_s']
     ):
-        # The tracker's pairs place the step within a pair (0.5 s at 2 Hz); the gyro's
-        # samples around it, less the predicted rate, place it within a sample. Its bias is
-        # constant over the few seconds and leaves the split where it is.
-        near = np.flatnonzero(np.abs(t_g - st.t_ns) <= 5e9)
+        # The tracker's lines place the step within a few readings (seconds, about the
+        # boresight); the gyro's samples ±10 s around it, less the predicted rate, place it
+        # within a sample. Its bias is constant
+        # over the few seconds and leaves the split where it is.
+        near = np.flatnonzero(np.abs(t_g - st.t_ns) <= 10e9)
         if near.size >= 8:
             j, _ = mean_change_point(w_g[near] - res.predictor.attitude(t_g[near]).omega_body)
             st = replace(st, t_ns=int(t_g[near[j]]))

@@ -10,11 +10,14 @@ a few hundredths of a degree), seen by
 - a magnetometer (``/mag``, ``sensor_msgs/MagneticField``, 5 Hz): the World Magnetic Model
   field in body axes plus white noise;
 - coarse sun sensors (``/sun_sensor``, ``geometry_msgs/Vector3Stamped``, 2 Hz): the unit Sun
-  direction in body axes, nothing in eclipse;
-- an Earth sensor (``/earth_sensor``, ``geometry_msgs/Vector3Stamped``, 2 Hz): the unit nadir
-  direction in body axes;
+  direction in body axes, nothing in eclipse (or, with ``sun_sensor_output = 'angles'``, a
+  two-axis sun sensor's dihedral angles, ``marmotte_msgs/msg/SunSensorAngles``, within its
+  field);
+- an Earth sensor (``/earth_sensor``, ``marmotte_msgs/msg/EarthSensorAngles``, 2 Hz): the roll
+  and pitch of the Earth's centre, boresight +z;
 - a star tracker (``/star_tracker``, ``geometry_msgs/QuaternionStamped``, 2 Hz):
-  ``body_from_gcrf``, blinded when the Sun is within its exclusion angle of the boresight;
+  ``body_from_gcrf``, blinded when the Sun is within its exclusion angle of the boresight, its
+  error σ across the boresight and eight times that about it;
 - the onboard estimate (``/onboard/body_from_gcrf``, 1 Hz);
 - truth: ``/truth/body_from_gcrf`` (10 Hz) and ``/truth/gyro_bias`` (1 Hz).
 
@@ -82,7 +85,8 @@ class LeoScenario:
     earth_rate_hz: float = 2.0
     earth_noise: float = 1.5e-3  # rad
     star_rate_hz: float = 2.0
-    star_noise: float = 3e-5  # rad
+    star_noise: float = 3e-5  # rad, 1σ about each axis across the boresight
+    star_roll_noise: float = 2.4e-4  # rad, 1σ about the boresight (8× worse, as trackers are)
     star_boresight: tuple[float, float, float] = (-0.7071067811865476, 0.0, -0.7071067811865476)
     star_sun_exclusion_deg: float = 25.0
     onboard_rate_hz: float = 1.0
@@ -294,7 +298,10 @@ def simulate_attitude_sensors(
                 'end_ns': hi,
                 'channel': '/star_tracker',
             }
-        err = xyzw_from_rotvec(rng.normal(0.0, sc.star_noise, (t_t.size, 3)))
+        # the error rotation: σ across the boresight, the larger roll σ about it
+        e = rng.normal(0.0, 1.0, (t_t.size, 3))
+        along = (e @ bore)[:, None] * bore
+        err = xyzw_from_rotvec(sc.star_noise * (e - along) + sc.star_roll_noise * along)
         q_meas = make_continuous(compose_xyzw(err, q_t))
         add(
             '/star_tracker', 'geometry_msgs/msg/QuaternionStamped', t_t[ok],

@@ -57,7 +57,8 @@ sigma = {sc.earth_noise}
     bore = ', '.join(f'{x:.16g}' for x in sc.star_boresight)
     return f"""[filter.sensors.star_tracker]
 kind = "quaternion"
-sigma = {sc.star_noise}
+sigma = {sc.star_noise}               # across the boresight
+roll_sigma = {sc.star_roll_noise}         # about it
 boresight = [{bore}]
 sun_exclusion_deg = {sc.star_sun_exclusion_deg}
 """

@@ -43,6 +43,13 @@ def _load_and_predict(path, mission):
         ),
         ('law = "nadir"', 'law = "bois"\ninertia = 3', '[prediction] inertia'),
         ('law = "nadir"', 'law = "sideways"', '[prediction] law'),
+        ('roll_sigma = 0.00024', 'roll_sigma = -1.0', '[filter.sensors.star_tracker] roll_sigma'),
+        (
+            'target = "nadir"',
+            'target = "nadir"\nroll_sigma = 1e-4',
+            '[filter.sensors.earth] roll_sigma',
+        ),
+        ('[filter]', '[filter]\nreinit_after = 60', '[filter] reinit_after'),
     ],
 )
 def test_a_broken_table_is_refused_with_its_key(leo, tmp_path, old, new, key):
@@ -54,6 +61,21 @@ def test_a_broken_table_is_refused_with_its_key(leo, tmp_path, old, new, key):
         _load_and_predict(path, mission)
     assert err.value.key == key
     assert 'broken.mission.toml' in str(err.value) and 'expected' in str(err.value)
+
+
+def test_star_tracker_covariance_is_wider_about_its_boresight(leo):
+    import numpy as np
+
+    path, _ = leo
+    inputs = load_replay_inputs(path, path.parent / 'p.mission.toml')
+    star = next(s for s in inputs.sensors if s.kind == 'quaternion')
+    cov = star.quaternion_covariance()
+    bore = np.asarray(star.boresight) / np.linalg.norm(star.boresight)
+    assert bore @ cov @ bore == pytest.approx(star.roll_sigma**2, rel=1e-12)
+    across = np.cross(bore, [0.0, 1.0, 0.0])
+    across /= np.linalg.norm(across)
+    assert across @ cov @ across == pytest.approx(star.sigma**2, rel=1e-12)
+    assert star.roll_sigma == pytest.approx(8 * star.sigma)
 
 
 def test_plan_table_names_a_stream_and_a_plan(leo, tmp_path):
