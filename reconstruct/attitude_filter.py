@@ -18,10 +18,16 @@ measurement has components); rejected measurements are recorded with their reaso
 
 Re-initialization (``reinit_after_s``): when no measurement has been accepted for that long,
 after a gap in every sensor or because every reading was rejected (the filter diverged, its
-covariance no longer covering its error), the filter restarts its attitude at the first epoch
-with a deterministic solution: a measured quaternion, or the SVD solution of Wahba's problem
-for two or more directions, with that solution's covariance (Shuster's for the directions);
-the bias and its covariance are kept. The readings used are recorded as ``REASON_REINIT``.
+covariance no longer covering its error), the filter recovers at the first epoch k with a
+deterministic solution: a measured quaternion, or the SVD solution of Wahba's problem for two
+or more directions with Shuster's covariance. It filters the gap again from the last epoch j
+with an accepted reading, adding over the gap, as random walks, a bias variance of
+``initial_bias_sigma``² (an unmodelled bias change, at an unknown time, is a common cause) and
+the attitude variance that makes the jump from its prediction to the solution a typical 3-D
+error (``recovery_variance``); epoch k's readings are then ordinary measurements. The gap's
+covariance is thus honest about what went unseen, and the smoother can cross it. Should
+epoch k's readings still be rejected, the state restarts there from the solution (its
+readings recorded as ``REASON_REINIT``).
 """
 
 from __future__ import annotations
@@ -47,7 +53,9 @@ from reconstruct.filter_measurements import (
     skew,
     vector_model,
 )
-from sensors.quaternions import compose_xyzw, rotate_xyzw, xyzw_from_rotvec
+from sensors.quaternions import compose_xyzw, rotate_xyzw, rotvec_from_xyzw, xyzw_from_rotvec
+
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 
 REASON_ACCEPTED = 0
 REASON_GATED = 1
@@ -218,16 +226,16 @@ def _update(q, b, p, z, ref, sigma, gate, vertical=None):
     return q, b, p, y, nis, reason
 
 
-def _segment_numpy(k0, t_ns, dts, gyro, packed, gates, s, bias_kick, solvable, reinit_after_ns,
-                   t_last_ns, q, b, p, out):  # fmt: skip
+def _segment_numpy(k0, k_end, t_ns, dts, gyro, packed, gates, s, bias_kick, attitude_kick,
+                   solvable, reinit_after_ns, t_last_ns, q, b, p, out):  # fmt: skip
     """``mekf_kernel.mekf_segment`` in numpy, one Python call per step: the reference."""
     q_out, b_out, p_out, qp_out, bp_out, pp_out, phi_out, innov, nis_out, decision = out
-    n = len(gyro)
     phi = np.eye(6)
-    for k in range(k0, n):
+    for k in range(k0, k_end):
         if k > 0:
             q, b, p, phi = _propagate(q, b, p, gyro[k - 1], dts[k - 1], s)
             p[3:, 3:] += np.eye(3) * bias_kick[k]
+            p[:3, :3] += np.eye(3) * attitude_kick[k]
         qp_out[k], bp_out[k], pp_out[k], phi_out[k] = q, b, p, phi
         if reinit_after_ns > 0 and solvable[k] and t_ns[k] - t_last_ns > reinit_after_ns:
             return k, t_last_ns
@@ -247,7 +255,7 @@ def _segment_numpy(k0, t_ns, dts, gyro, packed, gates, s, bias_kick, solvable, r
             if reason == REASON_ACCEPTED:
                 t_last_ns = t_ns[k]
         q_out[k], b_out[k], p_out[k] = q, b, p
-    return n, t_last_ns
+    return k_end, t_last_ns
 
 
 def _directions_at(measurements: list[Measurement], packed: PackedMeasurements, k: int):
@@ -310,6 +318,36 @@ def solvable_epochs(packed: PackedMeasurements) -> NDArray[np.bool_]:
     return quat | (directions >= 2)
 
 
+def recovery_variance(jump: NDArray[np.float64], covariance: NDArray[np.float64]) -> float:
+    """The isotropic variance V (rad²) that makes ``jump`` a typical 3-D error.
+
+    The smallest V ≥ 0 with jumpᵀ (covariance + V I)⁻¹ jump ≤ 3, the mean of a χ² with 3
+    degrees of freedom (bisection; 0 when the covariance already covers the jump).
+    """
+
+    def nis(v: float) -> float:
+        return float(jump @ np.linalg.solve(covariance + np.eye(3) * v, jump))
+
+    if nis(0.0) <= 3.0:
+        return 0.0
+    lo, hi = 0.0, float(jump @ jump)  # nis(|jump|²) < 1
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if nis(mid) > 3.0 else (lo, mid)
+    return hi
+
+
+def _reset(out, k: int, solution, s: FilterSettings) -> None:
+    """Restart epoch k's state from a deterministic solution (the fall-back of a recovery)."""
+    q_out, b_out, p_out, _, bp_out, pp_out = out[:6]
+    q, p_att, _ = solution
+    p = pp_out[k].copy()
+    p[:3, :3] = p_att
+    p[:3, 3:] = p[3:, :3] = 0.0
+    p[3:, 3:] = np.maximum(p[3:, 3:], np.eye(3) * s.initial_bias_sigma**2)
+    q_out[k], b_out[k], p_out[k] = q, bp_out[k], p
+
+
 def first_deterministic_attitude(
     measurements: list[Measurement], n: int
 ) -> tuple[int, NDArray[np.float64], NDArray[np.float64]] | None:
@@ -343,7 +381,8 @@ def run_mekf(
             epochs, NaN rows where a sensor has no reading).
         gyro_body: Gyro rates, rad/s (N, 3); the rate of step k is applied over [t_k, t_{k+1}).
         measurements: Vector, quaternion and dihedral-pair sensors
-            (``reconstruct.filter_measurements``), updated in this order at each epoch.
+            (``reconstruct.filter_measurements``); at each epoch the quaternions update
+            first, then the angle pairs, then the vectors (in the given order within a kind).
         q0_xyzw: Initial ``body_from_ref``.
         settings: Noise model, gating and re-initialization.
         bias0: Initial bias (zero by default).
@@ -362,6 +401,10 @@ def run_mekf(
     s = settings or FilterSettings()
     t_ns = np.asarray(t_ns, np.int64)
     n = len(t_ns)
+    # the most precise first at each epoch (quaternions, then angle pairs, then vectors): a
+    # large correction then comes from the measurement whose model is linear in it
+    rank = {QuaternionMeasurements: 0, DihedralPairMeasurements: 1}
+    measurements = sorted(measurements, key=lambda m: rank.get(type(m), 2))
     packed = pack(measurements, n)
     ns = len(measurements)
     gates = np.asarray(chi2.ppf(s.gate_probability, [1, 2, 3]), dtype=np.float64)
@@ -375,51 +418,72 @@ def run_mekf(
     )  # fmt: skip
     dts = np.diff(t_ns) * 1e-9
     gyro = np.ascontiguousarray(gyro_body, dtype=np.float64)
-    kick = np.zeros(n) if bias_kick is None else np.ascontiguousarray(bias_kick, dtype=np.float64)
+    kick = np.zeros(n) if bias_kick is None else np.array(bias_kick, dtype=np.float64)
+    att_kick = np.zeros(n)
     reinit_ns = 0 if s.reinit_after_s is None else max(1, round(s.reinit_after_s * 1e9))
     solvable = solvable_epochs(packed) if reinit_ns else np.zeros(n, dtype=np.bool_)
     if backend == 'compiled':
         from reconstruct.mekf_kernel import mekf_segment
 
-        def segment(k0, t_last, q, b, p):
+        def segment(k0, k_end, t_last, q, b, p):
             return mekf_segment(
-                k0, t_ns, dts, gyro, packed.kind, packed.z, packed.reference, packed.covariance,
-                packed.planes, packed.usable, packed.heading_only, packed.vertical, gates,
-                s.gyro_noise**2, s.bias_walk**2, kick, solvable, reinit_ns, t_last, q, b, p, out,
+                k0, k_end, t_ns, dts, gyro, packed.kind, packed.z, packed.reference,
+                packed.covariance, packed.planes, packed.usable, packed.heading_only,
+                packed.vertical, gates, s.gyro_noise**2, s.bias_walk**2, kick, att_kick, solvable,
+                reinit_ns, t_last, q, b, p, out,
             )  # fmt: skip
     else:
 
-        def segment(k0, t_last, q, b, p):
+        def segment(k0, k_end, t_last, q, b, p):
             return _segment_numpy(
-                k0, t_ns, dts, gyro, packed, gates, s, kick, solvable, reinit_ns, t_last, q, b,
-                p, out,
+                k0, k_end, t_ns, dts, gyro, packed, gates, s, kick, att_kick, solvable,
+                reinit_ns, t_last, q, b, p, out,
             )  # fmt: skip
 
-    q_out, b_out, p_out, _, bp_out, pp_out = out[:6]
+    q_out, b_out, p_out, qp_out, bp_out, pp_out = out[:6]
     decision = out[9]
+
+    def state(k):
+        return q_out[k].copy(), b_out[k].copy(), p_out[k].copy()
+
     reinitialized = []
-    k0, t_last = 0, int(t_ns[0]) if n else 0
+    k0, k_end, t_last = 0, n, int(t_ns[0]) if n else 0
+    recovering = -1  # the epoch whose gap is being filtered again, with more noise
     while k0 < n:
-        stop, t_last = segment(k0, t_last, q, b, p)
+        stop, t_last = segment(k0, k_end, t_last, q, b, p)
+        if stop == recovering:
+            # the gap filtered again: its end's readings must now pass, or the state resets
+            used = deterministic_attitude(measurements, packed, stop - 1)
+            if used is not None and not np.any(decision[used[2], stop - 1] == REASON_ACCEPTED):
+                _reset(out, stop - 1, used, s)
+                decision[used[2], stop - 1] = REASON_REINIT
+                t_last = int(t_ns[stop - 1])
+            recovering, k_end = -1, n
+            k0, (q, b, p) = stop, state(stop - 1)
+            continue
         if stop >= n:
             break
         solution = deterministic_attitude(measurements, packed, stop)
-        if solution is None:
-            # not solvable after all (parallel directions): run this epoch as usual
-            solvable[stop] = False
-            k0 = stop
-            q, b, p = q_out[stop - 1].copy(), b_out[stop - 1].copy(), p_out[stop - 1].copy()
+        solvable[stop] = False  # its readings are measurements again, whatever follows
+        if solution is None:  # parallel directions after all: run this epoch as usual
+            k0, (q, b, p) = stop, state(stop - 1)
             continue
-        q, p_att, used = solution
-        b = bp_out[stop].copy()
-        p = pp_out[stop].copy()
-        p[:3, :3] = p_att
-        p[:3, 3:] = p[3:, :3] = 0.0
-        decision[used, stop] = REASON_REINIT
-        q_out[stop], b_out[stop], p_out[stop] = q, b, p
+        # Recover: filter the gap again from the last accepted epoch j, with the bias
+        # covariance re-opened there and the attitude noise the jump to the solution asks.
+        j = max(0, int(np.searchsorted(t_ns, t_last, side='right')) - 1)
+        gap_s = (t_ns[stop] - t_ns[j]) * 1e-9
+        jump = -rotvec_from_xyzw(compose_xyzw(solution[0], qp_out[stop] * _CONJ))
+        # the bias may have changed anywhere in the gap: a random walk of initial_bias_sigma
+        # over it (one kick at its start would make the jump a precise, wrong bias reading)
+        spread = dts[j:stop] / gap_s
+        kick[j + 1 : stop + 1] += s.initial_bias_sigma**2 * spread
+        base = pp_out[stop, :3, :3] + np.eye(3) * (s.initial_bias_sigma * gap_s) ** 2 / 3.0
+        extra = recovery_variance(jump, base + solution[1])
+        att_kick[j + 1 : stop + 1] += extra * spread
         reinitialized.append(stop)
-        t_last = int(t_ns[stop])
-        k0 = stop + 1
+        recovering, k_end = stop + 1, stop + 1
+        k0, t_last = j + 1, int(t_ns[j])
+        q, b, p = state(j)
     q_pred, phi = out[3], out[6]
     rec = FilterRecord(t_ns, q_out, b_out, p_out, pp_out, q_pred, bp_out, phi)
     rec.reinitialized = np.asarray(reinitialized, dtype=np.int64)
@@ -453,6 +517,7 @@ __all__ = [
     'deterministic_attitude',
     'first_deterministic_attitude',
     'predicted_vectors',
+    'recovery_variance',
     'rotation_matrix',
     'run_mekf',
     'skew',

@@ -74,23 +74,22 @@ def _cross_row(g, u):
 
 @njit(cache=True)
 def mekf_segment(
-    k0, t_ns, dts, gyro, kind, z, refs, cov, planes, usable, heading_only, vertical, gates, g2,
-    b2, bias_kick, solvable, reinit_after_ns, t_last_ns, q, b, p, out,
+    k0, k_end, t_ns, dts, gyro, kind, z, refs, cov, planes, usable, heading_only, vertical,
+    gates, g2, b2, bias_kick, attitude_kick, solvable, reinit_after_ns, t_last_ns, q, b, p, out,
 ):  # fmt: skip
-    """Run the filter from epoch ``k0`` until the end or a due re-initialization.
+    """Run the filter over epochs [k0, k_end) or until a re-initialization is due.
 
     ``q, b, p`` is the state of epoch ``k0 − 1`` (the initial state when ``k0 = 0``); the
     arrays are those of ``attitude_filter.run_mekf`` and ``filter_measurements.pack``.
 
-    Returns (the epoch where it stopped: N at the end, otherwise the epoch to re-initialize
-    at, propagated but not updated; the last epoch with an accepted measurement).
+    Returns (the epoch where it stopped: ``k_end``, or the epoch to re-initialize at,
+    propagated but not updated; the epoch of the last accepted measurement, int64 ns).
     """
     q_out, b_out, p_out, qp_out, bp_out, pp_out, phi_out, innov, nis_out, decision = out
-    n = gyro.shape[0]
     ns = kind.shape[0]
     eye6 = np.eye(6)
     phi = np.eye(6)
-    for k in range(k0, n):
+    for k in range(k0, k_end):
         if k > 0:
             dt = dts[k - 1]
             w = gyro[k - 1] - b
@@ -106,7 +105,7 @@ def mekf_segment(
             phi[2, 3], phi[2, 4], phi[2, 5] = -0.5 * dt * dt * w[1], 0.5 * dt * dt * w[0], -dt
             qd = np.zeros((6, 6))
             for i in range(3):
-                qd[i, i] = g2 * dt + b2 * dt**3 / 3
+                qd[i, i] = g2 * dt + b2 * dt**3 / 3 + attitude_kick[k]
                 qd[i, 3 + i] = -b2 * dt**2 / 2
                 qd[3 + i, i] = -b2 * dt**2 / 2
                 qd[3 + i, 3 + i] = b2 * dt + bias_kick[k]
@@ -181,7 +180,7 @@ def mekf_segment(
         q_out[k] = q
         b_out[k] = b
         p_out[k] = p
-    return n, t_last_ns
+    return k_end, t_last_ns
 
 
 @njit(cache=True)

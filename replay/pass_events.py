@@ -14,6 +14,9 @@ Detectors (thresholds from the mission's ``[events]`` table):
   bias covariance there).
 - ``outlier_burst``: ``burst_count`` or more measurements of one sensor rejected by the χ²
   gate within ``burst_window_s``.
+- ``filter_reinitialized``: with ``[filter] reinit_after_s`` set, the filter accepted no
+  reading for that long (a gap in every sensor, or a divergence: all rejected) and restarted
+  its attitude from a deterministic solution; the event says how far it had drifted.
 - ``pointing_error``: the reconstructed attitude departs from the prediction by more than
   ``pointing_error_deg``.
 - ``rate_step``: with ``rate_step_rad_s`` set, a step of the star tracker's body rate away
@@ -233,6 +236,37 @@ def bias_steps(res: ReplayResult, cfg: dict) -> list[Event]:
     ]  # fmt: skip
 
 
+def filter_reinitializations(res: ReplayResult, cfg: dict) -> list[Event]:
+    """The filter's restarts from a deterministic solution (``FilterSettings.reinit_after_s``)."""
+    from reconstruct.attitude_filter import REASON_REINIT
+    from replay.attitude_comparison import attitude_error
+
+    rec = res.record
+    after_s = res.inputs.settings.reinit_after_s or 0.0
+    events = []
+    for k in rec.reinitialized:
+        used = [n for n in rec.decision if rec.decision[n][k] >= 0]
+        reset = any(rec.decision[n][k] == REASON_REINIT for n in used)
+        topics = tuple(
+            res.inputs.recorded[n].source.topic for n in used if n in res.inputs.recorded
+        )
+        t = int(rec.t_ns[k])
+        # how far the filter had drifted: its propagated attitude against the solution
+        jump = attitude_error(rec.q_pred[k : k + 1], rec.q[k : k + 1])[0]
+        events.append(
+            Event(
+                'filter_reinitialized', t, t, Severity.WARNING, topics,
+                f'filter re-initialized at {_s(res, t):.1f} s from {", ".join(used)} after '
+                f'{after_s:.0f} s without an accepted reading: it had drifted '
+                f'{np.degrees(np.linalg.norm(jump)):.3f}°'
+                + (' (its state restarted from the solution)' if reset else ''),
+                {'jump_deg': float(np.degrees(np.linalg.norm(jump))), 'sensors': used,
+                 'restarted': reset},
+            )
+        )  # fmt: skip
+    return events
+
+
 def outlier_bursts(res: ReplayResult, cfg: dict) -> list[Event]:
     """Bursts of χ²-gated measurements per sensor."""
     from reconstruct.attitude_filter import REASON_GATED
@@ -379,6 +413,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *stuck_sensors(res, cfg),
         *bias_steps(res, cfg),
         *outlier_bursts(res, cfg),
+        *filter_reinitializations(res, cfg),
         *pointing_errors(res, cfg),
         *rate_steps(res, cfg),
         *solution_events(res, cfg),

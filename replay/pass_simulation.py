@@ -87,6 +87,8 @@ class LeoScenario:
     star_rate_hz: float = 2.0
     star_noise: float = 3e-5  # rad, 1σ about each axis across the boresight
     star_roll_noise: float = 2.4e-4  # rad, 1σ about the boresight (8× worse, as trackers are)
+    # the mission's filter restarts from a deterministic solution after this long unaccepted
+    reinit_after_s: float = 120.0
     star_boresight: tuple[float, float, float] = (-0.7071067811865476, 0.0, -0.7071067811865476)
     star_sun_exclusion_deg: float = 25.0
     onboard_rate_hz: float = 1.0

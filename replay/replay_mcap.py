@@ -90,7 +90,7 @@ _MESSAGES: dict[str, list[tuple[str, int]]] = {
     ],
 }
 
-DECISIONS = {0: 'accepted', 1: 'rejected_gate', 2: 'rejected_disturbed'}
+DECISIONS = {0: 'accepted', 1: 'rejected_gate', 2: 'rejected_disturbed', 3: 'used_to_reinitialize'}
 
 
 @cache

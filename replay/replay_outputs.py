@@ -53,7 +53,12 @@ def _stats(x: NDArray[np.float64]) -> dict[str, float]:
 
 def summary(res: ReplayResult) -> dict[str, Any]:
     """The ``summary.json`` document (angles in degrees, rates in rad/s, times UTC ns)."""
-    from reconstruct.attitude_filter import REASON_ACCEPTED, REASON_DISTURBED, REASON_GATED
+    from reconstruct.attitude_filter import (
+        REASON_ACCEPTED,
+        REASON_DISTURBED,
+        REASON_GATED,
+        REASON_REINIT,
+    )
 
     rec, sm, t = res.record, res.smoothed, res.fi.t_ns
     sensors = {}
@@ -77,6 +82,7 @@ def summary(res: ReplayResult) -> dict[str, Any]:
                     'accepted': int(np.count_nonzero(ok)),
                     'rejected_gate': int(np.count_nonzero(dec == REASON_GATED)),
                     'rejected_disturbed': int(np.count_nonzero(dec == REASON_DISTURBED)),
+                    'used_to_reinitialize': int(np.count_nonzero(dec == REASON_REINIT)),
                     'residual_rms_deg': float(
                         np.degrees(np.sqrt(np.mean(np.sum(innov[ok] ** 2, axis=1))))
                     )

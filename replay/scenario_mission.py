@@ -108,6 +108,7 @@ gyro = "gyro"
 gyro_noise = {sc.gyro_arw}        # rad/sqrt(s)
 bias_walk = {max(sc.gyro_bias_walk, 1e-7)}          # rad/s/sqrt(s)
 initial_bias_sigma = 2e-4     # rad/s
+reinit_after_s = {sc.reinit_after_s}        # restart from the tracker or two directions after this long unaccepted
 """
     )
     parts += [_filter_sensor_toml(sc, n) for n in sc.sensors if n in _STREAMS and n != 'gyro']

@@ -222,7 +222,9 @@ def test_compiled_and_numpy_agree_on_every_kind_and_on_a_reinitialization():
     assert np.array_equal(a.reinitialized, b.reinitialized) and b.reinitialized.size == 1
     k = int(b.reinitialized[0])
     assert k == 330  # the first epoch after the gap: a star-tracker reading
-    assert b.decision['star'][k] == REASON_REINIT
+    # the gap filtered again with the noise the jump asked for: the reading is a measurement
+    assert b.decision['star'][k] == 0 and 2.0 < b.nis['star'][k] < 4.0
+    assert not np.any(b.decision['star'] == REASON_REINIT)
     sa, sb = rts_smooth(a, backend='numpy'), rts_smooth(b)
     assert np.allclose(sa.q, sb.q, atol=1e-12)
 

@@ -20,6 +20,7 @@ from reconstruct.attitude_filter import (
     VectorMeasurements,
     run_mekf,
 )
+from reconstruct.attitude_smoother import rts_smooth
 from reconstruct.filter_measurements import pair_planes
 from sensors.dihedral import DihedralSensor
 from sensors.dihedral_pair import DihedralPair
@@ -173,6 +174,16 @@ def test_a_diverged_filter_recovers_by_reinitializing(simulated):
     assert np.median(err_stuck[later]) > 10.0
     assert recovered.reinitialized.tolist() == [2400]
     assert np.mean(nees[later] <= chi2.ppf(0.9973, 3)) > 0.99
+    # the smoother crosses the gap: the gyro error is found as bias, the gap's attitude with it
+    smoothed = rts_smooth(recovered)
+    nees_s, err_s = _nees(truth, smoothed)
+    gap = slice(2000, 2400)
+    print(
+        f'smoothed across the outage: worst {err_s[gap].max():.3f}°, '
+        f'{np.mean(nees_s <= chi2.ppf(0.9973, 3)) * 100:.2f} % of the pass inside 3σ'
+    )
+    assert err_s[gap].max() < 2.0  # of the 46° the filter had drifted
+    assert np.mean(nees_s <= chi2.ppf(0.9973, 3)) > 0.99
 
 
 def test_the_unscented_filter_takes_the_same_measurements(simulated):
