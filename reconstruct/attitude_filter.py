@@ -53,6 +53,7 @@ from reconstruct.filter_measurements import (
     skew,
     vector_model,
 )
+from reconstruct.gyro_calibration import GyroParameters
 from sensors.quaternions import compose_xyzw, rotate_xyzw, rotvec_from_xyzw, xyzw_from_rotvec
 
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
@@ -79,6 +80,11 @@ class FilterSettings:
             innovation is beyond the 99.9 % quantile).
         reinit_after_s: Re-initialize from a deterministic solution when no measurement has
             been accepted for this long, s (None: never; see the module).
+        scale_factor: Also estimate the gyro's three scale-factor errors
+            (``reconstruct.gyro_calibration``).
+        misalignment: Also estimate its six misalignments.
+        initial_scale_sigma: 1σ of the initial scale-factor errors (dimensionless).
+        initial_misalignment_sigma: 1σ of the initial misalignments, rad.
     """
 
     gyro_noise: float = 1e-3
@@ -87,10 +93,29 @@ class FilterSettings:
     initial_bias_sigma: float = 0.01
     gate_probability: float = 0.999
     reinit_after_s: float | None = None
+    scale_factor: bool = False
+    misalignment: bool = False
+    initial_scale_sigma: float = 1e-3
+    initial_misalignment_sigma: float = 1e-3
+
+    @property
+    def gyro_parameters(self) -> GyroParameters:
+        """The layout of the estimated gyro parameters."""
+        return GyroParameters(self.scale_factor, self.misalignment)
+
+    def initial_covariance(self) -> NDArray[np.float64]:
+        """The error covariance the filter starts from, (nx, nx)."""
+        sig = [self.initial_attitude_sigma] * 3 + [self.initial_bias_sigma] * 3
+        sig += [self.initial_scale_sigma] * self.gyro_parameters.n_scale
+        sig += [self.initial_misalignment_sigma] * (6 if self.misalignment else 0)
+        return np.diag(np.square(sig))
 
 
 class ErrorCovariance:
-    """The 1σ envelopes of anything holding an [δθ, δb] error covariance ``p`` (N, 6, 6)."""
+    """The 1σ envelopes of anything holding an [δθ, δb, δs, δm] error covariance ``p``.
+
+    ``p`` is (N, nx, nx): nx = 6 for attitude and bias, more with gyro calibration.
+    """
 
     p: NDArray[np.float64]
 
@@ -102,7 +127,12 @@ class ErrorCovariance:
     @property
     def bias_sigma(self) -> NDArray[np.float64]:
         """1σ of the bias, rad/s (N, 3)."""
-        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, 3:])
+        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, 3:6])
+
+    @property
+    def calibration_sigma(self) -> NDArray[np.float64]:
+        """1σ of the scale factors and misalignments when estimated, (N, nx − 6)."""
+        return np.sqrt(np.diagonal(self.p, axis1=1, axis2=2)[:, 6:])
 
 
 @dataclass
@@ -124,6 +154,8 @@ class FilterRecord(ErrorCovariance):
         decision: Per sensor: (N,) REASON_* code (−1: no measurement, 0 accepted, 1 rejected
             by the χ² gate, 2 rejected as disturbed, 3 used to re-initialize).
         reinitialized: Epoch indices where the filter re-initialized.
+        calibration: Scale factors then misalignments, when estimated (N, nx − 6).
+        calibration_pred: The same after propagation.
     """
 
     t_ns: NDArray[np.int64]
@@ -138,6 +170,8 @@ class FilterRecord(ErrorCovariance):
     nis: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     decision: dict[str, NDArray[np.int8]] = field(default_factory=dict)
     reinitialized: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
+    calibration: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
+    calibration_pred: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
 
     def streams(self, prefix: str = '/filter') -> dict:
         """The record as ``ingest`` streams, for the report and the console.
@@ -183,27 +217,35 @@ class FilterRecord(ErrorCovariance):
         return out
 
 
-def _propagate(q, b, p, w_meas, dt, s: FilterSettings):
-    w = w_meas - b
+def _propagate(q, c, p, w_meas, dt, s: FilterSettings):
+    """One step of the gyro: the attitude turned, its transition and covariance.
+
+    ``c`` holds the gyro parameters (``reconstruct.gyro_calibration``, its length says which).
+    """
+    layout = GyroParameters.from_size(len(c))
+    w = layout.correct(c, w_meas)
     # body-frame increment: body_{k+1} = exp(−ω dt) body_k for body_from_ref
     dq = xyzw_from_rotvec(-w * dt)
     q = compose_xyzw(dq, q)
     q = q / np.linalg.norm(q)
-    rot = rotation_matrix(dq)  # exp(−[ω]× dt)
-    phi = np.eye(6)
-    phi[:3, :3] = rot
-    phi[:3, 3:] = -dt * (np.eye(3) - 0.5 * dt * skew(w))  # −∫ exp(−[ω]×(dt − s)) ds, 2nd order
+    nx = 3 + len(c)
+    phi = np.eye(nx)
+    phi[:3, :3] = rotation_matrix(dq)  # exp(−[ω]× dt)
+    # −∫ exp(−[ω]×(dt − s)) ds (2nd order) times the rate error's Jacobian in δb, δs, δm
+    phi[:3, 3:] = -dt * (np.eye(3) - 0.5 * dt * skew(w)) @ layout.rate_jacobian(c, w)
     g2, b2 = s.gyro_noise**2, s.bias_walk**2
-    qd = np.zeros((6, 6))
+    qd = np.zeros((nx, nx))
     qd[:3, :3] = np.eye(3) * (g2 * dt + b2 * dt**3 / 3)
-    qd[:3, 3:] = qd[3:, :3] = -np.eye(3) * (b2 * dt**2 / 2)
-    qd[3:, 3:] = np.eye(3) * (b2 * dt)
+    qd[:3, 3:6] = qd[3:6, :3] = -np.eye(3) * (b2 * dt**2 / 2)
+    qd[3:6, 3:6] = np.eye(3) * (b2 * dt)
     p = phi @ p @ phi.T + qd
-    return q, b, p, phi
+    return q, c, p, phi
 
 
 def _apply(q, b, p, y, hm, rm, gate):
-    """Gate, then the Kalman update in the Joseph form and the injection of δx into q, b."""
+    """Gate, then the Kalman update in the Joseph form and the injection of δx into q, c."""
+    if hm.shape[1] < len(p):  # the models give H for [δθ, δb]; the rest is zero
+        hm = np.hstack([hm, np.zeros((len(hm), len(p) - hm.shape[1]))])
     s_mat = hm @ p @ hm.T + rm
     s_inv = np.linalg.inv(s_mat)
     nis = float(y @ s_inv @ y)
@@ -211,7 +253,7 @@ def _apply(q, b, p, y, hm, rm, gate):
         return q, b, p, nis, REASON_GATED
     k = p @ hm.T @ s_inv
     dx = k @ y
-    ikh = np.eye(6) - k @ hm
+    ikh = np.eye(len(p)) - k @ hm
     p = ikh @ p @ ikh.T + k @ rm @ k.T  # Joseph form
     # inject: R ← (I − [δθ]×) R, i.e. q ← exp(−δθ) ⊗ q
     q = compose_xyzw(xyzw_from_rotvec(-dx[:3]), q)
@@ -227,14 +269,14 @@ def _update(q, b, p, z, ref, sigma, gate, vertical=None):
 
 
 def _segment_numpy(k0, k_end, t_ns, dts, gyro, packed, gates, s, bias_kick, attitude_kick,
-                   solvable, reinit_after_ns, t_last_ns, q, b, p, out):  # fmt: skip
+                   solvable, reinit_after_ns, t_last_ns, n_scale, q, b, p, out):  # fmt: skip
     """``mekf_kernel.mekf_segment`` in numpy, one Python call per step: the reference."""
     q_out, b_out, p_out, qp_out, bp_out, pp_out, phi_out, innov, nis_out, decision = out
-    phi = np.eye(6)
+    phi = np.eye(len(p))
     for k in range(k0, k_end):
         if k > 0:
             q, b, p, phi = _propagate(q, b, p, gyro[k - 1], dts[k - 1], s)
-            p[3:, 3:] += np.eye(3) * bias_kick[k]
+            p[3:6, 3:6] += np.eye(3) * bias_kick[k]
             p[:3, :3] += np.eye(3) * attitude_kick[k]
         qp_out[k], bp_out[k], pp_out[k], phi_out[k] = q, b, p, phi
         if reinit_after_ns > 0 and solvable[k] and t_ns[k] - t_last_ns > reinit_after_ns:
@@ -344,7 +386,7 @@ def _reset(out, k: int, solution, s: FilterSettings) -> None:
     p = pp_out[k].copy()
     p[:3, :3] = p_att
     p[:3, 3:] = p[3:, :3] = 0.0
-    p[3:, 3:] = np.maximum(p[3:, 3:], np.eye(3) * s.initial_bias_sigma**2)
+    p[3:6, 3:6] = np.maximum(p[3:6, 3:6], np.eye(3) * s.initial_bias_sigma**2)
     q_out[k], b_out[k], p_out[k] = q, bp_out[k], p
 
 
@@ -409,11 +451,15 @@ def run_mekf(
     ns = len(measurements)
     gates = np.asarray(chi2.ppf(s.gate_probability, [1, 2, 3]), dtype=np.float64)
     q = np.asarray(q0_xyzw, float) / np.linalg.norm(q0_xyzw)
-    b = np.zeros(3) if bias0 is None else np.asarray(bias0, float).copy()
-    p = np.diag([s.initial_attitude_sigma**2] * 3 + [s.initial_bias_sigma**2] * 3)
+    layout = s.gyro_parameters
+    b = np.zeros(layout.size)
+    if bias0 is not None:
+        b[:3] = bias0
+    p = s.initial_covariance()
+    nx = len(p)
     out = (
-        np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 6, 6)), np.empty((n, 4)),
-        np.empty((n, 3)), np.empty((n, 6, 6)), np.empty((n, 6, 6)),
+        np.empty((n, 4)), np.empty((n, layout.size)), np.empty((n, nx, nx)), np.empty((n, 4)),
+        np.empty((n, layout.size)), np.empty((n, nx, nx)), np.empty((n, nx, nx)),
         np.full((ns, n, 3), np.nan), np.full((ns, n), np.nan), np.full((ns, n), -1, np.int8),
     )  # fmt: skip
     dts = np.diff(t_ns) * 1e-9
@@ -430,14 +476,14 @@ def run_mekf(
                 k0, k_end, t_ns, dts, gyro, packed.kind, packed.z, packed.reference,
                 packed.covariance, packed.planes, packed.usable, packed.heading_only,
                 packed.vertical, gates, s.gyro_noise**2, s.bias_walk**2, kick, att_kick, solvable,
-                reinit_ns, t_last, q, b, p, out,
+                reinit_ns, t_last, layout.n_scale, q, b, p, out,
             )  # fmt: skip
     else:
 
         def segment(k0, k_end, t_last, q, b, p):
             return _segment_numpy(
                 k0, k_end, t_ns, dts, gyro, packed, gates, s, kick, att_kick, solvable,
-                reinit_ns, t_last, q, b, p, out,
+                reinit_ns, t_last, layout.n_scale, q, b, p, out,
             )  # fmt: skip
 
     q_out, b_out, p_out, qp_out, bp_out, pp_out = out[:6]
@@ -485,7 +531,8 @@ def run_mekf(
         k0, t_last = j + 1, int(t_ns[j])
         q, b, p = state(j)
     q_pred, phi = out[3], out[6]
-    rec = FilterRecord(t_ns, q_out, b_out, p_out, pp_out, q_pred, bp_out, phi)
+    rec = FilterRecord(t_ns, q_out, b_out[:, :3], p_out, pp_out, q_pred, bp_out[:, :3], phi)
+    rec.calibration, rec.calibration_pred = b_out[:, 3:], bp_out[:, 3:]
     rec.reinitialized = np.asarray(reinitialized, dtype=np.int64)
     for i, m in enumerate(measurements):
         rec.innovations[m.name] = out[7][i]

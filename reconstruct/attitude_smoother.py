@@ -25,43 +25,51 @@ _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 
 @dataclass(frozen=True)
 class SmoothedPass(ErrorCovariance):
-    """Smoothed attitude, bias and covariance (arrays over N steps)."""
+    """Smoothed attitude, bias, covariance and gyro calibration (arrays over N steps).
+
+    ``calibration`` holds the scale factors then misalignments when the filter estimated
+    them (N, nx − 6), else (N, 0).
+    """
 
     t_ns: NDArray[np.int64]
     q: NDArray[np.float64]
     bias: NDArray[np.float64]
     p: NDArray[np.float64]
+    calibration: NDArray[np.float64] | None = None
+
+
+def _parameters(bias: NDArray[np.float64], calibration: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The gyro parameters [b, s, m] per epoch (N, nx − 3)."""
+    if calibration.size == 0:
+        return np.ascontiguousarray(bias)
+    return np.ascontiguousarray(np.hstack([bias, calibration]))
 
 
 def rts_smooth(rec: FilterRecord, *, backend: str = 'compiled') -> SmoothedPass:
     """The RTS smoother of a forward MEKF record (``backend``: ``compiled`` or ``numpy``)."""
     n = len(rec.t_ns)
-    q_s = rec.q.copy()
-    b_s = rec.bias.copy()
-    p_s = rec.p.copy()
-    if n < 2:
-        return SmoothedPass(rec.t_ns, q_s, b_s, p_s)
-    # C_kᵀ = P_p(k+1)⁻¹ Φ_{k+1} P_f(k), all k at once
-    gains = np.ascontiguousarray(
-        np.transpose(np.linalg.solve(rec.p_pred[1:], rec.phi[1:] @ rec.p[:-1]), (0, 2, 1))
-    )
-    if backend == 'compiled':
-        from reconstruct.mekf_kernel import rts_loop
-
-        q_s, b_s, p_s = rts_loop(
-            rec.q, rec.bias, rec.p, rec.q_pred, rec.bias_pred, rec.p_pred, gains
+    c_f = _parameters(rec.bias, rec.calibration)
+    c_p = _parameters(rec.bias_pred, rec.calibration_pred)
+    q_s, c_s, p_s = rec.q.copy(), c_f.copy(), rec.p.copy()
+    if n >= 2:
+        # C_kᵀ = P_p(k+1)⁻¹ Φ_{k+1} P_f(k), all k at once
+        gains = np.ascontiguousarray(
+            np.transpose(np.linalg.solve(rec.p_pred[1:], rec.phi[1:] @ rec.p[:-1]), (0, 2, 1))
         )
-        return SmoothedPass(rec.t_ns, q_s, b_s, p_s)
-    for k in range(n - 2, -1, -1):
-        c = gains[k]
-        dtheta = -rotvec_from_xyzw(compose_xyzw(q_s[k + 1], rec.q_pred[k + 1] * _CONJ))
-        d = np.concatenate([dtheta, b_s[k + 1] - rec.bias_pred[k + 1]])
-        dx = c @ d
-        q = compose_xyzw(xyzw_from_rotvec(-dx[:3]), rec.q[k])
-        q_s[k] = q / np.linalg.norm(q)
-        b_s[k] = rec.bias[k] + dx[3:]
-        p_s[k] = rec.p[k] + c @ (p_s[k + 1] - rec.p_pred[k + 1]) @ c.T
-    return SmoothedPass(rec.t_ns, q_s, b_s, p_s)
+        if backend == 'compiled':
+            from reconstruct.mekf_kernel import rts_loop
+
+            q_s, c_s, p_s = rts_loop(rec.q, c_f, rec.p, rec.q_pred, c_p, rec.p_pred, gains)
+        else:
+            for k in range(n - 2, -1, -1):
+                g = gains[k]
+                dtheta = -rotvec_from_xyzw(compose_xyzw(q_s[k + 1], rec.q_pred[k + 1] * _CONJ))
+                dx = g @ np.concatenate([dtheta, c_s[k + 1] - c_p[k + 1]])
+                q = compose_xyzw(xyzw_from_rotvec(-dx[:3]), rec.q[k])
+                q_s[k] = q / np.linalg.norm(q)
+                c_s[k] = c_f[k] + dx[3:]
+                p_s[k] = rec.p[k] + g @ (p_s[k + 1] - rec.p_pred[k + 1]) @ g.T
+    return SmoothedPass(rec.t_ns, q_s, c_s[:, :3], p_s, c_s[:, 3:])
 
 
 __all__ = ['SmoothedPass', 'rts_smooth']

@@ -52,6 +52,9 @@ def run_ukf(
         (q (N, 4) ``body_from_ref``, bias (N, 3) rad/s, covariance (N, 6, 6)).
     """
     s = settings or FilterSettings()
+    if s.scale_factor or s.misalignment:
+        msg = 'run_ukf: estimates attitude and gyro bias only; use run_mekf for gyro calibration'
+        raise ValueError(msg)
     n = len(t_ns)
     dts = np.diff(np.asarray(t_ns, np.int64)) * 1e-9
     state = {

@@ -73,37 +73,89 @@ def _cross_row(g, u):
 
 
 @njit(cache=True)
+def gyro_correction(c, n_scale):
+    """A = (I + S + M)⁻¹ of the gyro model ω_m = (I + S + M) ω + b; see ``gyro_calibration``."""
+    a = np.eye(3)
+    if c.shape[0] == 3:
+        return a
+    off = 3
+    if n_scale:
+        for i in range(3):
+            a[i, i] += c[off + i]
+        off += 3
+    if c.shape[0] > off:
+        col = 0
+        for i in range(3):
+            for j in range(3):
+                if i != j:
+                    a[i, j] += c[off + col]
+                    col += 1
+    return np.ascontiguousarray(np.linalg.inv(a))
+
+
+@njit(cache=True)
+def calibration_jacobian(w, c, n_scale):
+    """[I | diag(ω) | W(ω)]: how the rate error depends on δb, δs, δm (3 × (nx − 3))."""
+    nc = c.shape[0]
+    out = np.zeros((3, nc))
+    for i in range(3):
+        out[i, i] = 1.0
+    off = 3
+    if n_scale:
+        for i in range(3):
+            out[i, off + i] = w[i]
+        off += 3
+    if nc > off:
+        col = 0
+        for i in range(3):
+            for j in range(3):
+                if i != j:
+                    out[i, off + col] = w[j]  # δM[i, j] ω_j
+                    col += 1
+    return out
+
+
+@njit(cache=True)
 def mekf_segment(
     k0, k_end, t_ns, dts, gyro, kind, z, refs, cov, planes, usable, heading_only, vertical,
-    gates, g2, b2, bias_kick, attitude_kick, solvable, reinit_after_ns, t_last_ns, q, b, p, out,
+    gates, g2, b2, bias_kick, attitude_kick, solvable, reinit_after_ns, t_last_ns, n_scale, q,
+    c, p, out,
 ):  # fmt: skip
     """Run the filter over epochs [k0, k_end) or until a re-initialization is due.
 
-    ``q, b, p`` is the state of epoch ``k0 − 1`` (the initial state when ``k0 = 0``); the
-    arrays are those of ``attitude_filter.run_mekf`` and ``filter_measurements.pack``.
+    ``q, c, p`` is the state of epoch ``k0 − 1`` (the initial state when ``k0 = 0``): the
+    attitude, the gyro parameters (bias, then ``n_scale`` scale factors, then misalignments
+    if any) and the covariance; the arrays are those of ``attitude_filter.run_mekf`` and
+    ``filter_measurements.pack``.
 
     Returns (the epoch where it stopped: ``k_end``, or the epoch to re-initialize at,
     propagated but not updated; the epoch of the last accepted measurement, int64 ns).
     """
-    q_out, b_out, p_out, qp_out, bp_out, pp_out, phi_out, innov, nis_out, decision = out
+    q_out, c_out, p_out, qp_out, cp_out, pp_out, phi_out, innov, nis_out, decision = out
     ns = kind.shape[0]
-    eye6 = np.eye(6)
-    phi = np.eye(6)
+    nx = p.shape[0]
+    eye = np.eye(nx)
+    phi = np.eye(nx)
     for k in range(k0, k_end):
         if k > 0:
             dt = dts[k - 1]
-            w = gyro[k - 1] - b
+            a = gyro_correction(c, n_scale)
+            w = a @ (gyro[k - 1] - c[:3])
             dq = _qexp(-w * dt)
             q = _qmul(dq, q)
             q /= np.sqrt(np.sum(q * q))
-            rot = _qmat(dq)
-            phi = np.eye(6)
-            phi[:3, :3] = rot
-            # −dt (I − ½[ω]× dt)
-            phi[0, 3], phi[0, 4], phi[0, 5] = -dt, -0.5 * dt * dt * w[2], 0.5 * dt * dt * w[1]
-            phi[1, 3], phi[1, 4], phi[1, 5] = 0.5 * dt * dt * w[2], -dt, -0.5 * dt * dt * w[0]
-            phi[2, 3], phi[2, 4], phi[2, 5] = -0.5 * dt * dt * w[1], 0.5 * dt * dt * w[0], -dt
-            qd = np.zeros((6, 6))
+            phi = np.eye(nx)
+            phi[:3, :3] = _qmat(dq)
+            # −dt (I − ½[ω]× dt) A [I | diag ω | W(ω)]: the rate error −A(δb + δS ω + δM ω)
+            t = np.eye(3) * -dt
+            t[0, 1], t[0, 2] = -0.5 * dt * dt * w[2], 0.5 * dt * dt * w[1]
+            t[1, 0], t[1, 2] = 0.5 * dt * dt * w[2], -0.5 * dt * dt * w[0]
+            t[2, 0], t[2, 1] = -0.5 * dt * dt * w[1], 0.5 * dt * dt * w[0]
+            if nx == 6:
+                phi[:3, 3:] = t
+            else:
+                phi[:3, 3:] = (t @ a) @ calibration_jacobian(w, c, n_scale)
+            qd = np.zeros((nx, nx))
             for i in range(3):
                 qd[i, i] = g2 * dt + b2 * dt**3 / 3 + attitude_kick[k]
                 qd[i, 3 + i] = -b2 * dt**2 / 2
@@ -111,7 +163,7 @@ def mekf_segment(
                 qd[3 + i, 3 + i] = b2 * dt + bias_kick[k]
             p = phi @ p @ phi.T + qd
         qp_out[k] = q
-        bp_out[k] = b
+        cp_out[k] = c
         pp_out[k] = p
         phi_out[k] = phi
         if reinit_after_ns > 0 and solvable[k] and t_ns[k] - t_last_ns > reinit_after_ns:
@@ -129,25 +181,25 @@ def mekf_segment(
                 qc = q.copy()
                 qc[:3] = -qc[:3]
                 y = -_rotvec(_qmul(zs, qc))
-                hm = np.zeros((3, 6))
+                hm = np.zeros((3, nx))
                 hm[0, 0], hm[1, 1], hm[2, 2] = 1.0, 1.0, 1.0
             elif kd == 2:
                 m = 2
                 u = _qmat(q) @ refs[s, k]
                 y = np.empty(2)
-                hm = np.zeros((2, 6))
+                hm = np.zeros((2, nx))
                 for j in range(2):
                     d0 = planes[s, 2 * j]
                     n0 = planes[s, 2 * j + 1]
-                    c = u[0] * d0[0] + u[1] * d0[1] + u[2] * d0[2]
+                    cs = u[0] * d0[0] + u[1] * d0[1] + u[2] * d0[2]
                     sn = u[0] * n0[0] + u[1] * n0[1] + u[2] * n0[2]
-                    a = zs[j] - np.arctan2(sn, c)
-                    y[j] = (a + np.pi) % (2 * np.pi) - np.pi
-                    hm[j, :3] = _cross_row((c * n0 - sn * d0) / (c * c + sn * sn), u)
+                    da = zs[j] - np.arctan2(sn, cs)
+                    y[j] = (da + np.pi) % (2 * np.pi) - np.pi
+                    hm[j, :3] = _cross_row((cs * n0 - sn * d0) / (cs * cs + sn * sn), u)
             else:
                 m = 3
                 h = _qmat(q) @ refs[s, k]
-                hm = np.zeros((3, 6))
+                hm = np.zeros((3, nx))
                 hm[0, 1], hm[0, 2] = -h[2], h[1]
                 hm[1, 0], hm[1, 2] = h[2], -h[0]
                 hm[2, 0], hm[2, 1] = -h[1], h[0]
@@ -172,38 +224,39 @@ def mekf_segment(
             t_last_ns = t_ns[k]
             kg = ph @ sinv
             dx = kg @ y
-            ikh = eye6 - kg @ hm
+            ikh = eye - kg @ hm
             p = ikh @ p @ ikh.T + kg @ rm @ kg.T
             q = _qmul(_qexp(-dx[:3]), q)
             q /= np.sqrt(np.sum(q * q))
-            b = b + dx[3:]
+            c = c + dx[3:]
         q_out[k] = q
-        b_out[k] = b
+        c_out[k] = c
         p_out[k] = p
     return k_end, t_last_ns
 
 
 @njit(cache=True)
-def rts_loop(q_f, b_f, p_f, q_p, b_p, p_p, gains):
+def rts_loop(q_f, c_f, p_f, q_p, c_p, p_p, gains):
     """The RTS backward recursion; see ``attitude_smoother.rts_smooth``."""
     n = q_f.shape[0]
+    nx = p_f.shape[1]
     q_s = q_f.copy()
-    b_s = b_f.copy()
+    c_s = c_f.copy()
     p_s = p_f.copy()
     for k in range(n - 2, -1, -1):
-        c = gains[k]
+        g = gains[k]
         # δθ = −rotvec(q_s(k+1) ⊗ q_p(k+1)⁻¹)
         qc = q_p[k + 1].copy()
         qc[:3] = -qc[:3]
-        d = np.empty(6)
+        d = np.empty(nx)
         d[:3] = -_rotvec(_qmul(q_s[k + 1], qc))
-        d[3:] = b_s[k + 1] - b_p[k + 1]
-        dx = c @ d
+        d[3:] = c_s[k + 1] - c_p[k + 1]
+        dx = g @ d
         q = _qmul(_qexp(-dx[:3]), q_f[k])
         q_s[k] = q / np.sqrt(np.sum(q * q))
-        b_s[k] = b_f[k] + dx[3:]
-        p_s[k] = p_f[k] + c @ (p_s[k + 1] - p_p[k + 1]) @ c.T
-    return q_s, b_s, p_s
+        c_s[k] = c_f[k] + dx[3:]
+        p_s[k] = p_f[k] + g @ (p_s[k + 1] - p_p[k + 1]) @ g.T
+    return q_s, c_s, p_s
 
 
-__all__ = ['mekf_segment', 'rts_loop']
+__all__ = ['calibration_jacobian', 'gyro_correction', 'mekf_segment', 'rts_loop']

@@ -46,9 +46,11 @@ class AttitudeEstimate(ErrorCovariance):
         t_ns: Epochs, UTC int64 ns.
         q: ``body_from_gcrf`` (x, y, z, w), (N, 4).
         bias: Gyro bias, rad/s (N, 3).
-        p: Error covariance [δθ, δb], (N, 6, 6).
+        p: Error covariance [δθ, δb, …], (N, nx, nx).
         method: ``ekf`` or ``ukf``.
         smoothed: Whether the RTS smoother ran.
+        calibration: Gyro scale factors then misalignments when the mission's ``[filter]``
+            estimates them (``reconstruct.gyro_calibration``), else (N, 0).
     """
 
     t_ns: NDArray[np.int64]
@@ -57,6 +59,7 @@ class AttitudeEstimate(ErrorCovariance):
     p: NDArray[np.float64]
     method: str
     smoothed: bool
+    calibration: NDArray[np.float64] | None = None
 
 
 def filter_pass(
@@ -93,8 +96,8 @@ def filter_pass(
     rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
     if smooth:
         sm = rts_smooth(rec)
-        return AttitudeEstimate(fi.t_ns, sm.q, sm.bias, sm.p, method, True)
-    return AttitudeEstimate(fi.t_ns, rec.q, rec.bias, rec.p, method, False)
+        return AttitudeEstimate(fi.t_ns, sm.q, sm.bias, sm.p, method, True, sm.calibration)
+    return AttitudeEstimate(fi.t_ns, rec.q, rec.bias, rec.p, method, False, rec.calibration)
 
 
 def _columns(est: AttitudeEstimate) -> dict[str, NDArray]:
@@ -108,6 +111,19 @@ def _columns(est: AttitudeEstimate) -> dict[str, NDArray]:
         cols[f'attitude_3sigma_{axis}_rad'] = s3[:, i]
     for i, axis in enumerate('xyz'):
         cols[f'bias_3sigma_{axis}_rad_s'] = b3[:, i]
+    if est.calibration is not None and est.calibration.size:
+        from reconstruct.gyro_calibration import MISALIGNMENT_PAIRS, GyroParameters
+
+        layout = GyroParameters.from_size(3 + est.calibration.shape[1])
+        names = [f'scale_factor_{a}' for a in 'xyz'][: layout.n_scale]
+        if layout.misalignment:
+            names += ['misalignment_' + 'xyz'[i] + 'xyz'[j] + '_rad' for i, j in MISALIGNMENT_PAIRS]
+        c3 = 3 * est.calibration_sigma
+        for i, name in enumerate(names):
+            cols[name] = est.calibration[:, i]
+            cols[
+                name.replace('_rad', '') + '_3sigma' + ('_rad' if name.endswith('_rad') else '')
+            ] = c3[:, i]
     return cols
 
 

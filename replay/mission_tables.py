@@ -155,13 +155,22 @@ def sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterS
         'initial_bias_sigma',
         'gate_probability',
         'reinit_after_s',
+        'initial_scale_sigma',
+        'initial_misalignment_sigma',
     }
+    switches = {'scale_factor', 'misalignment'}
+    for key in switches & set(table):
+        if not isinstance(table[key], bool):
+            raise MissionConfigError(path, f'[filter] {key}', 'true or false', repr(table[key]))
+    known |= switches
     for key in table:
         if key not in known | {'gyro', 'sensors'}:
             raise MissionConfigError(
                 path, f'[filter] {key}', f'one of {sorted(known | {"gyro", "sensors"})}', repr(key)
             )
-    settings = FilterSettings(**{k: float(table[k]) for k in known if k in table})
+    settings = FilterSettings(
+        **{k: table[k] if k in switches else float(table[k]) for k in known if k in table}
+    )
     specs = []
     for name, t in (table.get('sensors') or {}).items():
         where = f'[filter.sensors.{name}]'

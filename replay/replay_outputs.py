@@ -130,6 +130,8 @@ def summary(res: ReplayResult) -> dict[str, Any]:
         'events': [e.as_dict() for e in res.events],
         'expected_outages': res.expected_outages,
     }
+    if sm.calibration is not None and sm.calibration.size:
+        doc['gyro_calibration'] = _calibration_summary(res)
     if res.plan is not None:
         doc['plan'] = _plan_summary(res)
     if res.setpoints is not None:
@@ -144,6 +146,25 @@ def summary(res: ReplayResult) -> dict[str, Any]:
             'bias_removed': list(res.setpoints.bias_removed),
         }
     return json.loads(json.dumps(doc, default=float).replace('NaN', 'null'))
+
+
+def _calibration_summary(res: ReplayResult) -> dict[str, Any]:
+    """The smoothed gyro scale factors and misalignments, with their final 3σ."""
+    from reconstruct.gyro_calibration import MISALIGNMENT_PAIRS
+
+    sm, s = res.smoothed, res.inputs.settings
+    values, sigma3 = sm.calibration[-1], 3 * sm.calibration_sigma[-1]
+    out: dict[str, Any] = {}
+    off = 0
+    if s.scale_factor:
+        out['scale_factor'] = values[:3].tolist()
+        out['scale_factor_3sigma'] = sigma3[:3].tolist()
+        off = 3
+    if s.misalignment:
+        names = ['xyz'[i] + 'xyz'[j] for i, j in MISALIGNMENT_PAIRS]
+        out['misalignment_rad'] = dict(zip(names, values[off:].tolist(), strict=True))
+        out['misalignment_3sigma_rad'] = dict(zip(names, sigma3[off:].tolist(), strict=True))
+    return out
 
 
 def _plan_summary(res: ReplayResult) -> dict[str, Any]:
@@ -192,12 +213,27 @@ def write_summary(doc: dict[str, Any], path: Path) -> Path:
     return path
 
 
+def body_rates(res: ReplayResult, k: NDArray[np.int64]) -> NDArray[np.float64]:
+    """The gyro's rates at filter steps ``k``, corrected: body axes, rad/s.
+
+    With the smoothed bias and, when the filter estimated them, scale factors and
+    misalignments (``reconstruct.gyro_calibration``).
+    """
+    from reconstruct.gyro_calibration import GyroParameters
+
+    sm = res.smoothed
+    if sm.calibration is None or not sm.calibration.size:
+        return res.fi.gyro[k] - sm.bias[k]
+    c = np.hstack([sm.bias[k], sm.calibration[k]])
+    return GyroParameters.from_size(c.shape[1]).correct_many(c, res.fi.gyro[k])
+
+
 def write_attitude_aem(res: ReplayResult, path: Path, *, every: int = 10) -> Path:
     """The smoothed attitude (every ``every``-th filter step) and its rates as an AEM v2."""
     from datetime import UTC, datetime
 
     k = np.unique(np.r_[np.arange(0, res.fi.t_ns.size, every), res.fi.t_ns.size - 1])
-    omega = res.fi.gyro[k] - res.smoothed.bias[k]  # body rate, rad/s, body axes
+    omega = body_rates(res, k)
     aem = aem_from_attitude(
         res.fi.t_ns[k], Rotation.from_quat(res.smoothed.q[k]),
         reference_frame='GCRF', object_name=res.inputs.mission.name.upper(),

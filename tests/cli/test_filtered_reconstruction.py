@@ -83,3 +83,20 @@ def test_smoothing_needs_the_ekf(leo, capsys):
     assert main([*base, '--filter', 'ukf', '--smooth']) == 2
     assert 'needs --filter ekf' in capsys.readouterr().err
     assert not (d / 'x').exists()
+
+
+def test_calibration_columns_are_named_for_the_gyro_model():
+    from replay.filtered_reconstruction import AttitudeEstimate, _columns
+
+    n = 4
+    p = np.tile(np.eye(15) * 1e-6, (n, 1, 1))
+    cal = np.tile(np.arange(9.0) * 1e-4, (n, 1))
+    est = AttitudeEstimate(
+        np.arange(n, dtype=np.int64), np.tile([0, 0, 0, 1.0], (n, 1)), np.zeros((n, 3)), p,
+        'ekf', True, cal,
+    )  # fmt: skip
+    cols = _columns(est)
+    assert np.all(cols['scale_factor_z'] == 2e-4)
+    assert np.all(cols['misalignment_zy_rad'] == 8e-4)
+    assert np.allclose(cols['misalignment_xy_3sigma_rad'], 3e-3)
+    assert np.allclose(cols['scale_factor_x_3sigma'], 3e-3)

@@ -160,3 +160,59 @@ def test_record_as_streams():
     inn = streams['/filter/innovation/acc']
     assert inn.columns['decision'][10] == -1 and np.isnan(inn.columns['nis'][10])
     assert np.all(inn.columns['decision'][np.arange(n) != 10] == 0)
+
+
+def test_calibration_transition_matches_a_gyro_model_propagated_with_scipy():
+    """Φ's columns for δb, δs, δm against the attitude a perturbed gyro model really reaches."""
+    from reconstruct.gyro_calibration import GyroParameters
+
+    rng = np.random.default_rng(8)
+    layout = GyroParameters(scale_factor=True, misalignment=True)
+    c = np.concatenate(
+        [rng.normal(size=3) * 1e-4, rng.normal(size=3) * 2e-3, rng.normal(size=6) * 1e-3]
+    )
+    s = FilterSettings(scale_factor=True, misalignment=True)
+    q = Rotation.random(random_state=8).as_quat()
+    w_meas, dt, eps = np.array([0.05, -0.08, 0.03]), 0.1, 1e-6
+    p = s.initial_covariance()
+    q1, _, _, phi = _propagate(q, c, p, w_meas, dt, s)
+    assert phi.shape == (15, 15)
+
+    def turned(cc):
+        # the body rate this gyro model implies, held over dt, applied with scipy
+        w = np.linalg.solve(layout.matrix(cc), w_meas - cc[:3])
+        return Rotation.from_rotvec(-w * dt) * Rotation.from_quat(q)
+
+    for j in range(12):
+        d = np.zeros(12)
+        d[j] = eps
+        # c_true = ĉ + δc: the attitude error it makes, R_true = (I − [δθ]×) R̂
+        dtheta = -(turned(c + d) * Rotation.from_quat(q1).inv()).as_rotvec()
+        assert np.allclose(dtheta / eps, phi[:3, 3 + j], atol=2e-6), j  # Φ: 2nd order in ω dt
+    # the calibration states are constants
+    assert np.array_equal(phi[3:, 3:], np.eye(12))
+
+
+def test_compiled_and_numpy_agree_with_gyro_calibration():
+    rng = np.random.default_rng(9)
+    n = 400
+    t = np.arange(n, dtype=np.int64) * 10**8
+    gyro = rng.normal(size=(n, 3)) * 0.05 + [0.1, -0.05, 0.08]
+    vecs = [
+        VectorMeasurements(
+            'a', np.array([0, 0, 1.0]), rng.normal(size=(n, 3)) * 0.01 + [0, 0, 1], 0.01
+        ),
+        VectorMeasurements(
+            'm', np.array([0, 0.6, -0.8]), rng.normal(size=(n, 3)) * 0.01 + [0, 0.6, -0.8], 0.01
+        ),
+    ]
+    s = FilterSettings(scale_factor=True, misalignment=True)
+    a = run_mekf(t, gyro, vecs, np.array([0, 0, 0, 1.0]), settings=s, backend='numpy')
+    b = run_mekf(t, gyro, vecs, np.array([0, 0, 0, 1.0]), settings=s)
+    assert b.p.shape == (n, 15, 15) and b.calibration.shape == (n, 9)
+    assert np.allclose(a.q, b.q, atol=1e-12) and np.allclose(a.p, b.p, atol=1e-14)
+    assert np.allclose(a.calibration, b.calibration, atol=1e-12)
+    sa, sb = rts_smooth(a, backend='numpy'), rts_smooth(b)
+    assert np.allclose(sa.q, sb.q, atol=1e-12) and np.allclose(
+        sa.calibration, sb.calibration, atol=1e-12
+    )

@@ -50,6 +50,7 @@ def _load_and_predict(path, mission):
             '[filter.sensors.earth] roll_sigma',
         ),
         ('[filter]', '[filter]\nreinit_after = 60', '[filter] reinit_after'),
+        ('[filter]', '[filter]\nscale_factor = 1', '[filter] scale_factor'),
     ],
 )
 def test_a_broken_table_is_refused_with_its_key(leo, tmp_path, old, new, key):

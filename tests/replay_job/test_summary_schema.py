@@ -45,3 +45,27 @@ def test_schema_refuses_a_broken_summary(planted, validator, where, change):
     doc = copy.deepcopy(json.loads(Path(planted[2]['summary']).read_text()))
     change(doc)
     assert list(validator.iter_errors(doc)), where
+
+
+def test_a_replay_calibrating_the_gyro_reports_it_and_validates(tmp_path, validator):
+    """A leo pass with ``[filter] scale_factor`` and ``misalignment``: its gyro has neither."""
+    import numpy as np
+
+    from replay.pass_replay import load_replay_inputs, run_replay
+    from replay.pass_writer import write_pass
+    from replay.replay_outputs import summary
+
+    path, mission, _ = write_pass('leo', tmp_path / 'p.mcap', duration_s=900.0, planted=())
+    text = mission.read_text().replace(
+        '[filter]\n', '[filter]\nscale_factor = true\nmisalignment = true\n', 1
+    )
+    mission.write_text(text)
+    res = run_replay(load_replay_inputs(path, mission))
+    doc = json.loads(json.dumps(summary(res)))
+    assert sorted(validator.iter_errors(doc), key=str) == []
+    cal = doc['gyro_calibration']
+    assert np.all(np.abs(cal['scale_factor']) <= cal['scale_factor_3sigma'])
+    m, m3 = cal['misalignment_rad'], cal['misalignment_3sigma_rad']
+    assert all(abs(m[k]) <= m3[k] for k in m)
+    assert res.record.p.shape[1:] == (15, 15)
+    assert res.comparisons['truth'].inside_3sigma > 0.99
