@@ -147,13 +147,18 @@ def resolve_mission_pass(
         )
         if correction and name in correction:
             values[:, j] -= correction[name]
+    scene = mission_scene(mission, orbit, t_ns)
+    return resolve_pass([sensors[n] for n in names], values, scene, initial=initial)
+
+
+def mission_scene(mission: Mission, orbit: OrbitSource, t_ns: NDArray[np.int64]) -> Scene:
+    """The scene at ``t_ns``, with the mission's ``[environment] magnetic_model`` if it has one."""
     magnetic = None
     if 'magnetic_model' in mission.raw.get('environment', {}):
         magnetic = MagneticModel.from_cof(
-            path.parent / mission.raw['environment']['magnetic_model']
+            mission.path.parent / mission.raw['environment']['magnetic_model']
         )
-    scene = Scene.from_orbit(orbit, t_ns, magnetic_model=magnetic)
-    return resolve_pass([sensors[n] for n in names], values, scene, initial=initial)
+    return Scene.from_orbit(orbit, t_ns, magnetic_model=magnetic)
 
 
 def _columns(series: AttitudeSeries) -> dict[str, np.ndarray]:

@@ -39,21 +39,26 @@ class SetpointSolutions:
 
     Attributes:
         series: Attitude, status, candidate count and residuals at each epoch.
-        comparison: Solution against the smoothed attitude at the solved epochs.
+        comparison: Solution against the smoothed attitude at the solved epochs, with the sum
+            of both covariances.
         bias_removed: Control rate gyros whose bias was removed.
+        covariance: Each solution's error covariance from the controls' precisions,
+            rad² (N, 3, 3) (``reconstruct.solution_covariance``; NaN where undefined).
     """
 
     series: AttitudeSeries
     comparison: Comparison
     bias_removed: tuple[str, ...] = ()
+    covariance: NDArray[np.float64] | None = None
 
 
 def solve_setpoints(
     inputs: ReplayInputs, t_ns: NDArray[np.int64], smoothed: SmoothedPass
 ) -> SetpointSolutions | None:
     """The three-setpoint solutions, when the mission file has a ``[reconstruct]`` table."""
+    from reconstruct.solution_covariance import solution_covariance
     from replay.attitude_comparison import Comparison, attitude_error
-    from replay.reconstruct_command import control_sensors, resolve_mission_pass
+    from replay.reconstruct_command import control_sensors, mission_scene, resolve_mission_pass
 
     table = inputs.config.get('reconstruct')
     if table is None:
@@ -74,10 +79,37 @@ def solve_setpoints(
         inputs.mission, inputs.recorded, inputs.orbit, names, sensors,
         initial=initial, correction=correction,
     )  # fmt: skip
-    ok = series.solved & np.all(np.isfinite(q_s), axis=1)
+    cov = solution_covariance(
+        [sensors[n] for n in names], mission_scene(inputs.mission, inputs.orbit, first),
+        series.body_from_gcrf_xyzw,
+        initial_covariance=smoothed.p[k[0], :3, :3] if k.size else None,
+        bias_variance=_residual_bias_variance(names, sensors, correction, smoothed, k),
+    )  # fmt: skip
+    ok = series.solved & np.all(np.isfinite(q_s), axis=1) & np.all(np.isfinite(cov), axis=(1, 2))
     error = attitude_error(series.body_from_gcrf_xyzw[ok], q_s[ok])
-    comparison = Comparison('three_setpoint', first[ok], error, smoothed.p[k[ok], :3, :3])
-    return SetpointSolutions(series, comparison, tuple(removed))
+    # two independent estimates: their difference has the sum of their covariances
+    comparison = Comparison('three_setpoint', first[ok], error, smoothed.p[k[ok], :3, :3] + cov[ok])
+    return SetpointSolutions(series, comparison, tuple(removed), cov)
+
+
+def _residual_bias_variance(names, sensors, correction, smoothed, k) -> NDArray[np.float64]:
+    """Per control: the variance of a rate gyro's bias left in its readings, (rad/s)².
+
+    The smoother's bias variance along the gyro's axis when its estimate was removed; without
+    the removal, the bias itself is the error: the smoother's estimate squared plus its
+    variance. Zero for geometric sensors.
+    """
+    out = np.zeros(len(names))
+    if not k.size:
+        return out
+    cov_b = smoothed.p[k[0], 3:6, 3:6]
+    for j, name in enumerate(names):
+        if isinstance(sensors[name], RateGyro):
+            a = sensors[name].axis_body()
+            out[j] = a @ cov_b @ a
+            if name not in correction:
+                out[j] += float(smoothed.bias[k[0]] @ a) ** 2
+    return out
 
 
 __all__ = ['SetpointSolutions', 'solve_setpoints']

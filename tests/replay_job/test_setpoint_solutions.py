@@ -50,6 +50,21 @@ def test_solutions_follow_the_truth_to_the_earth_sensor_noise(corrected, capsys)
             f'\nthree-setpoint vs truth: RMS {np.sqrt(np.mean(err**2)):.4f} deg (Earth sensor σ {noise:.4f} deg)'
         )
     assert np.sqrt(np.mean(err**2)) < 3 * noise
+    # the solutions' own covariance (Earth angles, the yaw gyro's random walk) against truth
+    e = attitude_error(q[k, :4], series.body_from_gcrf_xyzw)
+    cov = res.setpoints.covariance
+    nees = np.einsum('ni,nij,nj->n', e, np.linalg.inv(cov), e)
+    yaw = np.degrees(np.sqrt(cov[:, 2, 2]))
+    with capsys.disabled():
+        print(
+            f'three-setpoint covariance against truth: mean NEES {nees.mean():.2f} over '
+            f'{nees.size} epochs; yaw 1σ {yaw[0]:.4f}° at the start, {yaw[-1]:.4f}° after a '
+            f'minute; cross-check with the smoother: mean NEES '
+            f'{np.mean(res.setpoints.comparison.nees):.2f}'
+        )
+    assert 1.5 < nees.mean() < 4.5
+    assert yaw[-1] > 2 * yaw[0]  # the gyro's axis drifts: its σ grows
+    assert 1.5 < np.mean(res.setpoints.comparison.nees) < 4.5
     assert res.events == []  # the solutions stay on the filter's branch
     doc = summary(res)
     assert doc['setpoint_solutions']['status_counts']['solved'] == series.t_ns.size

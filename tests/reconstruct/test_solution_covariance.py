@@ -1,0 +1,87 @@
+"""The three-setpoint solutions' covariance against Monte Carlo runs of the resolver.
+
+A two-axis sun sensor and a dihedral of the Earth about the sun sensor's boresight fix the
+attitude; 300 epochs, each resolved from readings with independent noise, give the sample
+covariance the first-order formula must match, and normalized errors of mean 3.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from reconstruct.pass_resolution import resolve_pass
+from reconstruct.solution_covariance import geometric_jacobian, solution_covariance
+from sensors.dihedral import DihedralSensor
+from sensors.orbit import KeplerJ2Orbit
+from sensors.scene import Scene
+from sensors.targets import EarthTarget, SunTarget
+from sensors.timescales import utc_ns_from_iso
+
+T0 = utc_ns_from_iso('2026-03-20T00:00:00')
+SIGMAS = np.array([1e-3, 1e-3, 2e-3])  # rad: the sun angles, the Earth angle
+
+
+@pytest.fixture(scope='module')
+def geometry():
+    orbit = KeplerJ2Orbit.from_elements(
+        T0, 6_978e3, 0.001, np.radians(97.8), 0.0, 0.0, np.radians(90.0)
+    )  # the Sun about 90° from nadir
+    n = 300
+    scene = Scene.from_orbit(orbit, T0 + np.arange(n, dtype=np.int64) * 10**9)
+    z = np.array([0.0, 0.0, 1.0])
+    sensors = [
+        DihedralSensor('sun_a', sensitive=np.array([1.0, 0, 0]), zero_reference=z,
+                       target=SunTarget(), precision=SIGMAS[0]),
+        DihedralSensor('sun_b', sensitive=np.array([0, 1.0, 0]), zero_reference=z,
+                       target=SunTarget(), precision=SIGMAS[1]),
+        DihedralSensor('earth', sensitive=z, zero_reference=np.array([1.0, 0, 0]),
+                       target=EarthTarget(), precision=SIGMAS[2]),
+    ]  # fmt: skip
+    sun = SunTarget().direction_gcrf(scene)[0]
+    nadir = -scene.r_gcrf[0] / np.linalg.norm(scene.r_gcrf[0])
+    align, _ = Rotation.align_vectors(
+        [[0.2, -0.1, 1.0], [1.0, 0.3, 0.0]], [sun, nadir], weights=[np.inf, 1.0]
+    )
+    truth = Rotation.from_quat(np.tile(align.as_quat(), (n, 1)))  # inertial, for 5 minutes
+    return scene, sensors, truth
+
+
+def test_the_jacobian_is_the_sensor_model_moved(geometry):
+    scene, sensors, truth = geometry
+    jac = geometric_jacobian(sensors[0], scene, truth)
+    # about the sensitive axis x, the sun's dihedral angle turns one for one, the other way
+    # (R_true = (I − [δθ]×) R̂ turns the frame by −δθ)
+    assert np.allclose(jac[:, 0], -1.0, atol=0.05)
+    moved = sensors[0].measure(scene, Rotation.from_rotvec([-1e-4, 0.0, 0.0]) * truth)
+    assert np.allclose(moved - sensors[0].measure(scene, truth), jac[:, 0] * 1e-4, atol=1e-9)
+
+
+def test_monte_carlo_errors_match_the_covariance(geometry, capsys):
+    scene, sensors, truth = geometry
+    values = np.column_stack([s.measure(scene, truth) for s in sensors])
+    rng = np.random.default_rng(1)
+    series = resolve_pass(
+        sensors, values + rng.normal(size=values.shape) * SIGMAS, scene, initial=truth[0]
+    )
+    assert np.all(series.solved)
+    cov = solution_covariance(sensors, scene, series.body_from_gcrf_xyzw)
+    err = -(truth * Rotation.from_quat(series.body_from_gcrf_xyzw).inv()).as_rotvec()
+    nees = np.einsum('ni,nij,nj->n', err, np.linalg.inv(cov), err)
+    sample = np.sqrt(np.diag(np.cov(err.T)))
+    formula = np.sqrt(np.diag(cov.mean(axis=0)))
+    with capsys.disabled():
+        print(
+            f'\nthree-setpoint covariance: Monte Carlo 1σ {np.round(np.degrees(sample), 4).tolist()}°'
+            f', formula {np.round(np.degrees(formula), 4).tolist()}°, mean NEES {nees.mean():.2f}'
+        )
+    assert 3 - 0.6 < nees.mean() < 3 + 0.6  # 95 % bounds of a mean of 300: ±0.28
+    assert np.allclose(sample, formula, rtol=0.15)
+
+
+def test_dependent_setpoints_have_no_covariance(geometry):
+    scene, sensors, truth = geometry
+    same = [sensors[0], sensors[0], sensors[2]]
+    cov = solution_covariance(same, scene, truth.as_quat())
+    assert np.all(np.isnan(cov))
