@@ -28,6 +28,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from reconstruct.filter_measurements import QuaternionMeasurements
+from reconstruct.pass_resolution import AttitudeSeries
 from sensors.scene import Scene
 from sensors.sensor import Sensor, SensorKind
 
@@ -138,4 +140,42 @@ def solution_covariance(
     return out
 
 
-__all__ = ['MAX_CONDITION', 'STEP', 'geometric_jacobian', 'solution_covariance']
+def as_filter_measurements(
+    series: AttitudeSeries,
+    covariance: NDArray[np.float64],
+    grid_t_ns: NDArray[np.int64],
+    *,
+    name: str = 'three_setpoint',
+) -> QuaternionMeasurements:
+    """The solutions as a quaternion measurement of the attitude filter, on its epochs.
+
+    Only solved epochs with a covariance become readings (an ambiguous one might be the wrong
+    branch); ``grid_t_ns`` must contain the series' epochs. The filter's rate gyro must not
+    be among the controls, nor the controls among the filter's own sensors: either would
+    count the same readings twice.
+
+    Raises:
+        ValueError: When a solution's epoch is not on the grid.
+    """
+    from reconstruct.status import SolutionStatus
+
+    rows = np.searchsorted(grid_t_ns, series.t_ns)
+    rows = np.minimum(rows, grid_t_ns.size - 1)
+    if not np.array_equal(grid_t_ns[rows], series.t_ns):
+        msg = f'{name}: expected every solution epoch on the filter grid, found some off it'
+        raise ValueError(msg)
+    keep = (series.status == SolutionStatus.SOLVED) & np.all(np.isfinite(covariance), axis=(1, 2))
+    q = np.full((grid_t_ns.size, 4), np.nan)
+    cov = np.full((grid_t_ns.size, 3, 3), np.nan)
+    q[rows[keep]] = series.body_from_gcrf_xyzw[keep]
+    cov[rows[keep]] = covariance[keep]
+    return QuaternionMeasurements(name, q, cov)
+
+
+__all__ = [
+    'MAX_CONDITION',
+    'STEP',
+    'as_filter_measurements',
+    'geometric_jacobian',
+    'solution_covariance',
+]

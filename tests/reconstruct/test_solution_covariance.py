@@ -85,3 +85,40 @@ def test_dependent_setpoints_have_no_covariance(geometry):
     same = [sensors[0], sensors[0], sensors[2]]
     cov = solution_covariance(same, scene, truth.as_quat())
     assert np.all(np.isnan(cov))
+
+
+def test_solutions_fed_to_the_filter_as_quaternions_with_their_covariance(geometry, capsys):
+    """Gyro + the solutions: the filter is consistent and better than the solutions alone."""
+    from reconstruct.attitude_filter import FilterSettings, run_mekf
+    from reconstruct.attitude_smoother import rts_smooth
+    from reconstruct.solution_covariance import as_filter_measurements
+
+    scene, sensors, truth = geometry
+    rng = np.random.default_rng(2)
+    values = np.column_stack([s.measure(scene, truth) for s in sensors])
+    series = resolve_pass(
+        sensors, values + rng.normal(size=values.shape) * SIGMAS, scene, initial=truth[0]
+    )
+    cov = solution_covariance(sensors, scene, series.body_from_gcrf_xyzw)
+    # a 10 Hz gyro (inertial attitude: zero rate, a bias) and the 1 Hz solutions on its grid
+    t = scene.t_ns[0] + np.arange(10 * (len(scene) - 1) + 1, dtype=np.int64) * 10**8
+    gyro = 2e-5 + rng.normal(size=(t.size, 3)) * 1e-5 / np.sqrt(0.1)
+    meas = as_filter_measurements(series, cov, t)
+    s = FilterSettings(gyro_noise=1e-5, bias_walk=1e-8, initial_attitude_sigma=0.01,
+                       initial_bias_sigma=1e-4)  # fmt: skip
+    rec = run_mekf(t, gyro, [meas], series.body_from_gcrf_xyzw[0], settings=s)
+    sm = rts_smooth(rec)
+    true_q = truth[0]
+    e = -(true_q * Rotation.from_quat(sm.q).inv()).as_rotvec()
+    nees = np.einsum('ni,nij,nj->n', e, np.linalg.inv(sm.p[:, :3, :3]), e)
+    e_sol = -(truth * Rotation.from_quat(series.body_from_gcrf_xyzw).inv()).as_rotvec()
+    rms, rms_sol = (np.degrees(np.sqrt(np.mean(np.sum(x**2, axis=1)))) for x in (e, e_sol))
+    accepted = np.mean(rec.decision['three_setpoint'][rec.decision['three_setpoint'] >= 0] == 0)
+    with capsys.disabled():
+        print(
+            f"\nsolutions fed to the filter: smoothed RMS {rms:.4f}° against the solutions' "
+            f'{rms_sol:.4f}°, mean NEES {nees.mean():.2f}, {accepted * 100:.1f} % accepted'
+        )
+    assert accepted > 0.99
+    assert rms < rms_sol / 5
+    assert np.mean(nees <= 14.16) > 0.99
