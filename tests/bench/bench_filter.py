@@ -56,6 +56,18 @@ def main() -> None:
         rts_smooth(rec)
         times.append(time.perf_counter() - a)
     ours = statistics.median(times)
+    # the same with the gyro's scale factors and misalignments estimated (15 states)
+    calibrating = FilterSettings(
+        gyro_noise=2e-4, bias_walk=1e-6, scale_factor=True, misalignment=True
+    )
+    run_mekf(t[:10], gyro[:10], [VectorMeasurements(m.name, m.reference, m.body[:10], m.sigma)
+             for m in meas], truth[0].as_quat(), settings=calibrating)  # fmt: skip
+    times15 = []
+    for _ in range(args.runs):
+        a = time.perf_counter()
+        rts_smooth(run_mekf(t, gyro, meas, truth[0].as_quat(), settings=calibrating))
+        times15.append(time.perf_counter() - a)
+    ours15 = statistics.median(times15)
 
     def fx(x, dt_, u):
         q = Rotation.from_rotvec(x[:3])
@@ -80,6 +92,9 @@ def main() -> None:
     peer_rate = (m - 1) / (time.perf_counter() - a)
     print(
         f'filter + smoother over {n:,} steps (90 min at 10 Hz, gyro + 2 vector sensors): {ours:.2f} s = {n / ours:,.0f} steps/s (median of {args.runs})'
+    )
+    print(
+        f'  with gyro scale factors and misalignments (15 states): {ours15:.2f} s = {n / ours15:,.0f} steps/s'
     )
     print(
         f'filterpy UnscentedKalmanFilter loop, same data: {peer_rate:,.0f} steps/s (filter only); ratio {n / ours / peer_rate:.0f}x'
