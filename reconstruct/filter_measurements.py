@@ -203,6 +203,19 @@ def _references(reference, n: int) -> NDArray[np.float64]:
     return ref / np.linalg.norm(ref, axis=1, keepdims=True)
 
 
+def _normalized(name: str, rows, n: int, what: str):
+    """Rows (N, 3 or 4) divided by their norms, the norms, and which rows are readings."""
+    a = np.asarray(rows, float)
+    width = 4 if what == 'quaternions' else 3
+    if a.shape != (n, width):
+        msg = f'{name}: expected {what} of shape ({n}, {width}), found {a.shape}'
+        raise ValueError(msg)
+    norm = np.linalg.norm(a, axis=1)
+    have = np.isfinite(norm) & (norm > 0)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        return a / norm[:, None], norm, have
+
+
 def pack(measurements: list[Measurement], n: int) -> PackedMeasurements:
     """Lay the measurements out for ``mekf_kernel.mekf_segment`` over ``n`` epochs."""
     ns = len(measurements)
@@ -218,13 +231,8 @@ def pack(measurements: list[Measurement], n: int) -> PackedMeasurements:
     vertical = np.array([0.0, 0.0, 1.0])
     for i, m in enumerate(measurements):
         if isinstance(m, VectorMeasurements):
-            body = np.asarray(m.body, float)
-            if body.shape != (n, 3):
-                msg = f'{m.name}: expected body directions of shape ({n}, 3), found {body.shape}'
-                raise ValueError(msg)
-            norm = np.linalg.norm(body, axis=1)
-            have = np.isfinite(norm) & (norm > 0)
-            z[i, have, :3] = body[have] / norm[have, None]
+            unit, norm, have = _normalized(m.name, m.body, n, 'body directions')
+            z[i, have, :3] = unit[have]
             ref[i] = _references(m.reference, n)
             cov[i, :, :3, :3] = np.eye(3) * m.sigma**2
             usable[i, have] = 0
@@ -236,13 +244,8 @@ def pack(measurements: list[Measurement], n: int) -> PackedMeasurements:
             if m.heading_only:
                 vertical = np.asarray(m.vertical, float)
         elif isinstance(m, QuaternionMeasurements):
-            qm = np.asarray(m.body_from_ref, float)
-            if qm.shape != (n, 4):
-                msg = f'{m.name}: expected quaternions of shape ({n}, 4), found {qm.shape}'
-                raise ValueError(msg)
-            norm = np.linalg.norm(qm, axis=1)
-            have = np.isfinite(norm) & (norm > 0)
-            z[i, have] = qm[have] / norm[have, None]
+            unit, _, have = _normalized(m.name, m.body_from_ref, n, 'quaternions')
+            z[i, have] = unit[have]
             c = np.asarray(m.covariance, float)
             cov[i, :, :3, :3] = np.broadcast_to(c, (n, 3, 3))
             have &= np.all(np.isfinite(cov[i]), axis=(1, 2))

@@ -79,19 +79,39 @@ def rate_residuals(
     return a, w_mean - w_sensor[inside]
 
 
-def _sample_covariance(residual: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Per-sample noise covariance of a residual series, from its differences (robust).
+def robust_covariance(d: NDArray[np.float64], gain: float) -> NDArray[np.float64]:
+    """The per-sample noise covariance behind differences ``d`` (M, 3) of a series, robustly.
 
-    Differences remove a slowly varying mean and double the variance; rows beyond 5 median
-    absolute deviations on any axis (the steps themselves, outliers) are left out.
+    ``gain`` is the variance the differencing multiplies white noise by (2 for first
+    differences, 6 for second ones: they also remove a slowly varying mean). Rows beyond 5
+    median absolute deviations on any axis (steps, outliers) are left out.
     """
-    d = np.diff(residual, axis=0)
     dev = np.abs(d - np.median(d, axis=0))
     mad = np.maximum(np.median(dev, axis=0) * 1.4826, 1e-300)
     kept = d[np.all(dev <= 5.0 * mad, axis=1)]
     if len(kept) < 4:
-        return np.diag(mad**2 / 2.0)
-    return np.cov(kept.T) / 2.0 + np.eye(3) * 1e-30
+        return np.diag(mad**2 / gain)
+    return np.cov(kept.T) / gain + np.eye(3) * 1e-30
+
+
+def strongest_peaks(
+    flagged: NDArray[np.bool_], statistic: NDArray[np.float64], s: NDArray[np.float64],
+    window_s: float,
+) -> list[int]:  # fmt: skip
+    """One index per run of ``flagged``: the peak of its ``statistic``.
+
+    Runs whose peaks are closer than ``window_s`` (times ``s``, seconds) are one change
+    flagged again past a dip of the statistic, and keep their stronger peak.
+    """
+    peaks: list[int] = []
+    for a, b in intervals(flagged):
+        peak = a + int(np.argmax(statistic[a : b + 1]))
+        if peaks and s[peak] - s[peaks[-1]] < window_s:
+            if statistic[peak] > statistic[peaks[-1]]:
+                peaks[-1] = peak
+            continue
+        peaks.append(peak)
+    return peaks
 
 
 def detect_bias_steps(
@@ -106,7 +126,7 @@ def detect_bias_steps(
     if m < 8:
         return []
     s = (t_ns - t_ns[0]) * 1e-9
-    cov = _sample_covariance(residual)
+    cov = robust_covariance(np.diff(residual, axis=0), 2.0)
     info = np.linalg.inv(cov)
     sigma = float(np.sqrt(np.trace(cov) / 3.0))
     csum = np.vstack([np.zeros(3), np.cumsum(residual, axis=0)])
@@ -124,17 +144,10 @@ def detect_bias_steps(
     # the change in its own noise's units: 6σ of the mean's difference, whatever the axis
     # (a star tracker's rates are several times noisier about its boresight)
     whitened = np.where(full, np.einsum('ni,ij,nj->n', delta, info, delta) / spread, 0.0)
-    peaks: list[int] = []
-    for a, b in intervals((change > threshold_rad_s) & (whitened > 36.0)):
-        peak = a + int(np.argmax(whitened[a : b + 1]))
-        if peaks and s[peak] - s[peaks[-1]] < window_s:
-            # the same step flagged again past a dip of the statistic: keep its stronger peak
-            if whitened[peak] > whitened[peaks[-1]]:
-                peaks[-1] = peak
-            continue
-        peaks.append(peak)
     steps = []
-    for peak in peaks:
+    for peak in strongest_peaks(
+        (change > threshold_rad_s) & (whitened > 36.0), whitened, s, window_s
+    ):
         i0, i1 = int(lo[peak]), int(hi[peak])
         j, step = mean_change_point(residual[i0:i1])
         steps.append(BiasStep(int(t_ns[i0 + j]), step, float(noise[peak])))
@@ -163,4 +176,6 @@ __all__ = [
     'mean_change_point',
     'quaternion_rates',
     'rate_residuals',
+    'robust_covariance',
+    'strongest_peaks',
 ]

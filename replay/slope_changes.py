@@ -19,22 +19,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from replay.events import intervals
-from replay.gyro_bias_steps import BiasStep
+from replay.gyro_bias_steps import BiasStep, robust_covariance, strongest_peaks
 
 #: Fewest readings on each side of an epoch for its slopes to be compared.
 MIN_READINGS = 10
-
-
-def _noise_covariance(e: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Per-reading noise covariance of ``e`` (M, 3), from second differences (robust)."""
-    d2 = e[2:] - 2.0 * e[1:-1] + e[:-2]
-    dev = np.abs(d2 - np.median(d2, axis=0))
-    mad = np.maximum(np.median(dev, axis=0) * 1.4826, 1e-300)
-    kept = d2[np.all(dev <= 5.0 * mad, axis=1)]
-    if len(kept) < 4:
-        return np.diag(mad**2 / 6.0)
-    return np.cov(kept.T) / 6.0 + np.eye(3) * 1e-30
 
 
 def _window_slopes(s, e, i0, i1):
@@ -77,7 +65,7 @@ def detect_slope_changes(
         return []
     s = (t_ns - t_ns[0]) * 1e-9
     e = np.asarray(error, dtype=np.float64)
-    cov = _noise_covariance(e)
+    cov = robust_covariance(e[2:] - 2.0 * e[1:-1] + e[:-2], 6.0)
     k = np.arange(m)
     lo = np.searchsorted(s, s - window_s)
     hi = np.searchsorted(s, s + window_s, side='right')
@@ -93,17 +81,8 @@ def detect_slope_changes(
     whitened = np.einsum('ni,ij,nj->n', delta, info, delta) / spread
     flagged = full & (np.linalg.norm(delta, axis=1) > threshold_rad_s) & (whitened > 36.0)
     worst = float(np.sqrt(np.linalg.eigvalsh(cov)[-1]))
-    peaks: list[int] = []
-    for a, b in intervals(flagged):
-        peak = a + int(np.argmax(whitened[a : b + 1]))
-        if peaks and t_ns[peak] - t_ns[peaks[-1]] < window_s * 1e9:
-            # the same kink flagged again past a dip of the statistic: keep its stronger peak
-            if whitened[peak] > whitened[peaks[-1]]:
-                peaks[-1] = peak
-            continue
-        peaks.append(peak)
     steps = []
-    for p in peaks:
+    for p in strongest_peaks(flagged, whitened, s, window_s):
         j, change = hinge_fit(s[lo[p] : hi[p]], e[lo[p] : hi[p]], info)
         steps.append(BiasStep(int(t_ns[lo[p] + j]), change, worst * float(np.sqrt(spread[p]))))
     return steps
