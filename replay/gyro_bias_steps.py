@@ -149,23 +149,29 @@ def detect_bias_steps(
         (change > threshold_rad_s) & (whitened > 36.0), whitened, s, window_s
     ):
         i0, i1 = int(lo[peak]), int(hi[peak])
-        j, step = mean_change_point(residual[i0:i1])
+        j, step = mean_change_point(residual[i0:i1], info)
         steps.append(BiasStep(int(t_ns[i0 + j]), step, float(noise[peak])))
     return steps
 
 
-def mean_change_point(values: NDArray[np.float64]) -> tuple[int, NDArray[np.float64]]:
+def mean_change_point(
+    values: NDArray[np.float64], info: NDArray[np.float64] | None = None
+) -> tuple[int, NDArray[np.float64]]:
     """The maximum-likelihood split of a series (n, 3) into two constant means.
 
-    Returns the index of the first sample after the change and the change of the mean. A
-    constant offset of the whole series (a gyro bias) does not move the split.
+    ``info`` is the inverse of the samples' noise covariance (identity by default): with a
+    star tracker's rates the noisy boresight axis must not outweigh the others. Returns the
+    index of the first sample after the change and the change of the mean. A constant
+    offset of the whole series (a gyro bias) does not move the split.
     """
     n = values.shape[0]
     c = np.cumsum(values, axis=0)
     j = np.arange(1, n)
     left = c[:-1] / j[:, None]
     right = (c[-1] - c[:-1]) / (n - j)[:, None]
-    stat = np.sum((left - right) ** 2, axis=1) * j * (n - j) / n
+    d = left - right
+    weight = np.eye(3) if info is None else info
+    stat = np.einsum('ni,ij,nj->n', d, weight, d) * j * (n - j) / n
     k = int(np.argmax(stat))
     return k + 1, right[k] - left[k]
 

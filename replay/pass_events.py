@@ -13,7 +13,8 @@ Detectors (thresholds from the mission's ``[events]`` table):
   quaternion sensor before filtering (``replay.gyro_bias_steps``; the filter then re-opens its
   bias covariance there).
 - ``outlier_burst``: ``burst_count`` or more measurements of one sensor rejected by the χ²
-  gate within ``burst_window_s``.
+  gate within ``burst_window_s`` (folded into a ``stuck_sensor`` event of that sensor when
+  they fall within it: one fault, one event).
 - ``filter_reinitialized``: with ``[filter] reinit_after_s`` set, the filter accepted no
   reading for that long (a gap in every sensor, or a divergence: all rejected) and restarted
   its attitude from a deterministic solution; the event says how far it had drifted.
@@ -419,8 +420,40 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *solution_events(res, cfg),
         *(res.plan.events if res.plan is not None else []),
     ]
+    events = fold_explained_bursts(events)
     events.sort(key=lambda e: (e.start_ns, e.kind))
     return events, expected
 
 
-__all__ = ['DEFAULTS', 'event_settings', 'find_events']
+def fold_explained_bursts(events: list[Event]) -> list[Event]:
+    """Fold into a stuck sensor's event the bursts of rejections it explains.
+
+    A stuck magnetometer's frozen readings are what the χ² gate rejects: one fault, so one
+    event (the stuck one, with the rejections counted in it) rather than two alarms.
+    """
+    stuck = [e for e in events if e.kind == 'stuck_sensor']
+    out, absorbed = [], {}
+    for e in events:
+        if e.kind == 'outlier_burst':
+            cause = next(
+                (i for i, st in enumerate(stuck)
+                 if set(e.channels) & set(st.channels)
+                 and e.start_ns >= st.start_ns and e.end_ns <= st.end_ns),
+                None,
+            )  # fmt: skip
+            if cause is not None:
+                absorbed[cause] = absorbed.get(cause, 0) + int(e.values.get('rejected', 0))
+                continue
+        out.append(e)
+    for i, count in absorbed.items():
+        st = stuck[i]
+        folded = replace(
+            st,
+            message=f'{st.message}; the filter rejected {count} of them',
+            values={**st.values, 'rejected': count},
+        )
+        out[out.index(st)] = folded
+    return out
+
+
+__all__ = ['DEFAULTS', 'event_settings', 'find_events', 'fold_explained_bursts']

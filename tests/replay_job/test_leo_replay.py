@@ -46,6 +46,10 @@ def test_every_planted_anomaly_is_an_event_within_one_second(planted, capsys):
     np.testing.assert_allclose(
         step.values['step_rad_s'], truth.anomalies['bias_step']['step_rad_s'], atol=3e-5
     )
+    # one fault, one event: the frozen magnetometer's rejections are counted in its event
+    stuck = next(e for e in res.events if e.kind == 'stuck_sensor')
+    assert stuck.values['rejected'] > 0 and 'rejected' in stuck.message
+    assert not [e for e in res.events if e.kind == 'outlier_burst']
 
 
 def test_clean_pass_reports_no_event(clean):
