@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from reconstruct.block_shortcut import shortcut_block
+from reconstruct.filter_measurements import wrap_angle
 from reconstruct.resolver import (
     Geometric,
     Kinematic,
@@ -71,10 +72,6 @@ class AttitudeSeries:
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 
 
-def _wrap(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    return (x + np.pi) % (2 * np.pi) - np.pi
-
-
 def interpolate_values(
     t_ns: NDArray[np.int64],
     src_t_ns: NDArray[np.int64],
@@ -87,7 +84,7 @@ def interpolate_values(
     x = (src_t_ns - src_t_ns[0]).astype(np.float64)
     xi = (t_ns - src_t_ns[0]).astype(np.float64)
     out = np.interp(xi, x, v, left=np.nan, right=np.nan)
-    return _wrap(out) if angle else out
+    return wrap_angle(out) if angle else out
 
 
 def _reads_and_usable(
@@ -110,7 +107,9 @@ def _reads_and_usable(
             seen = att.apply(setpoint.target_gcrf[rows])
             ok = np.einsum('ij,ij->i', seen, setpoint.sector_body[rows]) >= 0.0
     else:
-        ok = np.abs(_wrap(sensor.measure(scene, att) - expected)) <= max(sensor.precision, 1e-9)
+        ok = np.abs(wrap_angle(sensor.measure(scene, att) - expected)) <= max(
+            sensor.precision, 1e-9
+        )
     if _may_be_unusable(sensor):
         usable, _ = usability(sensor, scene, att)
         ok &= usable

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from reconstruct.filter_measurements import QuaternionMeasurements
+from reconstruct.filter_measurements import QuaternionMeasurements, wrap_angle
 from reconstruct.pass_resolution import AttitudeSeries
 from sensors.scene import Scene
 from sensors.sensor import Sensor, SensorKind
@@ -37,10 +37,6 @@ from sensors.sensor import Sensor, SensorKind
 STEP = 1e-6
 #: Above this condition number of M the solution's covariance is left undefined (NaN).
 MAX_CONDITION = 1e8
-
-
-def _wrapped(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    return (a + np.pi) % (2 * np.pi) - np.pi
 
 
 def geometric_jacobian(
@@ -53,7 +49,7 @@ def geometric_jacobian(
         e[i] = STEP
         plus = sensor.measure(scene, Rotation.from_rotvec(-e) * body_from_gcrf)
         minus = sensor.measure(scene, Rotation.from_rotvec(e) * body_from_gcrf)
-        cols.append(_wrapped(np.asarray(plus) - np.asarray(minus)) / (2 * STEP))
+        cols.append(wrap_angle(np.asarray(plus) - np.asarray(minus)) / (2 * STEP))
     return np.stack(cols, axis=1)
 
 
