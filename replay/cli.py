@@ -112,7 +112,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Write a simulated pass with its mission file and what was planted."""
-    from replay.pass_writer import write_pass
+    from replay.simulation.pass_writer import write_pass
 
     if args.series is not None:
         return _simulate_series(args)
@@ -132,7 +132,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def _simulate_series(args: argparse.Namespace) -> int:
     """``simulate leo --series N -o DIR``: clean passes with a drifting gyro bias."""
-    from replay.pass_writer import write_leo_series
+    from replay.simulation.pass_writer import write_leo_series
 
     if args.scenario != 'leo' or args.plant or args.format != 'mcap':
         sys.stderr.write('marmotte simulate: --series takes the leo scenario, MCAP, no --plant\n')
@@ -153,9 +153,9 @@ def _simulate_series(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a pass against its mission file and write summary, MCAP, AEM and report."""
-    from replay.events import Severity
-    from replay.pass_replay import REPLAY_STEPS, load_replay_inputs, run_replay
-    from replay.replay_outputs import OUTPUT_STEPS, write_outputs
+    from replay.analysis.pass_replay import REPLAY_STEPS, load_replay_inputs, run_replay
+    from replay.outputs.replay_outputs import OUTPUT_STEPS, write_outputs
+    from replay.shared.events import Severity
 
     with _steps(args, 'replay', 1 + REPLAY_STEPS + OUTPUT_STEPS) as step:
         step('read the pass')
@@ -180,7 +180,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def cmd_archive(args: argparse.Namespace) -> int:
     """Replay every changed pass of a directory on Dask and rewrite the catalog."""
-    from replay.pass_archive import archive
+    from replay.archive.pass_archive import archive
 
     say = None if args.quiet else (lambda msg: sys.stderr.write(msg + '\n'))
     report = archive(
@@ -202,7 +202,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import ipaddress
     import time
 
-    from replay.pass_server import Player, load_recording, serve_paths
+    from replay.console.pass_server import Player, load_recording, serve_paths
 
     try:
         loopback = ipaddress.ip_address(args.host).is_loopback
@@ -226,7 +226,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     console = None
     if Path(args.target).is_dir() and args.http_port >= 0:
-        from replay.console_page import ConsoleServer
+        from replay.console.console_page import ConsoleServer
 
         try:
             console = ConsoleServer(Path(args.target), args.host, args.http_port, player.port)
@@ -259,7 +259,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
 def cmd_trend(args: argparse.Namespace) -> int:
     """Plot quantities across the passes of a catalog."""
-    from replay.pass_trend import write_trend
+    from replay.archive.pass_trend import write_trend
 
     out = write_trend(Path(args.catalog), Path(args.output) if args.output else None)
     sys.stdout.write(f'{out}\n')
@@ -276,7 +276,7 @@ def cmd_reconstruct(args: argparse.Namespace) -> int:
         )
         return EXIT_USAGE
     if args.filter is not None:
-        from replay.filtered_reconstruction import run_filtered
+        from replay.analysis.filtered_reconstruction import run_filtered
 
         est, written = run_filtered(
             Path(args.file), Path(args.config), Path(args.output),
@@ -291,7 +291,7 @@ def cmd_reconstruct(args: argparse.Namespace) -> int:
         for path in written:
             sys.stdout.write(f'{path}\n')
         return EXIT_OK
-    from replay.reconstruct_command import run
+    from replay.analysis.reconstruct_command import run
 
     series, written = run(Path(args.file), Path(args.config), Path(args.output))
     counts = np.bincount(series.status, minlength=5)
@@ -306,7 +306,7 @@ def cmd_reconstruct(args: argparse.Namespace) -> int:
 
 def cmd_plan(args: argparse.Namespace) -> int:
     """Run a guidance plan's planner and write the impulses."""
-    from replay.plan_command import run
+    from replay.guidance.plan_command import run
 
     plan, written = run(Path(args.config), Path(args.output))
     imp = plan.impulses

@@ -11,8 +11,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from replay.pass_replay import REPLAY_STEPS
-from replay.replay_outputs import OUTPUT_STEPS
+from replay.analysis.pass_replay import REPLAY_STEPS
+from replay.outputs.replay_outputs import OUTPUT_STEPS
 
 # simulate and write (2), read the pass (1), then the replay's and the outputs' own steps
 DEMO_STEPS = 3 + REPLAY_STEPS + OUTPUT_STEPS
@@ -22,9 +22,9 @@ def run_demo(out: Path, progress: Callable[[str], None] | None = None) -> list[s
     """Simulate, replay, write the outputs into ``out``; return the lines to print."""
     import numpy as np
 
-    from replay.pass_replay import load_replay_inputs, run_replay
-    from replay.pass_writer import write_pass
-    from replay.replay_outputs import write_outputs
+    from replay.analysis.pass_replay import load_replay_inputs, run_replay
+    from replay.outputs.replay_outputs import write_outputs
+    from replay.simulation.pass_writer import write_pass
 
     say = progress or (lambda _m: None)
     out.mkdir(parents=True, exist_ok=True)

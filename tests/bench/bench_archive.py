@@ -26,8 +26,8 @@ def main() -> None:
     parser.add_argument('--duration', type=float, default=1800.0)
     parser.add_argument('--runs', type=int, default=1)
     args = parser.parse_args()
-    from replay.pass_archive import archive, find_passes, replay_pass
-    from replay.pass_writer import write_leo_series
+    from replay.archive.pass_archive import archive, find_passes, replay_pass
+    from replay.simulation.pass_writer import write_leo_series
 
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)

@@ -38,9 +38,14 @@ def main() -> None:
     parser.add_argument('--runs', type=int, default=3)
     parser.add_argument('--epochs', type=int, default=1_000_000)
     args = parser.parse_args()
-    from replay.attitude_laws import ScanningLaw, SpinLaw, nadir_pointing
-    from replay.bois_theory import HIPPARCOS_C, HIPPARCOS_OMEGA, HIPPARCOS_TORQUE, BoisTheory
-    from replay.predicted_attitude import interpolate_attitude
+    from replay.prediction.attitude_laws import ScanningLaw, SpinLaw, nadir_pointing
+    from replay.prediction.attitude_provider import interpolate_attitude
+    from replay.prediction.bois_theory import (
+        HIPPARCOS_C,
+        HIPPARCOS_OMEGA,
+        HIPPARCOS_TORQUE,
+        BoisTheory,
+    )
     from sensors.orbit import KeplerJ2Orbit
     from sensors.timescales import utc_ns_from_iso
 
@@ -74,7 +79,7 @@ def main() -> None:
             line += f'; scipy Rotation construction {p:.2f} s, ratio {p / o:.1f}x'
         print(line + f' (median of {args.runs})')
     # the theory's peer: integrating the same equations, dense output at the same epochs
-    from replay.bois_theory import integrate_euler_state
+    from replay.prediction.bois_theory import integrate_euler_state
 
     theory = BoisTheory(
         250.0, 280.0, HIPPARCOS_C, HIPPARCOS_OMEGA, HIPPARCOS_TORQUE, t0_ns=t0, order=1

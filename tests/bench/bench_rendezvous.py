@@ -29,9 +29,9 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument('--runs', type=int, default=5)
     args = parser.parse_args()
-    import replay.impulse_planning as planning
-    from replay.plan_comparison import propagate_plan
-    from tests.replay.cases import atv, tschauner_hempel_rhs
+    import replay.guidance.impulse_planning as planning
+    from replay.guidance.plan_comparison import propagate_plan
+    from tests.replay.guidance.cases import atv, tschauner_hempel_rhs
 
     problem = atv()
     ours, simplex, ipm = [], [], []

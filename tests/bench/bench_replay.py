@@ -33,7 +33,7 @@ def main() -> None:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    from replay.pass_writer import write_pass
+    from replay.simulation.pass_writer import write_pass
 
     with tempfile.TemporaryDirectory() as d:
         path, mission, _ = write_pass('leo', Path(d) / 'leo.mcap')

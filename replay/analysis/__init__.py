@@ -1,0 +1,1 @@
+"""The replay itself: inputs and mission tables, filtering, events and their detectors, comparisons, three-setpoint solutions, ``marmotte reconstruct``; imports shared, ccsds, prediction, guidance."""

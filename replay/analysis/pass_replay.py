@@ -1,0 +1,269 @@
+"""The main job: a recorded pass and its mission file → filtered and smoothed attitude, compared.
+
+Stages (each a function, so tests and the console can use one alone):
+
+1. ``load_replay_inputs``: the mission's streams (ingest), its orbit, its filter sensors
+   (``replay.analysis.mission_tables`` reads and checks the tables).
+2. ``filter_inputs``: the filter's time grid (every gyro epoch and every measurement epoch in
+   the gyro's span; the gyro rate held from its last sample) and, per sensor, the measured
+   directions in body axes with their reference directions in GCRF (Sun with parallax, the
+   World Magnetic Model field at the spacecraft, nadir, a fixed direction). A dihedral pair's
+   two angles enter as they are read, a star tracker's quaternion with its covariance (σ
+   across the boresight and ``roll_sigma`` about it; ``reconstruct.filter_measurements``).
+3. ``run_replay``: MEKF (attitude + gyro bias, χ² gating) and RTS smoother, prediction from
+   the mission's law, comparison against truth and onboard estimate when the log has them,
+   events (``replay.analysis.pass_events``).
+
+Frames: attitudes are ``body_from_gcrf`` scalar-last quaternions; error vectors are rotation
+vectors in body axes, rad.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ingest.errors import MissionConfigError
+from ingest.mission import load_mission, read_mission_pass
+from reconstruct.attitude_filter import (
+    DihedralPairMeasurements,
+    QuaternionMeasurements,
+    VectorMeasurements,
+    first_deterministic_attitude,
+    run_mekf,
+)
+from reconstruct.attitude_smoother import rts_smooth
+from replay.analysis.attitude_comparison import Comparison, attitude_error
+from replay.analysis.gyro_bias_steps import BiasStep, detect_bias_steps, rate_residuals
+from replay.analysis.mission_tables import (
+    plan_settings,
+    prediction_provider,
+    reference_direction,
+    sensor_specs,
+)
+from replay.analysis.pass_events import event_settings
+from replay.analysis.replay_types import FilterInputs, ReplayInputs, ReplayResult, sorted_values
+from replay.guidance.plan_comparison import PlanComparison, compare_plan_to_flight
+from replay.prediction.attitude_provider import interpolate_attitude
+from sensors.magnetic_field import bundled_wmm
+from sensors.orbit_config import orbit_from_table
+from sensors.scene import Scene
+
+
+def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInputs:
+    """Read the mission file and the streams it names from the log."""
+    mission = load_mission(mission_path)
+    if 'orbit' not in mission.raw:
+        raise MissionConfigError(
+            mission.path, '[orbit]', 'an orbit table (tle, oem or elements)', 'none'
+        )
+    orbit = orbit_from_table(mission.raw['orbit'], mission.path)
+    gyro, sensors, settings = sensor_specs(mission)
+    events = event_settings(mission)
+    plan = plan_settings(mission)
+    # Only the gyro is indispensable: a sensor silent for a whole pass is a finding
+    # (sensor_dropout or an expected outage), not a reason to refuse the pass.
+    recorded = read_mission_pass(log, mission, optional=set(mission.streams) - {gyro})
+    absent = tuple(s for s in sensors if s.name not in recorded)
+    sensors = tuple(s for s in sensors if s.name in recorded)
+    return ReplayInputs(
+        mission, recorded, orbit, gyro, sensors, settings, mission.raw, events, plan, absent
+    )
+
+
+def filter_inputs(inputs: ReplayInputs) -> FilterInputs:
+    """The filter's grid, gyro rates and vector measurements (with references) on it."""
+    t_g, w_g = inputs.values(inputs.gyro)
+    readings = {s.name: inputs.values(s.name) for s in inputs.sensors}
+    lo, hi = t_g[0], t_g[-1]
+    grid = np.unique(
+        np.concatenate([t_g, *[t[(t >= lo) & (t <= hi)] for t, _ in readings.values()]])
+    )
+    gyro = w_g[np.searchsorted(t_g, grid, side='right') - 1]
+    n = grid.size
+    rows = {
+        name: np.searchsorted(grid, t[(t >= lo) & (t <= hi)]) for name, (t, _) in readings.items()
+    }
+    need_field = [s for s in inputs.sensors if s.target == 'magnetic_field']
+    scene_all = Scene.from_orbit(
+        inputs.orbit, grid, magnetic_model=bundled_wmm() if need_field else None
+    )
+    measurements = []
+    for spec in inputs.sensors:
+        t, v = readings[spec.name]
+        inside = (t >= lo) & (t <= hi)
+        v = v[inside]
+        r = rows[spec.name]
+        if spec.kind == 'quaternion':
+            q = np.full((n, 4), np.nan)
+            q[r] = v[:, :4]
+            measurements.append(QuaternionMeasurements(spec.name, q, spec.quaternion_covariance()))
+            continue
+        ref = np.tile([1.0, 0.0, 0.0], (n, 1))
+        ref[r] = reference_direction(spec, scene_all.take(r))
+        if spec.kind == 'vector':
+            body = np.full((n, 3), np.nan)
+            body[r] = v[:, :3]
+            measurements.append(
+                VectorMeasurements(spec.name, ref, body, spec.sigma, spec.disturbance_threshold)
+            )
+        else:
+            angles = np.full((n, 2), np.nan)
+            angles[r] = v[:, :2]
+            measurements.append(
+                DihedralPairMeasurements(spec.name, spec.pair, ref, angles, spec.sigma)
+            )
+    return FilterInputs(grid, gyro, measurements)
+
+
+def initial_attitude(fi: FilterInputs) -> NDArray[np.float64]:
+    """``body_from_gcrf`` at the first epoch with a deterministic attitude.
+
+    A quaternion reading, or the SVD Wahba solution of two or more directions
+    (``reconstruct.attitude_filter.deterministic_attitude``).
+    """
+    first = first_deterministic_attitude(fi.measurements, len(fi.t_ns))
+    if first is not None:
+        return first[1]
+    msg = (
+        'replay: expected an epoch with a quaternion or two directions to start the filter '
+        'from, found none'
+    )
+    raise ValueError(msg)
+
+
+def find_bias_steps(inputs: ReplayInputs) -> list[BiasStep]:
+    """Gyro bias steps against the first quaternion sensor (none without one)."""
+    quat = [s for s in inputs.sensors if s.kind == 'quaternion']
+    if not quat:
+        return []
+    t_g, w_g = inputs.values(inputs.gyro)
+    t_q, q = inputs.values(quat[0].name)
+    t_r, r = rate_residuals(t_g, w_g, t_q, q[:, :4])
+    return detect_bias_steps(
+        t_r,
+        r,
+        window_s=inputs.events['bias_window_s'],
+        threshold_rad_s=inputs.events['bias_step_rad_s'],
+    )
+
+
+def bias_step_kicks(
+    inputs: ReplayInputs, t_ns: NDArray[np.int64]
+) -> tuple[list[BiasStep], NDArray[np.float64]]:
+    """The gyro bias steps and the bias variance (rad/s)² to add at each filter step.
+
+    At a step the filter's bias covariance is re-opened by the step's size and three times
+    its noise, so the filter follows it instead of rejecting what shows it.
+    """
+    steps = find_bias_steps(inputs)
+    kick = np.zeros(t_ns.size)
+    for st in steps:
+        k = min(int(np.searchsorted(t_ns, st.t_ns)), t_ns.size - 1)
+        kick[k] += float(np.sum(st.step_rad_s**2)) + 9 * st.noise_rad_s**2
+    return steps, kick
+
+
+def _compare(
+    name: str,
+    values: tuple[NDArray[np.int64], NDArray[np.float64]],
+    res_t: NDArray[np.int64],
+    q_s: NDArray[np.float64],
+    cov: NDArray[np.float64],
+) -> Comparison:
+    """A recorded attitude series (epochs, quaternions) against the smoothed attitude."""
+    t, v = values
+    inside = (t >= res_t[0]) & (t <= res_t[-1])
+    t, q = t[inside], v[inside, :4]
+    est, _ = interpolate_attitude(res_t, q_s, t, method='LINEAR')
+    k = np.clip(np.searchsorted(res_t, t), 0, len(res_t) - 1)
+    return Comparison(name, t, attitude_error(q, est), cov[k])
+
+
+def compare_with_plan(inputs: ReplayInputs) -> PlanComparison:
+    """The relative navigation against the mission's guidance plan (impulses estimated)."""
+    cfg = inputs.plan
+    t, v = inputs.values(cfg.navigation)
+    if v.shape[1] < 6:
+        raise MissionConfigError(
+            inputs.mission.path, f'[streams.{cfg.navigation}] field',
+            'position and velocity (6 columns)', f'{v.shape[1]} columns',
+        )  # fmt: skip
+    inside = (t >= cfg.plan.epoch_utc_ns + round(cfg.plan.t1_s * 1e9)) & np.all(
+        np.isfinite(v[:, :3]), axis=1
+    )
+    return compare_plan_to_flight(
+        cfg.plan, t[inside], v[inside, :3], v[inside, 3:6],
+        sigma_position_m=cfg.sigma_position_m, sigma_velocity_m_s=cfg.sigma_velocity_m_s,
+        misexecution_fraction=cfg.misexecution_fraction,
+        misexecution_angle_rad=np.radians(cfg.misexecution_angle_deg),
+    )  # fmt: skip
+
+
+REPLAY_STEPS = 6  # the steps run_replay announces to ``progress``
+
+
+def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = None) -> ReplayResult:
+    """Filter, smooth, predict, compare and find events (see the module docstring).
+
+    ``progress`` is called with the name of each step as it begins.
+    """
+    from replay.analysis.pass_events import find_events
+
+    step = progress or (lambda _msg: None)
+    step('filter inputs')
+    fi = filter_inputs(inputs)
+    q0 = initial_attitude(fi)
+    step('bias steps')
+    steps, kick = bias_step_kicks(inputs, fi.t_ns)
+    step('filter')
+    rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
+    step('smoother')
+    sm = rts_smooth(rec)
+    step('prediction and comparisons')
+    pred = prediction_provider(inputs.mission, inputs.orbit)
+    pred_q = None
+    if pred is not None:
+        pred_q = pred[1].attitude(fi.t_ns).body_from_gcrf_xyzw
+    res = ReplayResult(inputs, fi, rec, sm, pred[0] if pred else None, pred_q, steps)
+    res.predictor = pred[1] if pred else None
+    cov = sm.p[:, :3, :3]
+    if pred_q is not None:
+        res.comparisons['prediction'] = Comparison(
+            'prediction', fi.t_ns, attitude_error(pred_q, sm.q), cov
+        )
+    for key in ('truth', 'onboard'):
+        name = (inputs.config.get('compare') or {}).get(key)
+        if name and name in inputs.recorded:
+            res.comparisons[key] = _compare(name, inputs.values(name), fi.t_ns, sm.q, cov)
+    if 'reconstruct' in inputs.config:
+        from replay.analysis.setpoint_solutions import solve_setpoints
+
+        step('three-setpoint solutions')
+        res.setpoints = solve_setpoints(inputs, fi.t_ns, sm)
+        res.comparisons['three_setpoint'] = res.setpoints.comparison
+    if inputs.plan is not None:
+        step('plan comparison')
+        res.plan = compare_with_plan(inputs)
+    step('events')
+    res.events, res.expected_outages = find_events(res)
+    return res
+
+
+__all__ = [
+    'REPLAY_STEPS',
+    'FilterInputs',
+    'ReplayInputs',
+    'ReplayResult',
+    'bias_step_kicks',
+    'compare_with_plan',
+    'filter_inputs',
+    'find_bias_steps',
+    'initial_attitude',
+    'load_replay_inputs',
+    'run_replay',
+    'sorted_values',
+]

@@ -1,0 +1,119 @@
+"""The MARMOTTES three-setpoint solutions of a replayed pass, beside the filter's attitude.
+
+With a ``[reconstruct]`` table (three control sensors of the mission's ``[sensors.*]``
+catalogue, each reading its stream), the replay resolves every epoch of the first control
+sensor deterministically (``reconstruct.pass_resolution``), starting from the smoothed attitude
+at the first epoch. A rate gyro among the controls has the smoother's bias removed first
+(``remove_filter_bias = true``, the default): MARMOTTES integrates its rate, and an
+uncorrected bias of 5e-5 rad/s turns into a yaw drift of 15° over a 90-minute pass.
+
+The solutions are compared with the smoothed attitude (an independent reconstruction from the
+same pass), and their statuses feed two events: ``solution_ambiguity`` (several attitudes meet
+the three setpoints for a run of epochs) and ``branch_change`` (the resolution follows
+another branch than the filter's: its attitude departs from the smoothed one by more than
+``branch_change_deg``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from reconstruct.pass_resolution import AttitudeSeries
+from replay.prediction.attitude_provider import interpolate_attitude
+from sensors.gyros import RateGyro
+
+if TYPE_CHECKING:
+    from reconstruct.attitude_smoother import SmoothedPass
+    from replay.analysis.attitude_comparison import Comparison
+    from replay.analysis.replay_types import ReplayInputs
+
+
+@dataclass(frozen=True)
+class SetpointSolutions:
+    """The deterministic resolution of the pass and how it compares with the smoother.
+
+    Attributes:
+        series: Attitude, status, candidate count and residuals at each epoch.
+        comparison: Solution against the smoothed attitude at the solved epochs, with the sum
+            of both covariances.
+        bias_removed: Control rate gyros whose bias was removed.
+        covariance: Each solution's error covariance from the controls' precisions,
+            rad² (N, 3, 3) (``reconstruct.solution_covariance``; NaN where undefined).
+    """
+
+    series: AttitudeSeries
+    comparison: Comparison
+    bias_removed: tuple[str, ...] = ()
+    covariance: NDArray[np.float64] | None = None
+
+
+def solve_setpoints(
+    inputs: ReplayInputs, t_ns: NDArray[np.int64], smoothed: SmoothedPass
+) -> SetpointSolutions | None:
+    """The three-setpoint solutions, when the mission file has a ``[reconstruct]`` table."""
+    from reconstruct.solution_covariance import solution_covariance
+    from replay.analysis.attitude_comparison import Comparison, attitude_error
+    from replay.analysis.reconstruct_command import (
+        control_sensors,
+        mission_scene,
+        resolve_mission_pass,
+    )
+
+    table = inputs.config.get('reconstruct')
+    if table is None:
+        return None
+    names, sensors = control_sensors(inputs.mission)
+    first = inputs.recorded[names[0]].t_ns
+    q_s, _ = interpolate_attitude(t_ns, smoothed.q, first, method='LINEAR')
+    k = np.clip(np.searchsorted(t_ns, first), 0, t_ns.size - 1)
+    correction, removed = {}, []
+    if table.get('remove_filter_bias', True):
+        for name in names:
+            if isinstance(sensors[name], RateGyro):
+                correction[name] = smoothed.bias[k] @ sensors[name].axis_body()
+                removed.append(name)
+    start = np.flatnonzero(np.all(np.isfinite(q_s), axis=1))
+    initial = Rotation.from_quat(q_s[start[0]]) if start.size else None
+    series = resolve_mission_pass(
+        inputs.mission, inputs.recorded, inputs.orbit, names, sensors,
+        initial=initial, correction=correction,
+    )  # fmt: skip
+    cov = solution_covariance(
+        [sensors[n] for n in names], mission_scene(inputs.mission, inputs.orbit, first),
+        series.body_from_gcrf_xyzw,
+        initial_covariance=smoothed.p[k[0], :3, :3] if k.size else None,
+        bias_variance=_residual_bias_variance(names, sensors, correction, smoothed, k),
+    )  # fmt: skip
+    ok = series.solved & np.all(np.isfinite(q_s), axis=1) & np.all(np.isfinite(cov), axis=(1, 2))
+    error = attitude_error(series.body_from_gcrf_xyzw[ok], q_s[ok])
+    # two independent estimates: their difference has the sum of their covariances
+    comparison = Comparison('three_setpoint', first[ok], error, smoothed.p[k[ok], :3, :3] + cov[ok])
+    return SetpointSolutions(series, comparison, tuple(removed), cov)
+
+
+def _residual_bias_variance(names, sensors, correction, smoothed, k) -> NDArray[np.float64]:
+    """Per control: the variance of a rate gyro's bias left in its readings, (rad/s)².
+
+    The smoother's bias variance along the gyro's axis when its estimate was removed; without
+    the removal, the bias itself is the error: the smoother's estimate squared plus its
+    variance. Zero for geometric sensors.
+    """
+    out = np.zeros(len(names))
+    if not k.size:
+        return out
+    cov_b = smoothed.p[k[0], 3:6, 3:6]
+    for j, name in enumerate(names):
+        if isinstance(sensors[name], RateGyro):
+            a = sensors[name].axis_body()
+            out[j] = a @ cov_b @ a
+            if name not in correction:
+                out[j] += float(smoothed.bias[k[0]] @ a) ** 2
+    return out
+
+
+__all__ = ['SetpointSolutions', 'solve_setpoints']

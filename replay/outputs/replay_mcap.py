@@ -1,0 +1,381 @@
+"""``replay.mcap``: the replay's results as a Foxglove-ready MCAP, written with foxglove-sdk.
+
+The file is indexed, zstd-compressed, and every channel is protobuf-encoded with its
+FileDescriptorSet embedded, so Foxglove, Lichtblick, Rerun or ``mcap_protobuf`` decode it
+without any file of ours.
+
+Frames (spacecraft-centred: every translation is zero, the root frame ``gcrf`` is the GCRF
+axes carried by the spacecraft's centre of mass):
+
+- ``/tf`` (``foxglove.FrameTransforms``), one message per filter step: ``gcrf`` →
+  ``body`` (reconstructed, smoothed), ``gcrf`` → ``body_predicted`` (the mission's law) and,
+  at the epochs of the onboard estimate, ``gcrf`` → ``body_onboard``. As Foxglove defines a
+  transform, each rotation is the child frame's orientation in its parent, ``gcrf_from_body``
+  (the conjugate of the ``body_from_gcrf`` quaternions the replay works with).
+- ``/tf_static`` (``foxglove.FrameTransforms``), once at the first epoch: ``body`` → each
+  sensor with a boresight (its +z along the boresight).
+- ``/attitude/reconstructed``, ``/attitude/predicted``, ``/attitude/onboard``
+  (``foxglove.PoseInFrame``, frame ``gcrf``): the same orientations as poses.
+
+Our own channels (messages in package ``marmotte``, schemas embedded like Foxglove's):
+
+- ``/residuals/<sensor>`` (``marmotte.SensorResidual``): the filter's innovation of each
+  measurement, body axes, rad, its normalized innovation squared and the gating decision.
+- ``/attitude/error/<reference>`` (``marmotte.AttitudeError``): the error rotation vector from
+  a reference (prediction, truth, onboard) to the reconstruction, body axes, deg, with the
+  smoother's 3σ.
+- ``/gyro_bias`` (``marmotte.GyroBias``): the smoothed bias and its 3σ, rad/s.
+- ``/plan/deviation`` (``marmotte.PlanDeviation``), with a plan: flown − planned relative
+  state in the target's LVLH frame, m and m/s, and whether it is outside the terminal box.
+- ``/events`` and ``/expected_outages`` (``foxglove.Log``): one message at each event's start
+  (level from its severity; ``name`` is the event kind), and each geometric outage.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ingest.atomic import atomic_output
+from replay.analysis.replay_types import ReplayResult
+from replay.outputs.protobuf_rows import encode_rows, timestamp_columns
+
+# ---- our protobuf messages -----------------------------------------------------------------
+
+_DOUBLE, _STRING, _MESSAGE = 1, 9, 11  # FieldDescriptorProto.Type values
+
+_MESSAGES: dict[str, list[tuple[str, int]]] = {
+    'SensorResidual': [
+        ('timestamp', _MESSAGE),
+        ('sensor', _STRING),
+        ('x', _DOUBLE),
+        ('y', _DOUBLE),
+        ('z', _DOUBLE),
+        ('nis', _DOUBLE),
+        ('decision', _STRING),
+    ],
+    'AttitudeError': [
+        ('timestamp', _MESSAGE),
+        ('reference', _STRING),
+        ('x_deg', _DOUBLE),
+        ('y_deg', _DOUBLE),
+        ('z_deg', _DOUBLE),
+        ('angle_deg', _DOUBLE),
+        ('sigma3_x_deg', _DOUBLE),
+        ('sigma3_y_deg', _DOUBLE),
+        ('sigma3_z_deg', _DOUBLE),
+    ],
+    'PlanDeviation': [
+        ('timestamp', _MESSAGE),
+        ('x', _DOUBLE),
+        ('y', _DOUBLE),
+        ('z', _DOUBLE),
+        ('vx', _DOUBLE),
+        ('vy', _DOUBLE),
+        ('vz', _DOUBLE),
+        ('outside_box', _DOUBLE),
+    ],
+    'GyroBias': [
+        ('timestamp', _MESSAGE),
+        ('x', _DOUBLE),
+        ('y', _DOUBLE),
+        ('z', _DOUBLE),
+        ('sigma3_x', _DOUBLE),
+        ('sigma3_y', _DOUBLE),
+        ('sigma3_z', _DOUBLE),
+    ],
+}
+
+DECISIONS = {0: 'accepted', 1: 'rejected_gate', 2: 'rejected_disturbed', 3: 'used_to_reinitialize'}
+
+
+@cache
+def _marmotte_proto() -> tuple[bytes, Any]:
+    """The FileDescriptorSet of ``marmotte/replay.proto`` (with its Timestamp import) and its pool."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, timestamp_pb2
+
+    fd = descriptor_pb2.FileDescriptorProto(
+        name='marmotte/replay.proto',
+        package='marmotte',
+        syntax='proto3',
+        dependency=['google/protobuf/timestamp.proto'],
+    )
+    for name, fields in _MESSAGES.items():
+        msg = fd.message_type.add(name=name)
+        for number, (fname, ftype) in enumerate(fields, start=1):
+            f = msg.field.add(name=fname, number=number, type=ftype, label=1)
+            if ftype == _MESSAGE:
+                f.type_name = '.google.protobuf.Timestamp'
+    ts_fd = descriptor_pb2.FileDescriptorProto()
+    timestamp_pb2.DESCRIPTOR.CopyToProto(ts_fd)
+    pool = descriptor_pool.DescriptorPool()
+    pool.Add(ts_fd)
+    pool.Add(fd)
+    return descriptor_pb2.FileDescriptorSet(file=[ts_fd, fd]).SerializeToString(), pool
+
+
+@cache
+def _foxglove_schema(name: str) -> tuple[Any, Any]:
+    """A Foxglove message's schema (as the SDK ships it) and its protobuf descriptor."""
+    import foxglove.messages as messages
+    from google.protobuf import descriptor_pb2, descriptor_pool
+
+    schema = getattr(messages, name).get_schema()
+    pool = descriptor_pool.DescriptorPool()
+    for f in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
+        pool.Add(f)
+    return schema, pool.FindMessageTypeByName(schema.name)
+
+
+def _channel(topic: str, name: str, ctx: Any) -> Any:
+    """A protobuf channel of ``marmotte.<name>`` or, for ``foxglove.<name>``, the SDK's schema."""
+    import foxglove
+
+    if name.startswith('foxglove.'):
+        schema = _foxglove_schema(name.removeprefix('foxglove.'))[0]
+    else:
+        data, _ = _marmotte_proto()
+        schema = foxglove.Schema(name=f'marmotte.{name}', encoding='protobuf', data=data)
+    return foxglove.Channel(topic, schema=schema, message_encoding='protobuf', context=ctx)
+
+
+def _records(name: str, t_ns: NDArray[np.int64], **columns: Any) -> list[bytes]:
+    """One encoded ``marmotte.<name>`` message per epoch; columns are arrays or one string."""
+    _, pool = _marmotte_proto()
+    return encode_rows(
+        pool.FindMessageTypeByName(f'marmotte.{name}'),
+        {'timestamp': timestamp_columns(t_ns), **columns},
+        len(t_ns),
+    )
+
+
+def _quaternion(q: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+    return {axis: q[:, i] for i, axis in enumerate('xyzw')}
+
+
+class _Queue:
+    """Messages of every channel, logged at the end in one global log-time order.
+
+    Readers that play a file (Foxglove, ``marmotte serve``) then never meet a chunk that goes
+    back in time; the sort is stable, so messages of one epoch keep the order they came in.
+    """
+
+    def __init__(self) -> None:
+        self.times: list[NDArray[np.int64]] = []
+        self.items: list[tuple[Any, list]] = []
+        self.counts: dict[str, int] = {}
+
+    def add(self, channel: Any, topic: str, t_ns: NDArray[np.int64], messages: list) -> None:
+        self.times.append(np.asarray(t_ns, dtype=np.int64))
+        self.items.append((channel, messages))
+        self.counts[topic] = self.counts.get(topic, 0) + len(messages)
+
+    def flush(self) -> None:
+        import foxglove
+
+        if not self.times:
+            return
+        t = np.concatenate(self.times)
+        order = np.argsort(t, kind='stable')
+        which = np.repeat(np.arange(len(self.items)), [len(m) for _, m in self.items])[order]
+        messages = [msg for _, m in self.items for msg in m]
+        # bytes go straight to the SDK's channel (``Channel.log`` re-checks the type each
+        # call, a third of the time at 400,000 messages); typed channels take their objects
+        raw = [isinstance(ch, foxglove.Channel) for ch, _ in self.items]
+        send = [ch.base.log if r else ch.log for (ch, _), r in zip(self.items, raw, strict=True)]
+        for k, item, when in zip(order.tolist(), which.tolist(), t[order].tolist(), strict=True):
+            if raw[item]:
+                send[item](messages[k], when, None)
+            else:
+                send[item](messages[k], log_time=when)
+
+
+# Conjugation: ``gcrf_from_body`` (x, y, z, w) rows from ``body_from_gcrf`` ones.
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
+
+
+def _boresight_rotation(boresight: NDArray[np.float64]) -> list[float]:
+    """``body_from_sensor`` (x, y, z, w) taking the sensor's +z onto the boresight."""
+    from scipy.spatial.transform import Rotation
+
+    b = np.asarray(boresight, dtype=np.float64)
+    b = b / np.linalg.norm(b)
+    rot, _ = Rotation.align_vectors([b], [[0.0, 0.0, 1.0]])
+    return rot.as_quat().tolist()
+
+
+def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
+    """Write ``replay.mcap`` atomically; returns the message count per topic."""
+    import foxglove
+    from foxglove.channels import FrameTransformsChannel, LogChannel
+    from foxglove.mcap import MCAPCompression, MCAPWriteOptions
+    from foxglove.messages import (
+        FrameTransform,
+        FrameTransforms,
+        Log,
+        LogLevel,
+        Quaternion,
+        Timestamp,
+        Vector3,
+    )
+
+    from replay.shared.events import Severity
+
+    t = res.fi.t_ns
+    ctx = foxglove.Context()
+    queue = _Queue()
+    zero = Vector3(x=0.0, y=0.0, z=0.0)
+
+    def stamp(t_ns: int) -> Timestamp:
+        sec, nsec = divmod(t_ns, 1_000_000_000)
+        return Timestamp(sec=sec, nsec=nsec)
+
+    # Static sensor frames, once at the first epoch.
+    static = [
+        FrameTransform(
+            timestamp=stamp(int(t[0])),
+            parent_frame_id='body',
+            child_frame_id=spec.name.strip('/').replace('/', '_'),
+            translation=zero,
+            rotation=Quaternion(
+                **dict(zip('xyzw', _boresight_rotation(spec.boresight), strict=True))
+            ),
+        )
+        for spec in res.inputs.sensors
+        if spec.boresight is not None
+    ]
+    if static:
+        channel = FrameTransformsChannel('/tf_static', context=ctx)
+        queue.add(channel, '/tf_static', t[:1], [FrameTransforms(transforms=static)])
+
+    # Body frames: reconstructed and predicted on the filter grid, onboard at its own epochs;
+    # encoded for all epochs at once (replay.outputs.protobuf_rows), not one message object at a time.
+    frames = [('body', 'reconstructed', t, res.smoothed.q * _CONJ)]
+    if res.predicted_q is not None:
+        frames.append(('body_predicted', 'predicted', t, res.predicted_q * _CONJ))
+    onboard = (res.inputs.config.get('compare') or {}).get('onboard')
+    if onboard and onboard in res.inputs.recorded:
+        t_o, v_o = res.inputs.values(onboard)
+        frames.append(('body_onboard', 'onboard', t_o, v_o[:, :4] * _CONJ))
+    zero3 = {'x': 0.0, 'y': 0.0, 'z': 0.0}
+    _, pose_type = _foxglove_schema('PoseInFrame')
+    for _, label, ft, q in frames:
+        topic = f'/attitude/{label}'
+        pose = {'position': zero3, 'orientation': _quaternion(q)}
+        rows = encode_rows(
+            pose_type,
+            {'timestamp': timestamp_columns(ft), 'frame_id': 'gcrf', 'pose': pose},
+            len(ft),
+        )
+        queue.add(_channel(topic, 'foxglove.PoseInFrame', ctx), topic, ft, rows)
+    # /tf: one FrameTransforms per epoch of any frame, holding the frames known then
+    epochs = np.unique(np.concatenate([ft for _, _, ft, _ in frames]))
+    elements = []
+    for child, _, ft, q in frames:
+        k = np.searchsorted(ft, epochs).clip(0, len(ft) - 1)
+        present = ft[k] == epochs
+        elements.append(
+            (present, {
+                'timestamp': timestamp_columns(epochs), 'parent_frame_id': 'gcrf',
+                'child_frame_id': child, 'translation': zero3, 'rotation': _quaternion(q[k]),
+            })
+        )  # fmt: skip
+    _, tf_type = _foxglove_schema('FrameTransforms')
+    rows = encode_rows(tf_type, {'transforms': elements}, len(epochs))
+    queue.add(_channel('/tf', 'foxglove.FrameTransforms', ctx), '/tf', epochs, rows)
+
+    # Residuals of every measurement the filter saw.
+    rec = res.record
+    for name, innovations in rec.innovations.items():
+        seen = rec.decision[name] >= 0
+        if not seen.any():
+            continue
+        topic = '/residuals/' + name.strip('/')
+        v = innovations[seen]
+        decision = np.array(list(DECISIONS.values()))[rec.decision[name][seen]]
+        messages = _records(
+            'SensorResidual', t[seen], sensor=name, x=v[:, 0], y=v[:, 1], z=v[:, 2],
+            nis=rec.nis[name][seen], decision=decision,
+        )  # fmt: skip
+        queue.add(_channel(topic, 'SensorResidual', ctx), topic, t[seen], messages)
+
+    for key, c in res.comparisons.items():
+        topic = f'/attitude/error/{key}'
+        e, s3 = np.degrees(c.error), np.degrees(3 * c.sigma)
+        messages = _records(
+            'AttitudeError', c.t_ns, reference=key, x_deg=e[:, 0], y_deg=e[:, 1], z_deg=e[:, 2],
+            angle_deg=np.degrees(c.angle),
+            sigma3_x_deg=s3[:, 0], sigma3_y_deg=s3[:, 1], sigma3_z_deg=s3[:, 2],
+        )  # fmt: skip
+        queue.add(_channel(topic, 'AttitudeError', ctx), topic, c.t_ns, messages)
+
+    b, b3 = res.smoothed.bias, 3 * res.smoothed.bias_sigma
+    messages = _records(
+        'GyroBias', t, x=b[:, 0], y=b[:, 1], z=b[:, 2],
+        sigma3_x=b3[:, 0], sigma3_y=b3[:, 1], sigma3_z=b3[:, 2],
+    )  # fmt: skip
+    queue.add(_channel('/gyro_bias', 'GyroBias', ctx), '/gyro_bias', t, messages)
+
+    if res.plan is not None:
+        d, t_p = res.plan.deviation_lvlh, res.plan.t_utc_ns
+        messages = _records(
+            'PlanDeviation', t_p, x=d[:, 0], y=d[:, 1], z=d[:, 2], vx=d[:, 3], vy=d[:, 4],
+            vz=d[:, 5], outside_box=res.plan.outside_box.astype(float),
+        )  # fmt: skip
+        queue.add(
+            _channel('/plan/deviation', 'PlanDeviation', ctx), '/plan/deviation', t_p, messages
+        )
+
+    level = {
+        Severity.INFO: LogLevel.Info,
+        Severity.WARNING: LogLevel.Warning,
+        Severity.ALARM: LogLevel.Error,
+    }
+    events = sorted(res.events, key=lambda e: e.start_ns)
+    queue.add(
+        LogChannel('/events', context=ctx), '/events',
+        np.array([e.start_ns for e in events], dtype=np.int64),
+        [
+            Log(timestamp=stamp(e.start_ns), level=level[e.severity], message=e.message, name=e.kind, file=','.join(e.channels))
+            for e in events
+        ],
+    )  # fmt: skip
+    outages = sorted(res.expected_outages, key=lambda o: o['start_ns'])
+    queue.add(
+        LogChannel('/expected_outages', context=ctx), '/expected_outages',
+        np.array([o['start_ns'] for o in outages], dtype=np.int64),
+        [
+            Log(timestamp=stamp(int(o['start_ns'])), level=LogLevel.Info, message=_outage_text(o), name=str(o['reason']), file=str(o['channel']))
+            for o in outages
+        ],
+    )  # fmt: skip
+
+    options = MCAPWriteOptions(compression=MCAPCompression.Zstd)
+    with atomic_output(path, 'wb') as handle:
+        writer = foxglove.open_mcap(handle, context=ctx, writer_options=options)
+        try:
+            writer.write_metadata(
+                'marmotte',
+                {
+                    'mission': res.inputs.mission.name,
+                    'pass': str(res.inputs.recorded.path),
+                    'frames': 'root gcrf, spacecraft-centred; each rotation is parent_from_child',
+                },
+            )
+            queue.flush()
+        finally:
+            writer.close()
+    return queue.counts
+
+
+def _outage_text(outage: dict[str, Any]) -> str:
+    return (
+        f'{outage["channel"]}: expected outage ({outage["reason"]}), {outage["duration_s"]:.1f} s'
+    )
+
+
+__all__ = ['DECISIONS', 'write_replay_mcap']
