@@ -215,6 +215,9 @@ def rdv_ind2(
         ):
             lam, touching, directions, mags, residual = polished, peaks, p_dirs, p_mags, p_res
     dv = problem.full_dv(directions * mags[:, None])
+    # what the impulses leave of the free-drift miss, in LVLH state units (m, m/s)
+    columns = np.array([m_at(t) @ d for t, d in zip(touching, directions, strict=True)]).T
+    miss = (columns @ mags - b) / scale
     keep = mags > 1e-9 * max(float(mags.max(initial=0.0)), 1e-300)
     plan = ImpulsePlan(
         np.array(touching)[keep],
@@ -225,6 +228,7 @@ def rdv_ind2(
             'dual_cost': float(lam @ b),
             'max_primer': float(np.linalg.norm(np.einsum('knm,n->km', m_grid, lam), axis=1).max()),
             'nnls_residual': float(residual),
+            'boundary_miss': float(np.max(np.abs(miss))),
         },
     )
     primer = np.einsum('knm,n->km', m_grid, lam)

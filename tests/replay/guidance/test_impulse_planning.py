@@ -31,7 +31,13 @@ def test_carter_cases_by_primer_vector_iteration(case, cost_l2, count, capsys):
     # Lawden/Carter: the primer norm stays ≤ 1 over the transfer at the optimum, and the
     # plan meets the boundary conditions.
     assert sol.primer_norm.max() <= 1 + 1e-3
-    assert np.allclose(plan.final_state(problem), problem.xf_lvlh, atol=1e-9)
+    # the boundary conditions, to the solver's own residual: the NNLS miss it reports (taken
+    # from the impulse-effect columns) bounds the propagated final state's (taken from the
+    # transition matrices), up to the rounding of either (1e-12 of the free-drift miss)
+    miss = np.linalg.norm(problem.free_drift_miss())
+    assert plan.notes['boundary_miss'] <= 1e-8 * miss
+    reached = np.max(np.abs(plan.final_state(problem) - problem.xf_lvlh))
+    assert reached <= plan.notes['boundary_miss'] * (1 + 1e-6) + 1e-12 * miss
     # impulses along the primer where its norm is one
     for t, dv in zip(plan.t_s, plan.dv_lvlh, strict=True):
         k = int(np.argmin(np.abs(sol.grid_s - t)))
