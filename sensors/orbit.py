@@ -140,6 +140,13 @@ class KeplerJ2Orbit:
         """A GCRF state (m, m/s) at ``epoch_ns``."""
         return cls(int(epoch_ns), np.asarray(r_gcrf, float), np.asarray(v_gcrf, float), j2)
 
+    def acceleration_gcrf(
+        self, t_ns: ArrayLike, r_gcrf: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The force model this orbit is integrated with (central term + ``j2``), (N, 3) m/s²."""
+        del t_ns  # the model is conservative and fixed in GCRF
+        return np.ascontiguousarray(two_body_j2_acceleration(np.asarray(r_gcrf).T, j2=self.j2).T)
+
     def state_gcrf(self, t_ns: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Integrate from the epoch to cover the epochs asked (both directions) and evaluate."""
         t = np.atleast_1d(np.asarray(t_ns, dtype=np.int64))
@@ -176,6 +183,29 @@ class KeplerJ2Orbit:
             np.ascontiguousarray([p.y_old for p in steps]), np.ascontiguousarray([p.F for p in steps]),
             np.ascontiguousarray(dt),
         )  # fmt: skip
+
+
+# Orbits without a force model of their own (interpolated samples, SGP4) are given the Earth's
+# central term and J2 at their position. What it leaves out in LEO (higher harmonics ~1e-5
+# m/s², drag ~1e-6, the Moon and Sun ~1e-6) bounds the out-of-plane acceleration error, and so
+# the error of the local orbital frame's roll rate r (a·ŵ)/|h|: 7e6 m × 1.2e-5 m/s² / 5.2e10
+# m²/s ≈ 2e-9 rad/s. (The interpolant's own second derivative is no better: a cubic Hermite
+# between 60 s samples is off by ~1e-2 m/s² in acceleration.)
+MODEL_ACCELERATION_ERROR_M_S2 = 1.2e-5
+
+
+def orbit_acceleration_gcrf(
+    orbit: OrbitSource, t_ns: ArrayLike, r_gcrf: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """The spacecraft's acceleration (N, 3) m/s² at epochs and GCRF positions (N, 3) m.
+
+    From the orbit's own force model where it has one (``acceleration_gcrf``), otherwise the
+    central term and Earth J2 (error budget: ``MODEL_ACCELERATION_ERROR_M_S2``).
+    """
+    own = getattr(orbit, 'acceleration_gcrf', None)
+    if own is not None:
+        return np.asarray(own(t_ns, r_gcrf), dtype=np.float64)
+    return np.ascontiguousarray(two_body_j2_acceleration(np.asarray(r_gcrf).T).T)
 
 
 @dataclass(frozen=True)
@@ -337,10 +367,12 @@ __all__ = [
     'J2_EARTH',
     'MU_EARTH',
     'R_EARTH',
+    'MODEL_ACCELERATION_ERROR_M_S2',
     'InterpolatedOrbit',
     'KeplerJ2Orbit',
     'OrbitSource',
     'TleOrbit',
+    'orbit_acceleration_gcrf',
     'read_oem',
     'state_from_elements',
     'two_body_j2_acceleration',

@@ -32,7 +32,7 @@ from replay.prediction.attitude_provider import AttitudeState, make_continuous_n
 from sensors.earth_rotation import itrf_from_gcrf
 from sensors.ephemerides import sun_position_gcrf
 from sensors.frames import orbital_axes_gcrf
-from sensors.orbit import OrbitSource, two_body_j2_acceleration
+from sensors.orbit import OrbitSource, orbit_acceleration_gcrf
 from sensors.quaternions import compose_xyzw, rotvec_from_xyzw, xyzw_from_matrix, xyzw_from_rotvec
 
 RATE_STEP_S = 0.05
@@ -131,8 +131,10 @@ class LocalOrbitalLaw(_Law):
             local = _rows(ax['t'], ax['n'], ax['w'])
             return xyzw_from_matrix(self.body_from_local.as_matrix()[None] @ local), None
         # The orbital frame turns at |h|/r² about the orbit normal, and at r (a·ŵ)/|h| about
-        # the radius when the acceleration has an out-of-plane part (J2); a from the orbit.
-        acc = np.ascontiguousarray(two_body_j2_acceleration(r.T).T)
+        # the radius when the acceleration has an out-of-plane part (J2): a from the orbit's
+        # own force model (none on a Keplerian orbit; sensors.orbit states the budget of the
+        # central term + J2 used for orbits without one, ≈ 2e-9 rad/s in LEO).
+        acc = np.ascontiguousarray(orbit_acceleration_gcrf(self.orbit, t_ns, r))
         return local_orbital(
             np.ascontiguousarray(r), np.ascontiguousarray(v), acc,
             0 if self.frame == 'lvlh' else 1, self.body_from_local.as_matrix(),
