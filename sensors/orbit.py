@@ -365,9 +365,9 @@ def read_oem(path: Path | str) -> list[InterpolatedOrbit]:
 
 __all__ = [
     'J2_EARTH',
+    'MODEL_ACCELERATION_ERROR_M_S2',
     'MU_EARTH',
     'R_EARTH',
-    'MODEL_ACCELERATION_ERROR_M_S2',
     'InterpolatedOrbit',
     'KeplerJ2Orbit',
     'OrbitSource',

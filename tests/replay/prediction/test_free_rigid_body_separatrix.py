@@ -21,6 +21,7 @@ issue's 1e-8 rad and 1e-9 rad/s everywhere in the range.
 
 from __future__ import annotations
 
+import mpmath as mp
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -28,8 +29,6 @@ from scipy.spatial.transform import Rotation
 from replay.prediction.attitude_dynamics import RigidBody
 from replay.prediction.free_rigid_body import FreeRigidBody
 from replay.prediction.jacobi_elliptic import elliptic_f, jacobi, quarter_period
-
-import mpmath as mp  # noqa: E402
 
 Q0 = Rotation.from_euler('xyz', [0.3, -0.2, 1.0])
 M1_VALUES = [1e-2, 1e-4, 1e-6, 1e-8, 1.2e-11, 1e-14]

@@ -61,9 +61,10 @@ def test_j2_orbit_rate_equals_the_differenced_numpy_frame(frame):
     if frame == 'qsw':
         # QSW is LVLH turned by a constant rotation: its rate in its own axes is that one's image
         lvlh = nadir_pointing(orbit).attitude(t)
-        offset = Rotation.from_quat(state.body_from_gcrf_xyzw[0]) * Rotation.from_quat(
-            lvlh.body_from_gcrf_xyzw[0]
-        ).inv()
+        offset = (
+            Rotation.from_quat(state.body_from_gcrf_xyzw[0])
+            * Rotation.from_quat(lvlh.body_from_gcrf_xyzw[0]).inv()
+        )
         reference = offset.apply(differenced_rate(orbit.state_gcrf, t))
     else:
         reference = differenced_rate(orbit.state_gcrf, t)
