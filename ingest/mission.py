@@ -55,7 +55,7 @@ UNIT_TO_SI: dict[str, tuple[str, float]] = {
 SI_UNITS = {'rad', 'rad/s', 'T', 'm', 'm/s', 'm/s^2', 's', '1', 'K', 'N.m', 'W', 'A', 'V'}
 
 _STREAM_KEYS = {'topic', 'field', 'unit', 'frame', 'time_basis'}
-_MISSION_KEYS = {'name', 'time_basis', 'description'}
+_MISSION_KEYS = {'name', 'time_basis', 'description', 'object_name', 'object_id'}
 
 
 @dataclass(frozen=True)
@@ -138,6 +138,11 @@ def load_mission(path: Path | str) -> Mission:
                 f'[mission] {key}',
                 f'one of {sorted(_MISSION_KEYS)}',
                 repr(key) + _suggest(key, _MISSION_KEYS),
+            )
+    for key in ('name', 'description', 'object_name', 'object_id'):
+        if key in mission and not (isinstance(mission[key], str) and mission[key].strip()):
+            raise MissionConfigError(
+                path, f'[mission] {key}', 'a non-empty string', repr(mission[key])
             )
     default_basis = _basis(path, '[mission] time_basis', mission.get('time_basis', 'log'))
     tables = doc.get('streams', {})

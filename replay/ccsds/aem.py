@@ -506,7 +506,9 @@ def read_aem(path: Path | str) -> Aem:
 
 
 def _number(x: float) -> str:
-    return repr(float(x))
+    # shortest round-trip text; + 0.0 turns a negative zero into 0.0 (CCSDS readers and people
+    # take "-0.0" for a sign that means something)
+    return repr(float(x) + 0.0)
 
 
 def write_aem(aem: Aem, path: Path | str, *, inputs: list[Path | str] | None = None) -> Path:
@@ -539,9 +541,9 @@ def aem_from_attitude(
     reference_frame: str = 'EME2000',
     spacecraft_frame: str = 'SC_BODY_1',
     object_name: str = 'SPACECRAFT',
-    object_id: str = '2000-000A',
+    object_id: str = 'UNKNOWN',
     originator: str = 'marmotte',
-    creation_date: str = '2026-01-01T00:00:00',
+    creation_date: str | None = None,
     omega_spacecraft: NDArray[np.float64] | None = None,
     comments: list[str] | None = None,
 ) -> Aem:
@@ -549,12 +551,18 @@ def aem_from_attitude(
 
     ``t_ns`` are epochs of ``time_system`` (for UTC, the ``ingest`` times themselves). The
     quaternion written is the A→B frame transform from the reference (A) to the spacecraft (B).
+    ``object_id`` should be the international designator (``1998-067A``); ``UNKNOWN`` when
+    the mission does not say. ``creation_date`` defaults to now (UTC).
     """
+    if creation_date is None:
+        from datetime import UTC, datetime
+
+        creation_date = datetime.now(UTC).strftime('%Y-%m-%dT%H:%M:%S')
     q = spacecraft_from_reference.inv().as_quat()  # active A_from_B = the CCSDS quaternion
     # one hemisphere, consecutive
     dots = np.einsum('ij,ij->i', q[1:], q[:-1])
     q[1:] *= np.cumprod(np.where(dots < 0, -1.0, 1.0))[:, None]
-    values = q
+    values = q + 0.0  # no negative zeros
     at = 'QUATERNION'
     meta = {
         'OBJECT_NAME': object_name,

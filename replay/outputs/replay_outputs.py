@@ -229,15 +229,19 @@ def body_rates(res: ReplayResult, k: NDArray[np.int64]) -> NDArray[np.float64]:
 
 
 def write_attitude_aem(res: ReplayResult, path: Path, *, every: int = 10) -> Path:
-    """The smoothed attitude (every ``every``-th filter step) and its rates as an AEM v2."""
-    from datetime import UTC, datetime
+    """The smoothed attitude (every ``every``-th filter step) and its rates as an AEM v2.
 
+    ``OBJECT_NAME`` and ``OBJECT_ID`` come from ``[mission] object_name`` and ``object_id``
+    (the mission's name and ``UNKNOWN`` when absent); ``CREATION_DATE`` is the time of writing.
+    """
+    table = res.inputs.mission.raw.get('mission') or {}
     k = np.unique(np.r_[np.arange(0, res.fi.t_ns.size, every), res.fi.t_ns.size - 1])
     omega = body_rates(res, k)
     aem = aem_from_attitude(
         res.fi.t_ns[k], Rotation.from_quat(res.smoothed.q[k]),
-        reference_frame='GCRF', object_name=res.inputs.mission.name.upper(),
-        creation_date=datetime.now(UTC).strftime('%Y-%m-%dT%H:%M:%S'),
+        reference_frame='GCRF',
+        object_name=table.get('object_name', res.inputs.mission.name.upper()),
+        object_id=table.get('object_id', 'UNKNOWN'),
         omega_spacecraft=omega,
         comments=['smoothed attitude (MEKF + RTS) reconstructed by marmotte replay'],
     )  # fmt: skip

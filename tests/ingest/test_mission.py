@@ -73,6 +73,15 @@ def test_mission_streams_come_out_in_si(tmp_path: Path):
             r'\[streams.mag\] time_basis: expected one of "log", "publish", "header"',
         ),
         ('[mission\n', r'mission.toml: TOML: expected valid TOML'),
+        (
+            '[mission]\nobject_id = 5\n',
+            r'\[mission\] object_id: expected a non-empty string, found 5',
+        ),
+        (
+            '[mission]\nobject_name = ""\n',
+            r"\[mission\] object_name: expected a non-empty string, found ''",
+        ),
+        ('[mission]\nobject_nam = "X"\n', r"\[mission\] object_nam: .*did you mean 'object_name'"),
     ],
 )
 def test_validation_names_the_key(tmp_path: Path, text: str, match: str):
