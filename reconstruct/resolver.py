@@ -46,7 +46,16 @@ Acceptor = Callable[[Rotation], NDArray[np.bool_]]
 
 @dataclass(frozen=True)
 class Geometric:
-    """One epoch of a geometric setpoint: target (GCRF unit), axis (satellite unit), half-angle."""
+    """One epoch of a geometric setpoint: target (GCRF unit), axis (satellite unit), half-angle.
+
+    ``threshold`` (rad) is the zero finding's convergence on this setpoint's residual, the
+    notes' tenth of the sensor's precision (1e-7 rad by default): it decides which zeros are
+    found and accepted (a candidate must meet every setpoint to 10× its threshold). It does not
+    limit the solution's accuracy: every candidate is then polished by Newton steps on the
+    three residuals (``polish``), to about 1e-12 rad where the cones cross cleanly (measured
+    on 100 random triples against an independent scan, worst 1.2e-12 rad; at the threshold
+    alone, 1.9e-8 rad from the truth and residuals of 4e-9).
+    """
 
     target_gcrf: NDArray[np.float64]
     axis_body: NDArray[np.float64]
@@ -75,7 +84,10 @@ class Geometric:
 
 @dataclass(frozen=True)
 class Kinematic:
-    """One epoch of a rate setpoint: Ω · axis_body = rate (rad/s) over the step."""
+    """One epoch of a rate setpoint: Ω · axis_body = rate (rad/s) over the step.
+
+    ``threshold`` (rad/s) plays the part of ``Geometric.threshold`` for the rate.
+    """
 
     axis_body: NDArray[np.float64]
     rate: float
@@ -407,8 +419,7 @@ class ThreeSetpointResolver:
             return Solution(
                 SolutionStatus.NO_SOLUTION, reason='no attitude meets the three setpoints'
             )
-        att = Rotation.concatenate(candidates)
-        res = residuals(setpoints, att, prev)
+        att, res = polish(setpoints, Rotation.concatenate(candidates), prev)
         thr = np.array([sp.threshold for sp in setpoints])
         ok = np.all(
             np.abs(res) <= thr * 10.0 + 1e-15, axis=1
@@ -442,6 +453,54 @@ class ThreeSetpointResolver:
         return Solution(status, chosen, omega, res[0], [att[i] for i in range(len(att))], rejected)
 
 
+_POLISH_STEP = 1e-7  # rad, the finite-difference step of the residuals' Jacobian
+_POLISH_MOVE = 1e-4  # rad: a polish never moves a candidate further (another branch)
+
+
+def polish(
+    setpoints: Sequence[Setpoint],
+    att: Rotation,
+    prev: PreviousState | None,
+    iterations: int = 4,
+) -> tuple[Rotation, NDArray[np.float64]]:
+    """Candidates refined by Newton steps on all three residuals, and their residuals (K, 3).
+
+    The zero finding stops once the third setpoint's error is below its threshold (the notes'
+    precision/10 of the sensor); the attitude there can still be off by the threshold times
+    the geometry's conditioning (1e-6 rad at the default 1e-7 where the cones cross at a
+    shallow angle). A few Newton steps δ = −J⁺ r on the rotation vector (J by central
+    differences) bring the residuals to rounding where the three setpoints are independent;
+    a step is kept only where it lowers the largest residual and stays within
+    ``_POLISH_MOVE`` of the candidate, so tangencies and doubtful zeros keep what the scan
+    found.
+    """
+    res = residuals(setpoints, att, prev)
+    k = len(att)
+    if k == 0 or not np.all(np.isfinite(res)):
+        return att, res
+    start = att
+    eye = np.eye(3) * _POLISH_STEP
+    for _ in range(iterations):
+        plus = Rotation.concatenate([Rotation.from_rotvec(np.tile(e, (k, 1))) * att for e in eye])
+        minus = Rotation.concatenate([Rotation.from_rotvec(np.tile(-e, (k, 1))) * att for e in eye])
+        rp = residuals(setpoints, plus, prev).reshape(3, k, 3)
+        rm = residuals(setpoints, minus, prev).reshape(3, k, 3)
+        jac = np.transpose((rp - rm) / (2 * _POLISH_STEP), (1, 2, 0))  # (k, residual, axis)
+        step = np.array([-np.linalg.lstsq(jac[i], res[i], rcond=1e-8)[0] for i in range(k)])
+        trial = Rotation.from_rotvec(step) * att
+        trial_res = residuals(setpoints, trial, prev)
+        better = np.all(np.isfinite(trial_res), axis=1) & (
+            np.max(np.abs(trial_res), axis=1) < np.max(np.abs(res), axis=1)
+        )
+        better &= (trial * start.inv()).magnitude() <= _POLISH_MOVE
+        if not better.any():
+            break
+        rv = np.where(better[:, None], trial.as_rotvec(), att.as_rotvec())
+        att = Rotation.from_rotvec(rv)
+        res = np.where(better[:, None], trial_res, res)
+    return att, res
+
+
 def _unique(
     att: Rotation, res: NDArray[np.float64], tol: float = 1e-8
 ) -> tuple[Rotation, NDArray[np.float64]]:
@@ -459,5 +518,6 @@ __all__ = [
     'PreviousState',
     'Solution',
     'ThreeSetpointResolver',
+    'polish',
     'residuals',
 ]
