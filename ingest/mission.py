@@ -54,7 +54,9 @@ UNIT_TO_SI: dict[str, tuple[str, float]] = {
 }
 SI_UNITS = {'rad', 'rad/s', 'T', 'm', 'm/s', 'm/s^2', 's', '1', 'K', 'N.m', 'W', 'A', 'V'}
 
-_STREAM_KEYS = {'topic', 'field', 'unit', 'frame', 'time_basis'}
+_STREAM_KEYS = {'topic', 'field', 'unit', 'frame', 'time_basis', 'convention', 'scalar'}
+CONVENTIONS = ('auto', 'body_from_gcrf', 'gcrf_from_body')
+SCALAR_ORDERS = ('first', 'last')
 _MISSION_KEYS = {'name', 'time_basis', 'description', 'object_name', 'object_id'}
 
 
@@ -69,6 +71,10 @@ class StreamSpec:
         unit: The unit the values are recorded in (converted to SI on read).
         frame: The frame the values are expressed in (``None``: header.frame_id).
         time_basis: Which recorded time indexes the stream.
+        convention: For an attitude stream: what its quaternion rotates, ``body_from_gcrf``,
+            ``gcrf_from_body`` or ``auto`` (decided from the gyro by the replay).
+        scalar: For an attitude stream of four numbers in an array: ``first`` or ``last``
+            (``None``: named fields x, y, z, w, or decided with ``auto``).
     """
 
     name: str
@@ -77,6 +83,8 @@ class StreamSpec:
     unit: str | None
     frame: str | None
     time_basis: TimeBasis
+    convention: str = 'auto'
+    scalar: str | None = None
 
 
 @dataclass(frozen=True)
@@ -192,7 +200,16 @@ def load_mission(path: Path | str) -> Mission:
             if 'time_basis' in table
             else default_basis
         )
-        streams[name] = StreamSpec(name, topic, fields, unit, frame, basis)
+        convention = table.get('convention', 'auto')
+        if convention not in CONVENTIONS:
+            raise MissionConfigError(
+                path, f'{where} convention', ' or '.join(f'"{c}"' for c in CONVENTIONS),
+                repr(convention) + (_suggest(convention, set(CONVENTIONS)) if isinstance(convention, str) else ''),
+            )  # fmt: skip
+        scalar = table.get('scalar')
+        if scalar is not None and scalar not in SCALAR_ORDERS:
+            raise MissionConfigError(path, f'{where} scalar', '"first" or "last"', repr(scalar))
+        streams[name] = StreamSpec(name, topic, fields, unit, frame, basis, convention, scalar)
     return Mission(path, str(mission.get('name', path.stem)), streams, doc)
 
 
@@ -268,4 +285,12 @@ def read_mission_pass(
     return Pass(raw.path, raw.format, streams, warnings)
 
 
-__all__ = ['UNIT_TO_SI', 'Mission', 'StreamSpec', 'load_mission', 'read_mission_pass']
+__all__ = [
+    'CONVENTIONS',
+    'SCALAR_ORDERS',
+    'UNIT_TO_SI',
+    'Mission',
+    'StreamSpec',
+    'load_mission',
+    'read_mission_pass',
+]

@@ -161,6 +161,12 @@ def cmd_replay(args: argparse.Namespace) -> int:
         step('read the pass')
         res = run_replay(load_replay_inputs(Path(args.file), Path(args.config)), progress=step)
         written = write_outputs(res, Path(args.out), progress=step)
+    if not (args.quiet or args.json):
+        for conv in res.inputs.conventions.values():
+            sys.stderr.write(
+                f'marmotte replay: {conv.stream} read as {conv.direction}, scalar {conv.scalar} '
+                f'({conv.source}; {conv.detection.reason})\n'
+            )
     if args.json:  # the document just written
         sys.stdout.write(Path(written['summary']).read_text(encoding='utf-8'))
     elif not args.quiet:

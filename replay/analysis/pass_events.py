@@ -403,6 +403,34 @@ def solution_events(res: ReplayResult, cfg: dict) -> list[Event]:
     return events
 
 
+def convention_events(res: ReplayResult, cfg: dict) -> list[Event]:
+    """Attitude streams whose declared reading the gyro contradicts, or fits no reading."""
+    del cfg
+    events = []
+    t = res.inputs.recorded
+    for name, conv in res.inputs.conventions.items():
+        det = conv.detection
+        if not (conv.contradicted or (det.evidence and not det.fits)):
+            continue
+        ts, topic = t[name].t_ns, t[name].source.topic
+        what = (
+            f'declared {conv.direction}, scalar {conv.scalar}; the gyro says {det.direction}, '
+            f'scalar {det.scalar}'
+            if conv.contradicted
+            else f'read as {conv.direction}, scalar {conv.scalar}'
+        )
+        events.append(
+            Event(
+                'convention_mismatch', int(ts.min()), int(ts.max()), Severity.WARNING, (topic,),
+                f'{name}: {what}: {det.reason}',
+                {'declared': conv.declared, 'used': [conv.direction, conv.scalar],
+                 'detected': [det.direction, det.scalar],
+                 'scatter_rad_s': [e.scatter_rad_s for e in det.evidence]},
+            )
+        )  # fmt: skip
+    return events
+
+
 def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
     """Every detector's events, in time order, and the expected (geometric) outages."""
     cfg = res.inputs.events
@@ -417,6 +445,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *pointing_errors(res, cfg),
         *rate_steps(res, cfg),
         *solution_events(res, cfg),
+        *convention_events(res, cfg),
         *(res.plan.events if res.plan is not None else []),
     ]
     events = fold_explained_bursts(events)

@@ -37,6 +37,11 @@ from reconstruct.attitude_filter import (
 )
 from reconstruct.attitude_smoother import rts_smooth
 from replay.analysis.attitude_comparison import Comparison, attitude_error
+from replay.analysis.attitude_streams import (
+    attitude_stream_names,
+    direction_witness,
+    read_attitude_stream,
+)
 from replay.analysis.gyro_bias_steps import BiasStep, detect_bias_steps, rate_residuals
 from replay.analysis.mission_tables import (
     plan_settings,
@@ -69,9 +74,47 @@ def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInput
     recorded = read_mission_pass(log, mission, optional=set(mission.streams) - {gyro})
     absent = tuple(s for s in sensors if s.name not in recorded)
     sensors = tuple(s for s in sensors if s.name in recorded)
-    return ReplayInputs(
+    inputs = ReplayInputs(
         mission, recorded, orbit, gyro, sensors, settings, mission.raw, events, plan, absent
     )
+    read_attitude_streams(inputs)
+    return inputs
+
+
+def read_attitude_streams(inputs: ReplayInputs) -> None:
+    """Every attitude stream's values replaced by ``body_from_gcrf`` scalar-last quaternions.
+
+    The reading of each (declared or detected from the gyro, ``attitude_streams``) is kept in
+    ``inputs.conventions`` for the summary and the events.
+    """
+    quaternion_sensors = [s.name for s in inputs.sensors if s.kind == 'quaternion']
+    gyro = inputs.values(inputs.gyro)
+    witness = direction_witness(list(vector_readings(inputs)))
+    for name in attitude_stream_names(inputs.mission, quaternion_sensors):
+        if name not in inputs.recorded or name == inputs.gyro:
+            continue
+        t, v = inputs.values(name)
+        q, convention = read_attitude_stream(
+            inputs.mission, inputs.recorded, name, gyro, (t, v), witness
+        )
+        inputs._values[name] = (t, q)
+        inputs.conventions[name] = convention
+
+
+def vector_readings(inputs: ReplayInputs, most: int = 400):
+    """Up to ``most`` readings of each vector sensor with their GCRF references, for a witness."""
+    for spec in inputs.sensors:
+        if spec.kind != 'vector' or spec.target not in ('sun', 'nadir', 'magnetic_field'):
+            continue
+        t, v = inputs.values(spec.name)
+        ok = np.flatnonzero(np.all(np.isfinite(v[:, :3]), axis=1))
+        if ok.size < 10:
+            continue
+        rows = ok[np.linspace(0, ok.size - 1, min(most, ok.size)).astype(int)]
+        field = bundled_wmm() if spec.target == 'magnetic_field' else None
+        scene = Scene.from_orbit(inputs.orbit, t[rows], magnetic_model=field)
+        body = v[rows, :3] / np.linalg.norm(v[rows, :3], axis=1, keepdims=True)
+        yield spec.name, t[rows], body, reference_direction(spec, scene)
 
 
 def filter_inputs(inputs: ReplayInputs) -> FilterInputs:

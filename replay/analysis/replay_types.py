@@ -41,6 +41,8 @@ class ReplayInputs:
     plan: PlanSettings | None = None
     absent: tuple[SensorSpec, ...] = ()
     _values: dict = field(default_factory=dict, compare=False, repr=False)
+    # how each attitude stream was read (replay.analysis.attitude_streams.StreamConvention)
+    conventions: dict[str, Any] = field(default_factory=dict, compare=False)
 
     def values(self, name: str) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """``sorted_values`` of a stream, computed once (every stage reads the same arrays)."""

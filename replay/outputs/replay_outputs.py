@@ -129,6 +129,7 @@ def summary(res: ReplayResult) -> dict[str, Any]:
         'attitude_3sigma_deg': _stats(np.degrees(3 * np.max(sm.attitude_sigma, axis=1))),
         'events': [e.as_dict() for e in res.events],
         'expected_outages': res.expected_outages,
+        'conventions': {k: c.as_dict() for k, c in res.inputs.conventions.items()},
     }
     if sm.calibration is not None and sm.calibration.size:
         doc['gyro_calibration'] = _calibration_summary(res)

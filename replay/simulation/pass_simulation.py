@@ -104,6 +104,10 @@ class LeoScenario:
     seed: int = 7
     sensors: tuple[str, ...] = SENSORS
     elements_epoch: str | None = None  # a series of passes shares one orbit's elements
+    # how the attitude topics (star tracker, onboard, truth) are written: 'body_from_gcrf'
+    # (frame_id "body"), or 'ros': the orientation of the body in GCRF, gcrf_from_body with
+    # frame_id "gcrf", as ROS tools write an attitude
+    attitude_reading: str = 'body_from_gcrf'
 
     name: ClassVar[str] = 'leo'
     anomalies: ClassVar[tuple[str, ...]] = ANOMALIES
@@ -176,6 +180,19 @@ def sample_grid(t0_ns: int, duration_s: float, rate_hz: float) -> NDArray[np.int
     """Regular sample epochs from ``t0_ns`` over ``duration_s`` (end excluded), int64 ns."""
     step = round(1e9 / rate_hz)
     return t0_ns + np.arange(0, round(duration_s * 1e9), step, dtype=np.int64)
+
+
+def _as_read(sc: LeoScenario, q_body_from_gcrf: NDArray) -> NDArray:
+    """Attitude quaternions as the scenario writes them (``attitude_reading``)."""
+    if sc.attitude_reading == 'ros':
+        return q_body_from_gcrf * np.array([-1.0, -1.0, -1.0, 1.0])  # gcrf_from_body
+    return np.array(q_body_from_gcrf)
+
+
+def _attitude_frame(sc: LeoScenario) -> str:
+    # ROS: a quaternion gives the orientation of a frame in header.frame_id, so
+    # body_from_gcrf is GCRF's orientation in "body" and gcrf_from_body the body's in "gcrf"
+    return 'gcrf' if sc.attitude_reading == 'ros' else 'body'
 
 
 def simulate_attitude_sensors(
@@ -307,7 +324,7 @@ def simulate_attitude_sensors(
         q_meas = make_continuous(compose_xyzw(err, q_t))
         add(
             '/star_tracker', 'geometry_msgs/msg/QuaternionStamped', t_t[ok],
-            member_columns('quaternion', q_meas[ok], 'xyzw'), 'body',
+            member_columns('quaternion', _as_read(sc, q_meas[ok]), 'xyzw'), _attitude_frame(sc),
         )  # fmt: skip
     if 'onboard' in sc.sensors:
         # onboard estimate: truth with a slowly varying estimation error of ~0.01°
@@ -320,13 +337,13 @@ def simulate_attitude_sensors(
         q_onboard = make_continuous(compose_xyzw(xyzw_from_rotvec(drift), q_o))
         add(
             '/onboard/body_from_gcrf', 'geometry_msgs/msg/QuaternionStamped', t_o,
-            member_columns('quaternion', q_onboard[:], 'xyzw'), 'gcrf',
+            member_columns('quaternion', _as_read(sc, q_onboard), 'xyzw'), _attitude_frame(sc),
         )  # fmt: skip
     # truth
     q_true = make_continuous(q_true)
     add(
         '/truth/body_from_gcrf', 'geometry_msgs/msg/QuaternionStamped', t_g,
-        member_columns('quaternion', q_true[:], 'xyzw'), 'gcrf',
+        member_columns('quaternion', _as_read(sc, q_true), 'xyzw'), _attitude_frame(sc),
     )  # fmt: skip
     t_b = sample_grid(t0, sc.duration_s, 1.0)
     idx = np.searchsorted(t_g, t_b)
