@@ -13,7 +13,7 @@ import pytest
 
 from reconstruct.attitude_conventions import detect_convention
 from replay.analysis.attitude_streams import direction_witness
-from replay.analysis.pass_replay import vector_readings, load_replay_inputs, run_replay
+from replay.analysis.pass_replay import load_replay_inputs, run_replay, vector_readings
 from replay.analysis.replay_types import sorted_values
 from replay.simulation.pass_simulation import LeoScenario
 from replay.simulation.pass_writer import write_pass, write_scenario
