@@ -30,6 +30,8 @@ def atomic_output(path: Path | str, mode: str = 'wb') -> Iterator[IO]:
     fd, tmp_name = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent)
     tmp = Path(tmp_name)
     try:
+        # mkstemp makes the file 0600; the output gets what any new file would (0666 & ~umask)
+        os.fchmod(fd, 0o666 & ~_umask())
         encoding = None if 'b' in mode else 'utf-8'
         with os.fdopen(fd, mode, encoding=encoding) as handle:
             yield handle
@@ -39,6 +41,12 @@ def atomic_output(path: Path | str, mode: str = 'wb') -> Iterator[IO]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)  # reading the umask means setting it: put it straight back
+    os.umask(mask)
+    return mask
 
 
 def refuse_overwrite_input(output: Path | str, inputs: list[Path | str]) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -335,6 +336,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog='marmotte',
         description='Replay recorded spacecraft telemetry (MCAP, ROS 1 and ROS 2 bags) and reconstruct attitude.',
     )
+    parser.add_argument('--version', action='version', version=f'marmotte {_version()}')
     sub = parser.add_subparsers(dest='command', required=True)
 
     p = sub.add_parser('inspect', help='format, span, channels, rates, gaps and warnings of a log')
@@ -348,10 +350,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         '--field', action='append', help='dotted field path or member (repeatable; default all)'
     )
-    p.add_argument('--format', choices=('parquet', 'csv', 'npz'), default='parquet')
-    p.add_argument('--time-basis', choices=('log', 'publish', 'header'), default='log')
+    p.add_argument(
+        '--format', choices=('parquet', 'csv', 'npz'), default='parquet',
+        help='table format (default: parquet)',
+    )  # fmt: skip
+    p.add_argument(
+        '--time-basis', choices=('log', 'publish', 'header'), default='log',
+        help='which recorded time indexes the rows: log time, publish time or header.stamp (default: log)',
+    )  # fmt: skip
     p.add_argument('--types', action='append', help='.msg/.idl file or directory of definitions')
-    p.add_argument('-o', '--output', required=True, help='output file (one topic) or directory')
+    p.add_argument(
+        '-o',
+        '--output',
+        '--out',
+        dest='output',
+        required=True,
+        help='output file (one topic) or directory',
+    )
     p.set_defaults(func=cmd_export)
 
     p = sub.add_parser(
@@ -362,7 +377,7 @@ def build_parser() -> argparse.ArgumentParser:
         '--config', required=True,
         help='mission file (streams, sensors, orbit, [reconstruct]; [filter] with --filter)',
     )  # fmt: skip
-    p.add_argument('-o', '--output', required=True, help='output directory')
+    p.add_argument('-o', '--output', '--out', dest='output', required=True, help='output directory')
     p.add_argument(
         '--filter', choices=('ekf', 'ukf'),
         help="filter the mission's [filter] sensors instead of the three-setpoint resolution",
@@ -374,21 +389,31 @@ def build_parser() -> argparse.ArgumentParser:
         'plan', help='rendezvous guidance: impulses of a transfer (RDV-DIR, RDV-IND2)'
     )
     p.add_argument('--config', required=True, help='guidance plan file (TOML or JSON)')
-    p.add_argument('-o', '--output', required=True, help='plan with impulses (JSON)')
+    p.add_argument(
+        '-o', '--output', '--out', dest='output', required=True, help='plan with impulses (JSON)'
+    )
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser('simulate', help='write a realistic recorded pass with its mission file')
     p.add_argument('scenario', choices=('leo', 'hipparcos', 'rendezvous'))
     p.add_argument(
-        '-o', '--output', required=True, help='the pass (.mcap, .bag or a bag directory)'
+        '-o',
+        '--output',
+        '--out',
+        dest='output',
+        required=True,
+        help='the pass (.mcap, .bag or a bag directory)',
     )
-    p.add_argument('--format', choices=('mcap', 'rosbag1', 'rosbag2'), default='mcap')
+    p.add_argument(
+        '--format', choices=('mcap', 'rosbag1', 'rosbag2'), default='mcap',
+        help='log format (default: mcap)',
+    )  # fmt: skip
     p.add_argument(
         '--plant',
         help='anomalies, comma-separated ("" for none): leo bias_step, stuck_mag, star_tracker_dropout, time_jump; hipparcos bias_step, star_tracker_dropout, misexecuted_jet; rendezvous bias_step, star_tracker_dropout, misexecuted_impulse',
     )
     p.add_argument('--duration', type=float, help='pass length, s (default 5400)')
-    p.add_argument('--seed', type=int)
+    p.add_argument('--seed', type=int, help="random seed (default: the scenario's own)")
     p.add_argument('--quiet', action='store_true', help='no progress bar')
     p.add_argument(
         '--series', type=int, metavar='N',
@@ -407,7 +432,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser('replay', help='filter, smooth, predict, compare and find events in a pass')
     p.add_argument('file', help='the recorded pass')
     p.add_argument('--config', required=True, help='mission file')
-    p.add_argument('--out', required=True, help='output directory')
+    p.add_argument('-o', '--output', '--out', dest='out', required=True, help='output directory')
     p.add_argument('--quiet', action='store_true', help='print nothing but errors')
     p.add_argument('--json', action='store_true', help='print summary.json on stdout')
     p.add_argument(
@@ -420,7 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser('archive', help='replay every pass of a directory on Dask, into a catalog')
     p.add_argument('passes', help='directory of passes (MCAP, ROS 1 bags, ROS 2 bag directories)')
     p.add_argument('--config', required=True, help='mission file, for every pass')
-    p.add_argument('--out', required=True, help='catalog directory')
+    p.add_argument('-o', '--output', '--out', dest='out', required=True, help='catalog directory')
     p.add_argument('--scheduler', help='address of an existing Dask scheduler')
     p.add_argument('--workers', type=int, default=2, help='local worker processes (default 2)')
     p.add_argument('--quiet', action='store_true', help='no progress on stderr')
@@ -455,27 +480,83 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser('trend', help='quantities across the passes of a catalog, as a page')
     p.add_argument('catalog', help='catalog directory (marmotte archive --out)')
-    p.add_argument('-o', '--output', help='the page (default CATALOG/trend.html)')
+    p.add_argument(
+        '-o', '--output', '--out', dest='output', help='the page (default CATALOG/trend.html)'
+    )
     p.set_defaults(func=cmd_trend)
 
     p = sub.add_parser('demo', help='simulate a LEO pass with a gyro bias step, replay it, report')
     p.add_argument(
-        '--out', default='marmotte-demo', help='output directory (default: marmotte-demo)'
+        '-o',
+        '--output',
+        '--out',
+        dest='out',
+        default='marmotte-demo',
+        help='output directory (default: marmotte-demo)',
     )
     p.add_argument('--quiet', action='store_true', help='no progress bar')
     p.set_defaults(func=cmd_demo)
     return parser
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version('marmotte')
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return 'unknown'
+
+
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report a process ended by Ctrl-C
+
+
+def check_output_directory(path: Path) -> None:
+    """Refuse, before any work, an output directory that cannot be made or written.
+
+    Raises:
+        OutputPathError: ``path`` is an existing non-directory, or one of its parents is.
+    """
+    problem = None
+    if path.exists() and not path.is_dir():
+        problem = 'found an existing file'
+    else:
+        parent = next((p for p in path.parents if p.exists()), None)
+        if parent is not None and not parent.is_dir():
+            problem = f'but {parent} is a file'
+        elif parent is not None and not os.access(parent, os.W_OK):
+            problem = f'but {parent} is not writable'
+    if problem is not None:
+        msg = f'{path}: expected an output directory, {problem}'
+        raise OutputPathError(msg)
+
+
+class OutputPathError(Exception):
+    """An output path the command cannot write (a usage error: exit 2)."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code."""
+    """Run the command line; return the exit code (130 after Ctrl-C, with no traceback)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        sys.stderr.write('\nmarmotte: interrupted\n')
+        return EXIT_INTERRUPTED
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     from ingest.errors import FieldError, IngestError, MissingTypeError
     from sensors.errors import SensorError
 
     try:
+        if getattr(args, 'out', None) is not None:
+            check_output_directory(Path(args.out))
         return int(args.func(args))
+    except OutputPathError as err:
+        sys.stderr.write(f'marmotte: {err}\n')
+        return EXIT_USAGE
     except (FieldError, MissingTypeError) as err:
         sys.stderr.write(f'marmotte: {err}\n')
         return EXIT_NOT_FOUND

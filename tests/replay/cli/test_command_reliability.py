@@ -1,0 +1,124 @@
+"""The command line as a careless user meets it: version, spellings, bad outputs, Ctrl-C, modes."""
+
+from __future__ import annotations
+
+import os
+import signal
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from replay.simulation.pass_writer import write_pass
+
+
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, '-m', 'replay.cli', *args],
+        capture_output=True, text=True, check=False, cwd=cwd,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope='module')
+def short_pass(tmp_path_factory):
+    d = tmp_path_factory.mktemp('short')
+    path, mission, _ = write_pass('leo', d / 'leo.mcap', planted=(), duration_s=300.0)
+    return path, mission
+
+
+def test_version():
+    from importlib.metadata import version
+
+    out = run('--version')
+    assert out.returncode == 0
+    assert out.stdout.strip() == f'marmotte {version("marmotte")}'
+
+
+@pytest.mark.parametrize('spelling', ['-o', '--output', '--out'])
+def test_every_output_spelling_on_replay(short_pass, tmp_path, spelling):
+    path, mission = short_pass
+    out = run(
+        'replay', str(path), '--config', str(mission), spelling, str(tmp_path / 'r'), '--quiet'
+    )
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / 'r' / 'summary.json').exists()
+
+
+def test_out_spelling_on_simulate(tmp_path):
+    out = run(
+        'simulate',
+        'leo',
+        '--duration',
+        '60',
+        '--plant',
+        '',
+        '--out',
+        str(tmp_path / 'p.mcap'),
+        '--quiet',
+    )
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / 'p.mcap').exists()
+
+
+@pytest.mark.parametrize('where', ['file', 'under_file'])
+def test_replay_refuses_an_output_that_cannot_be_a_directory_before_the_work(
+    short_pass, tmp_path, where
+):
+    path, mission = short_pass
+    blocker = tmp_path / 'blocker'
+    blocker.write_text('not a directory')
+    target = blocker if where == 'file' else blocker / 'sub'
+    out = run('replay', str(path), '--config', str(mission), '--out', str(target))
+    assert out.returncode == 2
+    assert 'Traceback' not in out.stderr
+    assert str(blocker) in out.stderr and 'directory' in out.stderr
+    # the check comes before the work: one line, no step announced
+    assert out.stderr.count('\n') == 1 and 'read the pass' not in out.stderr
+
+
+def test_demo_refuses_a_file_as_its_output(tmp_path):
+    blocker = tmp_path / 'f'
+    blocker.write_text('x')
+    out = run('demo', '--out', str(blocker), '--quiet')
+    assert out.returncode == 2 and 'Traceback' not in out.stderr and str(blocker) in out.stderr
+
+
+def test_ctrl_c_during_a_replay_says_interrupted_and_leaves_no_temporary(short_pass, tmp_path):
+    path, mission = short_pass
+    out_dir = tmp_path / 'r'
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'replay.cli', 'replay', str(path), '--config', str(mission), '--out', str(out_dir)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    proc.stderr.readline()  # the first step's log line: the replay is at work
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:
+        pytest.skip('the replay finished before the interrupt reached it')
+    assert proc.returncode == 130, err
+    assert 'marmotte: interrupted' in err and 'Traceback' not in err
+    assert not list(tmp_path.rglob('*.tmp'))
+
+
+def test_outputs_take_the_umask(short_pass, tmp_path):
+    path, mission = short_pass
+    script = (
+        'import os, sys; os.umask(0o022); from replay.cli import main; '
+        f'sys.exit(main(["replay", {str(path)!r}, "--config", {str(mission)!r}, "--out", {str(tmp_path / "r")!r}, "--quiet"]))'
+    )
+    out = subprocess.run(
+        [sys.executable, '-c', script], capture_output=True, text=True, check=False
+    )
+    assert out.returncode == 0, out.stderr
+    for name in ('summary.json', 'report.html', 'attitude.aem', 'replay.mcap'):
+        mode = stat.S_IMODE(os.stat(tmp_path / 'r' / name).st_mode)
+        assert mode == 0o644, (name, oct(mode))
+
+
+def test_help_texts_say_the_defaults():
+    out = run('export', '--help').stdout
+    assert 'default: log' in out and 'default: parquet' in out
+    out = run('simulate', '--help').stdout
+    assert '--seed' in out and 'default: mcap' in out and 'random seed' in out
