@@ -80,8 +80,12 @@ def cmd_export(args: argparse.Namespace) -> int:
     )
     missing = [t for t in args.topic if t not in p.streams]
     if missing:
+        from ingest.inspection import inspect_log
+
+        topics = sorted({c['topic'] for c in inspect_log(args.file).as_dict()['channels']})
         sys.stderr.write(
-            f'marmotte: {Path(args.file).name}: topic {missing[0]!r} not found; topics: {", ".join(p.streams) or "none"}\n'
+            f'marmotte: {Path(args.file).name}: topic {missing[0]!r} not found; the log has '
+            f'{len(topics)} topics: {", ".join(topics) or "none"}\n'
         )
         return EXIT_NOT_FOUND
     written = export_streams([p.streams[t] for t in args.topic], args.output, args.format)
@@ -560,8 +564,29 @@ def _main(argv: Sequence[str] | None) -> int:
     except (FieldError, MissingTypeError) as err:
         sys.stderr.write(f'marmotte: {err}\n')
         return EXIT_NOT_FOUND
-    except (IngestError, SensorError, FileNotFoundError, ValueError) as err:
+    except (IngestError, SensorError, ValueError) as err:
         sys.stderr.write(f'marmotte: {err}\n')
+        return EXIT_BAD_INPUT
+    except OSError as err:  # a sentence, not the errno's repr
+        if err.strerror:
+            where = f'{err.filename}: ' if err.filename else ''
+            text = f'{where}{err.strerror[0].lower()}{err.strerror[1:]}'
+        else:
+            text = str(err) or type(err).__name__
+            text = (
+                f'{text}: no such file or directory' if isinstance(err, FileNotFoundError) else text
+            )
+        sys.stderr.write(f'marmotte: {text}\n')
+        return EXIT_BAD_INPUT
+    except (ArithmeticError, MemoryError, RuntimeError, TypeError, KeyError, IndexError) as err:
+        # a defect or an input no check caught: one line, never a traceback (MARMOTTE_DEBUG=1
+        # shows it)
+        if os.environ.get('MARMOTTE_DEBUG'):
+            raise
+        sys.stderr.write(
+            f'marmotte: {args.command}: {type(err).__name__}: {err} (an input no check caught, '
+            'or a defect: please report it with MARMOTTE_DEBUG=1 output)\n'
+        )
         return EXIT_BAD_INPUT
 
 

@@ -27,7 +27,11 @@ def trend_html(catalog: Path) -> str:
     """The trend page of a catalog directory."""
     import pyarrow.parquet as pq
 
-    rows: list[dict[str, Any]] = pq.read_table(catalog / 'passes.parquet').to_pylist()
+    table = catalog / 'passes.parquet'
+    if not table.is_file():
+        msg = f'{catalog}: expected a catalog written by marmotte archive (its passes.parquet), found {"no such directory" if not catalog.exists() else "none"}'
+        raise ValueError(msg)
+    rows: list[dict[str, Any]] = pq.read_table(table).to_pylist()
     good = sorted((r for r in rows if r['status'] != 'failed'), key=lambda r: r['start_ns'])
     failed = [r for r in rows if r['status'] == 'failed']
     plots = []

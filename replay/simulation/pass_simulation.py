@@ -112,6 +112,15 @@ class LeoScenario:
     name: ClassVar[str] = 'leo'
     anomalies: ClassVar[tuple[str, ...]] = ANOMALIES
 
+    def anomaly_spans_s(self) -> dict[str, tuple[float, float]]:
+        """Where each anomaly this scenario can plant falls, s from the start (start, end)."""
+        return {
+            'bias_step': (self.bias_step_s, self.bias_step_s),
+            'stuck_mag': self.stuck_mag_s,
+            'star_tracker_dropout': self.star_dropout_s,
+            'time_jump': (self.time_jump_s, self.time_jump_s),
+        }
+
     @property
     def t0_ns(self) -> int:
         """The start, UTC int64 ns."""

@@ -7,6 +7,7 @@ on one orbit for the archive and the trend.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable
 from dataclasses import asdict
@@ -74,10 +75,25 @@ def write_pass(
             raise ValueError(msg)
         kwargs['planted'] = tuple(planted)
     if duration_s is not None:
+        if not (np.isfinite(duration_s) and 1.0 <= duration_s <= 30 * 86400):
+            msg = f'simulate {scenario}: expected a duration from 1 s to 30 days, found {duration_s!r} s'
+            raise ValueError(msg)
         kwargs['duration_s'] = float(duration_s)
     if seed is not None:
         kwargs['seed'] = int(seed)
-    return write_scenario(cls(**kwargs), out, fmt=fmt, progress=progress)
+    sc = cls(**kwargs)
+    spans = sc.anomaly_spans_s()
+    outside = [a for a in sc.planted if a in spans and not spans[a][1] < sc.duration_s]
+    if outside and planted is not None:
+        a = outside[0]
+        msg = (
+            f'simulate {scenario}: {a} is planted at {spans[a][0]:g} s, outside the '
+            f'{sc.duration_s:g} s pass: expected --duration above {spans[a][1]:g} s, or --plant without it'
+        )
+        raise ValueError(msg)
+    if outside:  # the default anomalies: only those the pass holds
+        sc = dataclasses.replace(sc, planted=tuple(a for a in sc.planted if a not in outside))
+    return write_scenario(sc, out, fmt=fmt, progress=progress)
 
 
 def write_scenario(

@@ -122,3 +122,51 @@ def test_help_texts_say_the_defaults():
     assert 'default: log' in out and 'default: parquet' in out
     out = run('simulate', '--help').stdout
     assert '--seed' in out and 'default: mcap' in out and 'random seed' in out
+
+
+@pytest.mark.parametrize('duration', ['-5', '0', 'nan'])
+def test_simulate_refuses_a_duration_that_is_no_pass(tmp_path, duration):
+    out = run('simulate', 'leo', '--duration', duration, '-o', str(tmp_path / 'p.mcap'), '--quiet')
+    assert out.returncode == 1 and 'Traceback' not in out.stderr
+    assert 'expected a duration from 1 s to 30 days' in out.stderr
+
+
+def test_simulate_plants_only_what_the_pass_holds(tmp_path):
+    quiet = run('simulate', 'leo', '--duration', '60', '-o', str(tmp_path / 'a.mcap'), '--quiet')
+    assert quiet.returncode == 0 and 'planted' not in quiet.stdout  # the 2400 s step is left out
+    asked = run(
+        'simulate',
+        'leo',
+        '--duration',
+        '60',
+        '--plant',
+        'bias_step',
+        '-o',
+        str(tmp_path / 'b.mcap'),
+        '--quiet',
+    )
+    assert asked.returncode == 1
+    assert 'bias_step is planted at 2400 s, outside the 60 s pass' in asked.stderr
+
+
+def test_trend_of_a_directory_that_is_no_catalog(tmp_path):
+    out = run('trend', str(tmp_path))
+    assert out.returncode == 1 and 'Traceback' not in out.stderr
+    assert 'expected a catalog written by marmotte archive' in out.stderr
+
+
+def test_export_of_a_missing_topic_lists_the_log_topics(short_pass):
+    path, _ = short_pass
+    out = run('export', str(path), '--topic', '/nope', '-o', str(path.parent / 'x.parquet'))
+    assert out.returncode == 3
+    assert (
+        "topic '/nope' not found" in out.stderr
+        and '/imu/data' in out.stderr
+        and 'topics: none' not in out.stderr
+    )
+
+
+def test_a_missing_file_is_a_sentence(tmp_path):
+    out = run('inspect', str(tmp_path / 'nothing.mcap'))
+    assert out.returncode == 1 and 'Errno' not in out.stderr and 'Traceback' not in out.stderr
+    assert 'nothing.mcap' in out.stderr

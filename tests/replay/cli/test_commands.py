@@ -211,12 +211,11 @@ def test_plan_command_writes_the_impulses(tmp_path):
 
 def test_replay_fail_on_exits_4_with_events_and_0_without(tmp_path: Path):
     run_sim = run(
-        'simulate', 'leo', '-o', str(tmp_path / 'p.mcap'), '--duration', '600', '--plant',
-        'time_jump', '--quiet',
+        'simulate', 'leo', '-o', str(tmp_path / 'p.mcap'), '--duration', '600', '--quiet',
     )  # fmt: skip
     assert run_sim.returncode == 0, run_sim.stderr
     mission = tmp_path / 'p.mission.toml'
-    # the clock jump is planted at 4200 s: a 600 s pass holds no event
+    # the default bias step is at 2400 s: a 600 s pass is planted with nothing, holds no event
     quiet = run('replay', str(tmp_path / 'p.mcap'), '--config', str(mission), '--out', str(tmp_path / 'a'), '--fail-on', 'info')  # fmt: skip
     assert quiet.returncode == 0, quiet.stderr
     assert (tmp_path / 'a' / 'replay.mcap').exists()
