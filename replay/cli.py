@@ -572,10 +572,7 @@ def _main(argv: Sequence[str] | None) -> int:
             where = f'{err.filename}: ' if err.filename else ''
             text = f'{where}{err.strerror[0].lower()}{err.strerror[1:]}'
         else:
-            text = str(err) or type(err).__name__
-            text = (
-                f'{text}: no such file or directory' if isinstance(err, FileNotFoundError) else text
-            )
+            text = str(err) or type(err).__name__  # our own raises carry a sentence
         sys.stderr.write(f'marmotte: {text}\n')
         return EXIT_BAD_INPUT
     except (ArithmeticError, MemoryError, RuntimeError, TypeError, KeyError, IndexError) as err:
