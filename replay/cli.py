@@ -225,7 +225,10 @@ def cmd_serve(args: argparse.Namespace) -> int:
             'the pass is served without authentication\n'
         )
     paths = serve_paths(Path(args.target))
-    recording = load_recording(paths)
+    damage: list = []
+    recording = load_recording(paths, damage)
+    for w in damage:  # served all the same: what was lost is said, with its offset
+        sys.stderr.write(f'marmotte serve: warning: {w}\n')
     try:
         player = Player(
             recording, host=args.host, port=args.port, speed=args.speed, loop=args.loop,

@@ -56,18 +56,25 @@ class Recording:
         return int(self.log_time_ns[0]), int(self.log_time_ns[-1])
 
 
-def load_recording(paths: list[Path]) -> Recording:
-    """Every message of the MCAP files, merged in log-time order (topics must not repeat)."""
-    from mcap.reader import make_reader
+def load_recording(paths: list[Path], warnings: list | None = None) -> Recording:
+    """Every message of the MCAP files, merged in log-time order (topics must not repeat).
+
+    The files are read through ``ingest``'s salvaging MCAP reader, as ``replay`` reads them: a
+    chunk whose CRC fails or a file cut short loses what is damaged, and each loss (with its
+    byte offset) is appended to ``warnings``; a file that is not an MCAP at all raises
+    ``FormatError`` naming it.
+    """
+    from ingest.mcap_reader import McapReader
 
     rec = Recording()
     times, chans = [], []
     seen: dict[str, int] = {}
     for path in paths:
-        with open(path, 'rb') as f:
-            reader = make_reader(f)
+        reader = McapReader(path)
+        try:
             local: dict[int, int] = {}
-            for schema, channel, message in reader.iter_messages(log_time_order=False):
+            for batch in reader.iter_batches():
+                channel = batch.channel
                 key = local.get(channel.id)
                 if key is None:
                     if channel.topic in seen:
@@ -75,18 +82,21 @@ def load_recording(paths: list[Path]) -> Recording:
                         raise ValueError(msg)
                     key = len(rec.channels)
                     rec.channels.append((
-                        channel.topic, channel.message_encoding,
-                        schema.name if schema else '', schema.encoding if schema else '',
-                        bytes(schema.data) if schema else b'',
+                        channel.topic, channel.encoding, channel.schema_name,
+                        channel.schema_encoding, bytes(channel.schema_data),
                     ))  # fmt: skip
                     local[channel.id] = seen[channel.topic] = key
-                times.append(message.log_time)
-                chans.append(key)
-                rec.data.append(bytes(message.data))
-    t = np.asarray(times, dtype=np.int64)
+                times.append(batch.log_time_ns)
+                chans.append(np.full(len(batch), key, dtype=np.int32))
+                rec.data.extend(batch.message(i) for i in range(len(batch)))
+            if warnings is not None:
+                warnings.extend(reader.warnings)
+        finally:
+            reader.close()
+    t = np.concatenate(times) if times else np.zeros(0, np.int64)
     order = np.argsort(t, kind='stable')
     rec.log_time_ns = t[order]
-    rec.channel = np.asarray(chans, dtype=np.int32)[order]
+    rec.channel = (np.concatenate(chans) if chans else np.zeros(0, np.int32))[order]
     rec.data = [rec.data[k] for k in order.tolist()]
     if not rec.data:
         msg = f'{", ".join(map(str, paths))}: expected messages to serve, found none'

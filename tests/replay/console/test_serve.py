@@ -7,6 +7,8 @@ checked against the files being served, read independently with the mcap library
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from collections import defaultdict
 from pathlib import Path
 
@@ -195,3 +197,48 @@ def test_a_step_while_paused_and_a_loop_at_the_end(served):
         client.close()
     finally:
         looping.close()
+
+
+def _damaged_copies(src: Path, d: Path) -> dict[str, Path]:
+    data = src.read_bytes()
+    out = {'empty': d / 'empty.mcap', 'cut': d / 'cut.mcap', 'flipped': d / 'flipped.mcap'}
+    out['empty'].write_bytes(b'')
+    out['cut'].write_bytes(data[: len(data) // 2])
+    flipped = bytearray(data)
+    mid = len(flipped) // 3
+    flipped[mid : mid + 64] = bytes(b ^ 0xFF for b in flipped[mid : mid + 64])
+    out['flipped'].write_bytes(bytes(flipped))
+    return out
+
+
+@pytest.mark.parametrize('kind', ['empty', 'cut', 'flipped'])
+def test_serve_a_damaged_mcap_refuses_or_salvages_without_a_traceback(planted, tmp_path, kind):
+    path = _damaged_copies(Path(planted[2]['mcap']), tmp_path)[kind]
+    proc = (
+        subprocess.run(
+            [
+                sys.executable,
+                '-m',
+                'replay.cli',
+                'serve',
+                str(path),
+                '--port',
+                '0',
+                '--http-port',
+                '-1',
+            ],
+            capture_output=True,
+            text=True,
+            timeout=20,
+            check=False,
+        )
+        if kind == 'empty'
+        else None
+    )
+    if proc is not None:
+        assert proc.returncode == 1 and 'Traceback' not in proc.stderr and path.name in proc.stderr
+        return
+    warnings: list = []
+    rec = load_recording([path], warnings)
+    assert len(rec.data) > 0 and warnings  # what was readable is served, the loss is said
+    assert any('offset' in str(w) or 'byte' in str(w) for w in warnings), [str(w) for w in warnings]
