@@ -153,6 +153,22 @@ def _baseline_pairs(t_ns: NDArray[np.int64], baseline_s: float) -> NDArray[np.in
     return idx[idx < t_ns.size]
 
 
+def _spans_a_gyro_gap(t_gyro_ns: NDArray[np.int64], ts: NDArray[np.int64]) -> NDArray[np.bool_]:
+    """Which intervals [ts[k], ts[k+1]] hold a gyro gap over 5 × its median step."""
+    dt = np.diff(t_gyro_ns)
+    gap_start = t_gyro_ns[:-1][dt > 5 * np.median(dt)]
+    if gap_start.size == 0:
+        return np.zeros(ts.size - 1, dtype=bool)
+    # a gap starting inside the interval, or one it starts in
+    first = np.searchsorted(gap_start, ts[:-1], side='left')
+    last = np.searchsorted(gap_start, ts[1:], side='left')
+    inside = last > first
+    k = np.clip(first - 1, 0, gap_start.size - 1)
+    ends = gap_start[k] + dt[dt > 5 * np.median(dt)][k]
+    before = (first > 0) & (ends > ts[:-1])
+    return inside | before
+
+
 def _scatter(d: NDArray[np.float64]) -> float:
     mad = np.median(np.abs(d - np.median(d, axis=0)), axis=0)
     return float(np.sqrt(np.sum((1.4826 * mad) ** 2)))
@@ -199,19 +215,27 @@ def detect_convention(
     g = gyro_attitude(t_gyro_ns, w_body, ts)
     d_gyro = g[1:] * g[:-1].inv()
     tau = np.diff(ts) * 1e-9
+    # an increment across a gap of the gyro integrates a rate held over the gap: not evidence
+    keep = ~_spans_a_gyro_gap(t_gyro_ns, ts)
+    if keep.sum() < MIN_BASELINES:
+        return ConventionDecision(
+            None, None, False, False,
+            f'{int(keep.sum())} quaternion increments without a gyro gap: too few to compare '
+            f'(at least {MIN_BASELINES} needed)', (), int(keep.sum()), 0.0,
+        )  # fmt: skip
     sel = (t_gyro_ns >= ts[0]) & (t_gyro_ns <= ts[-1])
     rms_rate = float(np.sqrt(np.mean(np.sum(w_body[sel] ** 2, axis=1)))) if sel.any() else 0.0
     evidence = []
     for scalar, direction in readings:
         r = Rotation.from_quat(body_from_gcrf_xyzw(v[idx], scalar, direction))
-        d = ((r[1:] * r[:-1].inv()) * d_gyro.inv()).as_rotvec() / tau[:, None]
+        d = ((r[1:] * r[:-1].inv()) * d_gyro.inv()).as_rotvec()[keep] / tau[keep, None]
         evidence.append(
             ReadingEvidence(
                 scalar, direction, _scatter(d), float(np.linalg.norm(np.median(d, axis=0)))
             )
         )
     evidence.sort(key=lambda e: e.scatter_rad_s)
-    return _decide(tuple(evidence), idx.size - 1, rms_rate)
+    return _decide(tuple(evidence), int(keep.sum()), rms_rate)
 
 
 def _decide(

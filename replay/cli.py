@@ -166,6 +166,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         step('read the pass')
         res = run_replay(load_replay_inputs(Path(args.file), Path(args.config)), progress=step)
         written = write_outputs(res, Path(args.out), progress=step)
+    for w in res.inputs.recorded.warnings:  # salvaged data is said where it is seen, always
+        sys.stderr.write(f'marmotte replay: warning: {w}\n')
     if not (args.quiet or args.json):
         for conv in res.inputs.conventions.values():
             sys.stderr.write(

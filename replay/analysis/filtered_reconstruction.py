@@ -88,7 +88,7 @@ def filter_pass(
         raise ValueError(msg)
     inputs = load_replay_inputs(log, mission)
     fi = filter_inputs(inputs)
-    q0 = initial_attitude(fi)
+    q0 = initial_attitude(fi, inputs)
     if method == 'ukf':
         q, b, p = run_ukf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings)
         return AttitudeEstimate(fi.t_ns, q, b, p, method, False)

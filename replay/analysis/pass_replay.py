@@ -162,7 +162,7 @@ def filter_inputs(inputs: ReplayInputs) -> FilterInputs:
     return FilterInputs(grid, gyro, measurements)
 
 
-def initial_attitude(fi: FilterInputs) -> NDArray[np.float64]:
+def initial_attitude(fi: FilterInputs, inputs: ReplayInputs | None = None) -> NDArray[np.float64]:
     """``body_from_gcrf`` at the first epoch with a deterministic attitude.
 
     A quaternion reading, or the SVD Wahba solution of two or more directions
@@ -171,11 +171,31 @@ def initial_attitude(fi: FilterInputs) -> NDArray[np.float64]:
     first = first_deterministic_attitude(fi.measurements, len(fi.t_ns))
     if first is not None:
         return first[1]
+    where = ''
+    if inputs is not None:
+        counts = ', '.join(
+            f'{m.name} {int(np.count_nonzero(np.all(np.isfinite(_readings(m)), axis=1)))}'
+            for m in fi.measurements
+        )
+        damage = inputs.recorded.warnings
+        where = (
+            f'{inputs.recorded.path.name}: '
+            + (f'readings per sensor: {counts}; ' if counts else 'no attitude sensor read; ')
+            + (f'{len(damage)} losses while reading, the first: {damage[0]}; ' if damage else '')
+        )
     msg = (
-        'replay: expected an epoch with a quaternion or two directions to start the filter '
-        'from, found none'
+        f'replay: {where}expected an epoch with a quaternion or two directions to start the '
+        'filter from, found none'
     )
     raise ValueError(msg)
+
+
+def _readings(m) -> NDArray[np.float64]:
+    """A packed measurement's readings (N, k): a quaternion, a body vector or two angles."""
+    for attr in ('body_from_ref', 'body', 'angles'):
+        if hasattr(m, attr):
+            return np.atleast_2d(getattr(m, attr))
+    return np.zeros((0, 1))
 
 
 def find_bias_steps(inputs: ReplayInputs) -> list[BiasStep]:
@@ -259,7 +279,7 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
     step = progress or (lambda _msg: None)
     step('filter inputs')
     fi = filter_inputs(inputs)
-    q0 = initial_attitude(fi)
+    q0 = initial_attitude(fi, inputs)
     step('bias steps')
     steps, kick = bias_step_kicks(inputs, fi.t_ns)
     step('filter')

@@ -19,6 +19,7 @@ connect and however slow they are.
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -274,6 +275,11 @@ def serve_paths(target: Path) -> list[Path]:
             recorded = Path(json.loads(summary.read_text())['pass']['file'])
             if recorded.suffix == '.mcap' and recorded.is_file():
                 paths.append(recorded)
+            elif recorded.suffix == '.mcap':
+                sys.stderr.write(
+                    f'marmotte serve: warning: the recorded pass {recorded} named in {summary} '
+                    'is not there: serving the replay alone\n'
+                )
         return paths
     return [target]
 

@@ -107,7 +107,7 @@ def summary(res: ReplayResult) -> dict[str, Any]:
     doc = {
         'schema_version': SCHEMA_VERSION,
         'pass': {
-            'file': str(res.inputs.recorded.path),
+            'file': str(Path(res.inputs.recorded.path).resolve()),
             'format': res.inputs.recorded.format,
             'mission': res.inputs.mission.name,
             'start_ns': int(t[0]),
@@ -414,17 +414,31 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
     )
     plan_html = _plan_table(doc['plan'], t0) if 'plan' in doc else ''
     p = doc['pass']
+    damage = ''.join(f'<li>{html.escape(w)}</li>' for w in p['warnings'])
+    damage_html = (
+        f'<h2 class="sev-warning">Data lost or doubtful while reading the pass</h2><ul>{damage}</ul>'
+        if damage
+        else ''
+    )
+    readings = ''.join(
+        f'<li>{html.escape(k)}: {html.escape(c["direction"])}, scalar {html.escape(c["scalar"])} '
+        f'({html.escape(c["source"])}): {html.escape(c["detection"]["reason"])}</li>'
+        for k, c in doc.get('conventions', {}).items()
+    )
+    readings_html = f'<h2>Attitude streams read as</h2><ul>{readings}</ul>' if readings else ''
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>marmotte replay: {html.escape(p['mission'])}</title>
 <style>{CSS}</style></head><body>
 <h1>Replay of {html.escape(Path(p['file']).name)} ({html.escape(p['mission'])})</h1>
 <p>{p['duration_s']:.1f} s from {html.escape(_iso(p['start_ns']))}, {p['filter_steps']} filter steps, format {html.escape(p['format'])}.
 Times below are seconds from the start. Drag across a plot to zoom; double-click to reset.</p>
+{damage_html}
 <h2>Events</h2>{events}
 <h2>Expected outages</h2><ul>{outages or '<li>none</li>'}</ul>
 <h2>Attitude error</h2><table><tr><th class="l">against</th><th>RMS deg</th><th>max deg</th><th>inside 3σ ellipsoid</th><th>inside 3σ every axis</th><th>mean NEES</th></tr>{crows}</table>
 <p>Against the truth a consistent smoother has 99.73 % of epochs inside its 3σ ellipsoid, 99.19 % inside ±3σ on every axis at once, and a mean NEES of 3.</p>
 {plan_html}
+{readings_html}
 <h2>Sensors</h2><table><tr><th class="l">stream</th><th class="l">topic</th><th>count</th><th>Hz</th><th>accepted</th><th>gated</th><th>residual RMS deg</th></tr>{srows}</table>
 <h2>Plots</h2>
 {''.join(plots)}

@@ -119,3 +119,13 @@ def test_a_quaternion_of_another_motion_fits_no_reading():
     _, _, _, other = random_motion(6, 1.0)
     d = detect_convention(t_g, gyro, t_q, other)
     assert not d.fits and 'no reading agrees' in d.reason
+
+
+def test_a_gyro_gap_is_not_taken_for_evidence():
+    t_g, gyro, t_q, q = random_motion(8, 1.0)
+    # 840 s of 1200 without the gyro: 70 % of the increments would cross it, past what a
+    # median's robustness absorbs
+    keep = (t_g < t_g[0] + int(300e9)) | (t_g > t_g[0] + int(1140e9))
+    d = detect_convention(t_g[keep], gyro[keep], t_q, q)
+    assert d.decided and (d.scalar, d.direction) == ('last', 'body_from_gcrf'), d.reason
+    assert d.evidence[0].scatter_rad_s < 1e-4

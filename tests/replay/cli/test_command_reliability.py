@@ -170,3 +170,59 @@ def test_a_missing_file_is_a_sentence(tmp_path):
     out = run('inspect', str(tmp_path / 'nothing.mcap'))
     assert out.returncode == 1 and 'Errno' not in out.stderr and 'Traceback' not in out.stderr
     assert 'nothing.mcap' in out.stderr
+
+
+def _flip_a_chunk(src: Path, dst: Path) -> None:
+    data = bytearray(src.read_bytes())
+    at = len(data) * 4 // 5  # past the attitude data's chunk of this short pass, into an index
+    data[at : at + 32] = bytes(b ^ 0x5A for b in data[at : at + 32])
+    dst.write_bytes(bytes(data))
+
+
+def test_a_salvaged_replay_says_what_it_lost_on_stderr_and_in_the_report(short_pass, tmp_path):
+    path, mission = short_pass
+    damaged = tmp_path / 'damaged.mcap'
+    _flip_a_chunk(path, damaged)
+    out = run(
+        'replay', str(damaged), '--config', str(mission), '--out', str(tmp_path / 'r'), '--quiet'
+    )
+    assert out.returncode == 0, out.stderr
+    assert 'marmotte replay: warning:' in out.stderr and 'damaged.mcap' in out.stderr
+    report = (tmp_path / 'r' / 'report.html').read_text()
+    assert 'Data lost or doubtful while reading the pass' in report
+
+
+def test_summary_names_the_pass_absolutely(short_pass, tmp_path):
+    import json
+
+    path, mission = short_pass
+    out = run(
+        'replay',
+        path.name,
+        '--config',
+        str(mission),
+        '--out',
+        str(tmp_path / 'r'),
+        '--quiet',
+        cwd=path.parent,
+    )
+    assert out.returncode == 0, out.stderr
+    doc = json.loads((tmp_path / 'r' / 'summary.json').read_text())
+    assert Path(doc['pass']['file']) == path.resolve()
+
+
+def test_a_pass_that_cannot_start_the_filter_names_the_file_and_its_readings(short_pass, tmp_path):
+    import re
+
+    path, mission = short_pass
+    text = mission.read_text()
+    for name in ('star_tracker', 'sun', 'earth'):
+        text = re.sub(rf'\[filter\.sensors\.{name}\]\n(?:[^\[].*\n|\n)*', '', text)
+    assert '[filter.sensors.mag]' in text and '[filter.sensors.star_tracker]' not in text
+    only_mag = tmp_path / 'mag.mission.toml'
+    only_mag.write_text(text)
+    out = run(
+        'replay', str(path), '--config', str(only_mag), '--out', str(tmp_path / 'r'), '--quiet'
+    )
+    assert out.returncode == 1 and 'Traceback' not in out.stderr
+    assert 'leo.mcap' in out.stderr and 'readings per sensor: mag' in out.stderr
