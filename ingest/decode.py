@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 from rosbags.interfaces import Nodetype
 
-from ingest.errors import FieldError, FormatError, UnsupportedEncodingError
+from ingest.errors import FieldError, FormatError, MissingTypeError, UnsupportedEncodingError
 from ingest.fixed_columns import LayoutMismatch, decode_fixed
 from ingest.fixed_layout import FixedLayout, Leaf, NotFixed, Serialization, plan_layout
 from ingest.raw_messages import ChannelInfo, RawBatch
@@ -95,6 +95,10 @@ class ChannelDecoder:
                 )
             except NotFixed:
                 self.layout = None
+            except KeyError as err:
+                # a definition that names a type it does not define (a damaged or partial
+                # schema; rosbags' parsers differ in what they let through)
+                raise MissingTypeError(path, channel.topic, str(err.args[0])) from err
         elif enc == 'json':
             self.serialization = None
         elif enc == 'protobuf':
@@ -329,7 +333,7 @@ def _proto_to_dict(message: Any) -> dict:
     for fd in message.DESCRIPTOR.fields:
         value = getattr(message, fd.name)
         is_message = fd.message_type is not None
-        if _is_repeated(fd):
+        if is_repeated(fd):
             out[fd.name] = [_proto_to_dict(v) for v in value] if is_message else list(value)
         elif is_message:
             out[fd.name] = _proto_to_dict(value)
@@ -338,11 +342,15 @@ def _proto_to_dict(message: Any) -> dict:
     return out
 
 
-def _is_repeated(fd: Any) -> bool:
+def is_repeated(fd: Any) -> bool:
+    """Whether a protobuf field is repeated, on every protobuf the project allows.
+
+    ``FieldDescriptor.is_repeated`` came with protobuf 5; 4.x has only ``label``.
+    """
     flag = getattr(fd, 'is_repeated', None)
     if flag is not None:
         return bool(flag() if callable(flag) else flag)
     return fd.label == fd.LABEL_REPEATED
 
 
-__all__ = ['ChannelDecoder', 'DecodedBatch', 'select_paths']
+__all__ = ['ChannelDecoder', 'DecodedBatch', 'is_repeated', 'select_paths']

@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ingest.decode import is_repeated
+
 # FieldDescriptor type codes (google.protobuf.descriptor.FieldDescriptor.TYPE_*)
 _DOUBLE, _FLOAT, _INT64, _UINT64, _INT32, _BOOL, _STRING, _MESSAGE = 1, 2, 3, 4, 5, 8, 9, 11
 _UINT32, _ENUM = 13, 14
@@ -86,7 +88,7 @@ def _encode(descriptor: Any, columns: dict[str, Any], n: int) -> Part:
         if fd.name not in columns:
             continue
         value = columns[fd.name]
-        if fd.type == _MESSAGE and fd.is_repeated:  # repeated message: optional elements
+        if fd.type == _MESSAGE and is_repeated(fd):  # repeated message: optional elements
             for present, sub in value:
                 body = _encode(fd.message_type, sub, n)
                 parts.append(_length_delimited(fd.number, body, np.asarray(present, bool)))
