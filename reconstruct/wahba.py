@@ -117,6 +117,8 @@ def quest(
         turned = turn.apply(rr[bad].reshape(-1, 3)).reshape(rr[bad].shape)
         alt = _quest_once(bb[bad], turned, w[bad], iterations)
         better = np.abs(alt.as_quat()[:, 3]) > best_w
+        if not better.any():  # (an empty Rotation is an error before scipy 1.15)
+            continue
         rows = np.flatnonzero(bad)[better]
         q[rows] = (alt[better] * turn).as_quat()
         best_w = np.where(better, np.abs(alt.as_quat()[:, 3]), best_w)
