@@ -43,13 +43,17 @@ class StepProgress:
                 TimeElapsedColumn,
             )
 
+            # no source location after each line (log_path); the bar only on a terminal, where
+            # it redraws: on a captured stderr it would leave its last frame among the logs
+            console = Console(stderr=True, log_path=False)
             self._bar = Progress(
                 SpinnerColumn(),
                 TextColumn('[bold]{task.description}'),
                 BarColumn(),
                 MofNCompleteColumn(),
                 TimeElapsedColumn(),
-                console=Console(stderr=True),
+                console=console,
+                disable=not console.is_terminal,
             )
             self._bar.start()
             self._task = self._bar.add_task(self.title, total=self.total)
@@ -90,6 +94,9 @@ class StepProgress:
                     self._task, total=len(self.durations), completed=len(self.durations),
                     description=f'{self.title}: done',
                 )  # fmt: skip
+                if not self._bar.console.is_terminal:  # no bar drawn: the end as a log line
+                    total = sum(self.durations.values())
+                    self._bar.console.log(f'{self.title}: done, {total:.2f} s')
             self._bar.stop()
 
 

@@ -239,6 +239,8 @@ def test_replay_progress_logs_every_step_on_stderr(tmp_path: Path):
     for step in ('read the pass', 'filter', 'smoother', 'events', 'replay.mcap', 'report.html'):
         assert f'{step}: ' in res.stderr, step
     assert 'replay: done' in res.stderr
+    # a captured stderr holds log lines only: no bar frame, no source location
+    assert '━' not in res.stderr and 'step_progress.py' not in res.stderr
     assert any(line.endswith('report.html') for line in res.stdout.splitlines())
     silent = run('replay', str(tmp_path / 'p.mcap'), '--config', str(tmp_path / 'p.mission.toml'), '--out', str(tmp_path / 'q'), '--quiet')  # fmt: skip
     assert silent.returncode == 0 and silent.stderr == '' and silent.stdout == ''
