@@ -156,7 +156,8 @@ def _baseline_pairs(t_ns: NDArray[np.int64], baseline_s: float) -> NDArray[np.in
 def _spans_a_gyro_gap(t_gyro_ns: NDArray[np.int64], ts: NDArray[np.int64]) -> NDArray[np.bool_]:
     """Which intervals [ts[k], ts[k+1]] hold a gyro gap over 5 × its median step."""
     dt = np.diff(t_gyro_ns)
-    gap_start = t_gyro_ns[:-1][dt > 5 * np.median(dt)]
+    gap = dt > 5 * np.median(dt)
+    gap_start, gap_length = t_gyro_ns[:-1][gap], dt[gap]
     if gap_start.size == 0:
         return np.zeros(ts.size - 1, dtype=bool)
     # a gap starting inside the interval, or one it starts in
@@ -164,9 +165,14 @@ def _spans_a_gyro_gap(t_gyro_ns: NDArray[np.int64], ts: NDArray[np.int64]) -> ND
     last = np.searchsorted(gap_start, ts[1:], side='left')
     inside = last > first
     k = np.clip(first - 1, 0, gap_start.size - 1)
-    ends = gap_start[k] + dt[dt > 5 * np.median(dt)][k]
+    ends = gap_start[k] + gap_length[k]
     before = (first > 0) & (ends > ts[:-1])
     return inside | before
+
+
+def fit_bound(rms_rate_rad_s: float) -> float:
+    """The largest scatter, rad/s, of a reading that fits the gyro: 0.2 × RMS rate + 1e-4."""
+    return 0.2 * rms_rate_rad_s + 1e-4
 
 
 def _scatter(d: NDArray[np.float64]) -> float:
@@ -242,15 +248,15 @@ def _decide(
     evidence: tuple[ReadingEvidence, ...], baselines: int, rms_rate: float
 ) -> ConventionDecision:
     best = evidence[0]
-    fit_bound = 0.2 * rms_rate + 1e-4
-    fits = best.scatter_rad_s <= fit_bound
+    bound = fit_bound(rms_rate)
+    fits = best.scatter_rad_s <= bound
     tried = ', '.join(
         f'{e.direction}/scalar {e.scalar}: {e.scatter_rad_s:.2e} rad/s' for e in evidence
     )
     if not fits:
         reason = (
             f'no reading agrees with the gyro (best scatter {best.scatter_rad_s:.2e} rad/s '
-            f'above the fit bound {fit_bound:.2e}; tried {tried}): a mounting, a time offset '
+            f'above the fit bound {bound:.2e}; tried {tried}): a mounting, a time offset '
             'or another gyro?'
         )
         return ConventionDecision(None, None, False, False, reason, evidence, baselines, rms_rate)
@@ -260,7 +266,7 @@ def _decide(
     second = evidence[1]
     ratio = second.scatter_rad_s / max(best.scatter_rad_s, 1e-300)
     if ratio < DECISIVE_RATIO:
-        by_bias = _decide_by_bias(evidence, fit_bound, rms_rate, tried, baselines)
+        by_bias = _decide_by_bias(evidence, bound, rms_rate, tried, baselines)
         if by_bias is not None:
             return by_bias
         reason = (
@@ -278,7 +284,7 @@ def _decide(
 
 def _decide_by_bias(
     evidence: tuple[ReadingEvidence, ...],
-    fit_bound: float,
+    bound: float,
     rms_rate: float,
     tried: str,
     baselines: int,
@@ -291,9 +297,7 @@ def _decide_by_bias(
     ``DECISIVE_RATIO`` times smaller than every other fitting reading and below half the
     RMS rate (a gyro whose bias is the size of the motion decides nothing).
     """
-    fitting = sorted(
-        (e for e in evidence if e.scatter_rad_s <= fit_bound), key=lambda e: e.bias_rad_s
-    )
+    fitting = sorted((e for e in evidence if e.scatter_rad_s <= bound), key=lambda e: e.bias_rad_s)
     if len(fitting) < 2:
         return None
     least, other = fitting[0], fitting[1]
@@ -315,5 +319,6 @@ __all__ = [
     'ReadingEvidence',
     'body_from_gcrf_xyzw',
     'detect_convention',
+    'fit_bound',
     'gyro_attitude',
 ]

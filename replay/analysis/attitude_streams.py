@@ -33,6 +33,7 @@ from reconstruct.attitude_conventions import (
     ConventionDecision,
     body_from_gcrf_xyzw,
     detect_convention,
+    fit_bound,
 )
 from sensors.quaternions import rotate_xyzw
 
@@ -178,9 +179,7 @@ def direction_witness(
 
     def witness(t: NDArray[np.int64], v: NDArray[np.float64], undecided: ConventionDecision):
         fitting = [
-            e
-            for e in undecided.evidence
-            if e.scatter_rad_s <= 0.2 * undecided.rms_rate_rad_s + 1e-4
+            e for e in undecided.evidence if e.scatter_rad_s <= fit_bound(undecided.rms_rate_rad_s)
         ]
         scores = []
         for e in fitting:
