@@ -89,7 +89,6 @@ def decode_fixed(
     cols: dict[str, NDArray] = {}
     prefix = {leaf.path: off for leaf, off in layout.prefix}
     wanted = list(leaves)
-    strings = None
     slack = 4 if cdr else 1  # CDR writers may pad the end to 4 bytes
     if layout.string_path is None:
         _check_end(end - (origin + layout.fixed_size), slack)

@@ -43,6 +43,8 @@ from replay.analysis.attitude_streams import (
     read_attitude_stream,
 )
 from replay.analysis.gyro_bias_steps import BiasStep, detect_bias_steps, rate_residuals
+from replay.analysis.mission_orbit import mission_orbit
+from replay.analysis.mission_schema import check_mission
 from replay.analysis.mission_tables import (
     plan_settings,
     prediction_provider,
@@ -54,24 +56,21 @@ from replay.analysis.replay_types import FilterInputs, ReplayInputs, ReplayResul
 from replay.guidance.plan_comparison import PlanComparison, compare_plan_to_flight
 from replay.prediction.attitude_provider import interpolate_attitude
 from sensors.magnetic_field import bundled_wmm
-from sensors.orbit_config import orbit_from_table
 from sensors.scene import Scene
 
 
 def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInputs:
     """Read the mission file and the streams it names from the log."""
     mission = load_mission(mission_path)
-    if 'orbit' not in mission.raw:
-        raise MissionConfigError(
-            mission.path, '[orbit]', 'an orbit table (tle, oem or elements)', 'none'
-        )
-    orbit = orbit_from_table(mission.raw['orbit'], mission.path)
+    check_mission(mission)
     gyro, sensors, settings = sensor_specs(mission)
     events = event_settings(mission)
     plan = plan_settings(mission)
     # Only the gyro is indispensable: a sensor silent for a whole pass is a finding
     # (sensor_dropout or an expected outage), not a reason to refuse the pass.
     recorded = read_mission_pass(log, mission, optional=set(mission.streams) - {gyro})
+    t_gyro = recorded[gyro].t_ns
+    orbit = mission_orbit(mission, recorded, (int(t_gyro.min()), int(t_gyro.max())))
     absent = tuple(s for s in sensors if s.name not in recorded)
     sensors = tuple(s for s in sensors if s.name in recorded)
     inputs = ReplayInputs(
@@ -114,7 +113,9 @@ def vector_readings(inputs: ReplayInputs, most: int = 400):
         field = bundled_wmm() if spec.target == 'magnetic_field' else None
         scene = Scene.from_orbit(inputs.orbit, t[rows], magnetic_model=field)
         body = v[rows, :3] / np.linalg.norm(v[rows, :3], axis=1, keepdims=True)
-        yield spec.name, t[rows], body, reference_direction(spec, scene)
+        ref = reference_direction(spec, scene)
+        seen = np.all(np.isfinite(ref), axis=1)  # not in a gap of the orbit
+        yield spec.name, t[rows][seen], body[seen], ref[seen]
 
 
 def filter_inputs(inputs: ReplayInputs) -> FilterInputs:
@@ -147,6 +148,10 @@ def filter_inputs(inputs: ReplayInputs) -> FilterInputs:
             continue
         ref = np.tile([1.0, 0.0, 0.0], (n, 1))
         ref[r] = reference_direction(spec, scene_all.take(r))
+        # no orbit there (a gap of the orbit's samples): no reference, so no measurement
+        blind = ~np.all(np.isfinite(ref[r]), axis=1)
+        ref[r[blind]] = [1.0, 0.0, 0.0]
+        v = np.where(blind[:, None], np.nan, v)
         if spec.kind == 'vector':
             body = np.full((n, 3), np.nan)
             body[r] = v[:, :3]

@@ -31,12 +31,13 @@ from ingest.fixed_encoding import encode_stamped, member_columns
 from ingest.mcap_writer import open_mcap_writer
 from ingest.mission import Mission, load_mission, read_mission_pass
 from ingest.stream import Pass
+from replay.analysis.mission_orbit import mission_orbit
+from replay.analysis.mission_schema import check_mission
 from reconstruct.pass_resolution import AttitudeSeries, interpolate_values, resolve_pass
 from reconstruct.status import SolutionStatus
 from sensors.catalogue import load_sensors
 from sensors.magnetic_field import MagneticModel
 from sensors.orbit import OrbitSource
-from sensors.orbit_config import orbit_from_table
 from sensors.scene import Scene
 from sensors.sensor import Sensor
 
@@ -56,13 +57,11 @@ def reconstruct_pass(log: Path, mission_path: Path) -> AttitudeSeries:
         MissionConfigError: When the ``[reconstruct]`` table or its sensors and streams do not fit.
     """
     mission = load_mission(mission_path)  # names the file and line on a TOML error
+    check_mission(mission)
     names, sensors = control_sensors(mission)
-    if 'orbit' not in mission.raw:
-        raise MissionConfigError(
-            mission_path, '[orbit]', 'an orbit source (tle, oem or elements)', 'none'
-        )
-    orbit = orbit_from_table(mission.raw['orbit'], mission_path)
     passed = read_mission_pass(log, mission)
+    t_first = passed[names[0]].t_ns
+    orbit = mission_orbit(mission, passed, (int(t_first.min()), int(t_first.max())))
     table = mission.raw['reconstruct']
     initial = None
     if 'initial_attitude_xyzw' in table:

@@ -105,3 +105,14 @@ def test_types_with_sequences_are_not_fixed():
         plan_layout(STORE.fielddefs, 'sensor_msgs/msg/JointState', Serialization.CDR)
     with pytest.raises(NotFixed, match='more than one string'):
         plan_layout(STORE.fielddefs, 'rcl_interfaces/msg/Log', Serialization.CDR)
+
+
+def test_the_fast_path_reports_the_frame_id_it_skips(tmp_path):
+    """A stamped message read on the fixed-layout path still says its header.frame_id (a
+    local variable once shadowed the ``strings`` mode, and the frame was lost)."""
+    from ingest.read import read_pass
+    from tests.builders import write_imu_mcap
+
+    path = write_imu_mcap(tmp_path / 'imu.mcap', 500)
+    stream = read_pass(path, ['/imu/data'], {'/imu/data': ['angular_velocity']}).streams['/imu/data']
+    assert stream.frame_ids == ('imu_link',)
