@@ -191,6 +191,29 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_draft_mission(args: argparse.Namespace) -> int:
+    """Write a mission file for a log from the log alone."""
+    from ingest.atomic import atomic_output, refuse_overwrite_input
+    from replay.analysis.mission_draft import draft_mission
+
+    out = Path(args.mission_out)
+    refuse_overwrite_input(out, [args.file])
+    if out.exists() and not args.force:
+        msg = f'{out}: expected a new file, found one already there (--force replaces it)'
+        raise OutputPathError(msg)
+    if out.parent != Path() and not out.parent.is_dir():
+        msg = f'{out}: expected a file in an existing directory, found no {out.parent}'
+        raise OutputPathError(msg)
+    draft = draft_mission(Path(args.file))
+    with atomic_output(out, 'w') as fh:
+        fh.write(draft.text)
+    if not args.quiet:
+        for line in draft.decisions:
+            sys.stderr.write(f'marmotte draft-mission: {line}\n')
+    sys.stdout.write(f'{out}\n')
+    return EXIT_OK
+
+
 def cmd_archive(args: argparse.Namespace) -> int:
     """Replay every changed pass of a directory on Dask and rewrite the catalog."""
     from replay.archive.pass_archive import archive
@@ -450,6 +473,15 @@ def build_parser() -> argparse.ArgumentParser:
         help='exit with 4 if an event at or above this severity is found',
     )
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser(
+        'draft-mission', help='a mission file for a log, from the log alone (roles, conventions, noise, orbit)'
+    )
+    p.add_argument('file', help='the recorded pass')
+    p.add_argument('-o', '--output', '--out', dest='mission_out', required=True, help='mission file to write')
+    p.add_argument('--force', action='store_true', help='replace the mission file if it exists')
+    p.add_argument('--quiet', action='store_true', help='print only the file written')
+    p.set_defaults(func=cmd_draft_mission)
 
     p = sub.add_parser('archive', help='replay every pass of a directory on Dask, into a catalog')
     p.add_argument('passes', help='directory of passes (MCAP, ROS 1 bags, ROS 2 bag directories)')

@@ -114,7 +114,8 @@ def itrf_from_gcrf(t_ns: np.ndarray) -> np.ndarray:
 def dipole_field_itrf(r_itrf: np.ndarray) -> np.ndarray:
     """A tilted dipole (IGRF-14, 2025: g10, g11, h11 in nT), tesla, Earth-fixed axes."""
     g10, g11, h11 = -29350.0, -1410.3, 4545.5
-    m = -np.array([g11, h11, g10]) * 1e-9 * R_E**3  # B = (3 (m·r̂) r̂ − m) / r³, m ∝ −(g11, h11, g10)
+    # B = (3 (m·r̂) r̂ − m) a³ / r³ with m = (g11, h11, g10): at the north pole B_r = 2 g10 < 0
+    m = np.array([g11, h11, g10]) * 1e-9 * R_E**3
     rn = np.linalg.norm(r_itrf, axis=1, keepdims=True)
     u = r_itrf / rn
     return (3 * (u @ m)[:, None] * u - m) / rn**3

@@ -211,6 +211,8 @@ TABLES: tuple[Table, ...] = (
         _k('aem', 'string', 'A CCSDS AEM file of predicted attitude, relative to the mission '
            'file'),
         _k('body_from_gcrf', 'quaternion', 'law = "inertial": the fixed attitude (x, y, z, w)'),
+        _k('body_from_local', 'quaternion', 'law = "nadir", "lvlh" or "qsw": the body\'s constant '
+           'offset from the local orbital frame (x, y, z, w)', '[0, 0, 0, 1]'),
         Key('order', 'integer', 'law = "bois": the order of the theory', '-', '1', 1, 2),
         _c('torque', 'law = "bois": the torque model', ('hipparcos',), 'hipparcos'),
         _k('inertia_kg_m2', 'positive_vector3', 'law = "bois": principal inertias A, B, C',

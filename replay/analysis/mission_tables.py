@@ -286,13 +286,14 @@ def prediction_provider(
         return None
     path = mission.path
     law = table.get('law')
-    if law == 'nadir':
-        return 'nadir', nadir_pointing(orbit)
-    if law in ('lvlh', 'qsw'):
-        return law, LocalOrbitalLaw(orbit, law)
-    if law == 'inertial':
-        from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation
 
+    offset = Rotation.from_quat(table.get('body_from_local', [0.0, 0.0, 0.0, 1.0]))
+    if law == 'nadir':
+        return 'nadir', nadir_pointing(orbit, offset)
+    if law in ('lvlh', 'qsw'):
+        return law, LocalOrbitalLaw(orbit, law, offset)
+    if law == 'inertial':
         q = table.get('body_from_gcrf')
         return 'inertial', InertialLaw(Rotation.from_quat(q))
     if law == 'bois':
