@@ -120,9 +120,10 @@ TABLES: tuple[Table, ...] = (
         _c('time_basis', 'Default time basis of every stream: the log time, the publish time '
            'or the message header', TIME_BASES, 'log'),
         _k('description', 'string', 'One line on the pass (the report prints it)'),
-        _k('object_name', 'string', "The spacecraft's name in the AEM header", 'name'),
+        _k('object_name', 'string', "The spacecraft's name in the AEM header",
+           'the name, upper case'),
         _k('object_id', 'string', "The spacecraft's international designator in the AEM header",
-           'object_name'),
+           'UNKNOWN'),
     )),
     Table('streams', 'The measurement streams, one table each.'),
     Table('streams.*', 'One measurement stream: a topic and the fields it is read from, in SI '
@@ -406,7 +407,7 @@ def _check_table(mission: Mission, name: str, table: dict, streams: list[str]) -
     for spec in schema.keys:
         if spec.required and spec.name not in table:
             raise MissionConfigError(
-                mission.path, f'{where} {spec.name}', f'{spec.doc.lower()} ({spec.kind})', 'none'
+                mission.path, f'{where} {spec.name}', f'a value ({spec.doc[0].lower()}{spec.doc[1:]})', 'none'
             )
 
 
