@@ -57,7 +57,7 @@ SI_UNITS = {'rad', 'rad/s', 'T', 'm', 'm/s', 'm/s^2', 's', '1', 'K', 'N.m', 'W',
 _STREAM_KEYS = {'topic', 'field', 'unit', 'frame', 'time_basis', 'convention', 'scalar'}
 CONVENTIONS = ('auto', 'body_from_gcrf', 'gcrf_from_body')
 SCALAR_ORDERS = ('first', 'last')
-_MISSION_KEYS = {'name', 'time_basis', 'description', 'object_name', 'object_id'}
+_MISSION_KEYS = {'name', 'time_basis', 'description', 'object_name', 'object_id', 'body_frame'}
 
 
 @dataclass(frozen=True)
@@ -147,7 +147,7 @@ def load_mission(path: Path | str) -> Mission:
                 f'one of {sorted(_MISSION_KEYS)}',
                 repr(key) + _suggest(key, _MISSION_KEYS),
             )
-    for key in ('name', 'description', 'object_name', 'object_id'):
+    for key in ('name', 'description', 'object_name', 'object_id', 'body_frame'):
         if key in mission and not (isinstance(mission[key], str) and mission[key].strip()):
             raise MissionConfigError(
                 path, f'[mission] {key}', 'a non-empty string', repr(mission[key])

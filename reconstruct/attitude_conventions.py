@@ -189,6 +189,7 @@ def detect_convention(
     scalars: tuple[str, ...] = SCALARS,
     directions: tuple[str, ...] = DIRECTIONS,
     baseline_s: float = BASELINE_S,
+    body_from_sensor: Rotation | None = None,
 ) -> ConventionDecision:
     """The reading of a quaternion stream its gyro agrees with (see the module docstring).
 
@@ -200,6 +201,8 @@ def detect_convention(
         scalars: The scalar positions to try (a declared one narrows them).
         directions: The directions to try.
         baseline_s: Increments are compared over about this span (shorter for short streams).
+        body_from_sensor: The quaternions are a sensor frame's (a star tracker's ``st_link``):
+            each reading gives ``sensor_from_gcrf``, turned into the body's by this mounting.
 
     Returns:
         The decision with every reading's evidence.
@@ -234,6 +237,8 @@ def detect_convention(
     evidence = []
     for scalar, direction in readings:
         r = Rotation.from_quat(body_from_gcrf_xyzw(v[idx], scalar, direction))
+        if body_from_sensor is not None:
+            r = body_from_sensor * r
         d = ((r[1:] * r[:-1].inv()) * d_gyro.inv()).as_rotvec()[keep] / tau[keep, None]
         evidence.append(
             ReadingEvidence(

@@ -36,6 +36,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     """Print what a log holds."""
     from ingest.inspection import inspect_log
 
+    if args.conventions:
+        return _inspect_conventions(args)
     report = inspect_log(args.file)
     if args.json:
         json.dump(report.as_dict(), sys.stdout, indent=2)
@@ -63,6 +65,30 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         out.write('warnings:\n')
         for w in report.warnings:
             out.write(f'  - {w}\n')
+    return EXIT_OK
+
+
+def _inspect_conventions(args: argparse.Namespace) -> int:
+    """Each attitude stream's quaternion reading, decided from the gyro (and its evidence)."""
+    from replay.analysis.mission_draft import log_conventions
+
+    found = log_conventions(args.file)
+    if args.json:
+        doc = {name: {'topic': topic, **conv.as_dict()} for topic, name, conv in found}
+        json.dump(doc, sys.stdout, indent=2)
+        sys.stdout.write('\n')
+        return EXIT_OK
+    if not found:
+        sys.stdout.write('no attitude stream (QuaternionStamped, PoseStamped, Float64MultiArray)\n')
+    for topic, _, conv in found:
+        frame = f' of frame {conv.sensor_frame}' if conv.sensor_frame else ''
+        sys.stdout.write(f'{topic}{frame}: {conv.direction}, scalar {conv.scalar} ({conv.source})\n')
+        sys.stdout.write(f'  {conv.detection.reason}\n')
+        for e in conv.detection.evidence:
+            sys.stdout.write(
+                f'    {e.direction:<15} scalar {e.scalar:<5}  rate scatter {e.scatter_rad_s:.3e} rad/s'
+                f'  bias {e.bias_rad_s:.3e} rad/s\n'
+            )
     return EXIT_OK
 
 
@@ -374,6 +400,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser('inspect', help='format, span, channels, rates, gaps and warnings of a log')
     p.add_argument('file', help='MCAP file, ROS 1 bag, or ROS 2 bag (directory or .db3/.mcap)')
     p.add_argument('--json', action='store_true', help='print a JSON object')
+    p.add_argument(
+        '--conventions', action='store_true',
+        help="each attitude stream's quaternion order and direction, decided from the gyro",
+    )  # fmt: skip
     p.set_defaults(func=cmd_inspect)
 
     p = sub.add_parser('export', help='decoded columns of topics to Parquet, CSV or NPZ')

@@ -65,6 +65,7 @@ class IndependentPass:
     gnss_sigma_m: float = 3.0
     gnss_sigma_m_s: float = 0.03
     onboard_sigma: float = 1e-4
+    gnss_gap_s: tuple[float, float] | None = None  # no GNSS fix over this span (s from t0)
     tracker_frame: str | None = None  # publish the tracker's own frame on /tf_static
     tracker_mounting: Rotation = Rotation.from_euler('zyx', [30.0, -20.0, 110.0], degrees=True)
     seed: int = 7
@@ -275,6 +276,9 @@ def write_independent_pass(path: Path, g: IndependentPass | None = None) -> dict
                           data=np.array([qo[3], qo[0], qo[1], qo[2]])), t)  # fmt: skip
             p = r_itrf[k] + rng.normal(0, g.gnss_sigma_m, 3)
             vv = v_itrf[k] + rng.normal(0, g.gnss_sigma_m_s, 3)
+            since = (t - g.t0_ns) * 1e-9
+            if g.gnss_gap_s is not None and g.gnss_gap_s[0] <= since < g.gnss_gap_s[1]:
+                continue
             pose = T['geometry_msgs/msg/PoseWithCovariance'](
                 pose=T['geometry_msgs/msg/Pose'](
                     position=T['geometry_msgs/msg/Point'](x=p[0], y=p[1], z=p[2]),

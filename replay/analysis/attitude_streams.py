@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from ingest.errors import MissionConfigError
 from ingest.mission import Mission
@@ -37,8 +38,8 @@ from reconstruct.attitude_conventions import (
 )
 from sensors.quaternions import rotate_xyzw
 
-_GCRF_FRAMES = {'gcrf', 'eci', 'j2000', 'eme2000', 'icrf', 'inertial', 'world', 'map'}
-_BODY_FRAMES = {'body', 'base_link', 'sc_body', 'spacecraft'}
+from replay.analysis.sensor_frames import BODY_FRAMES as _BODY_FRAMES
+from replay.analysis.sensor_frames import GCRF_FRAMES as _GCRF_FRAMES
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,8 @@ class StreamConvention:
         declared: What the mission file says (``auto`` when nothing).
         detection: What the gyro says.
         contradicted: A declaration the gyro decides against.
+        sensor_frame: The sensor frame the quaternions were of (turned into the body's with
+            its ``/tf_static`` mounting), or None.
     """
 
     stream: str
@@ -61,13 +64,14 @@ class StreamConvention:
     declared: str
     detection: ConventionDecision
     contradicted: bool
+    sensor_frame: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready: the reading, its source and the evidence."""
         return {
             'stream': self.stream, 'scalar': self.scalar, 'direction': self.direction,
             'source': self.source, 'declared': self.declared, 'contradicted': self.contradicted,
-            'detection': self.detection.as_dict(),
+            'sensor_frame': self.sensor_frame, 'detection': self.detection.as_dict(),
         }  # fmt: skip
 
 
@@ -98,8 +102,12 @@ def read_attitude_stream(
     gyro: tuple[NDArray[np.int64], NDArray[np.float64]],
     values: tuple[NDArray[np.int64], NDArray[np.float64]],
     witness: Witness | None = None,
+    mounting: tuple[str, Rotation] | None = None,
 ) -> tuple[NDArray[np.float64], StreamConvention]:
     """One attitude stream's rows as ``body_from_gcrf`` (x, y, z, w), and how it was read.
+
+    ``mounting``: the sensor frame the quaternions are of and ``body_from_sensor``
+    (``replay.analysis.sensor_frames``); each reading is turned into the body's with it.
 
     Raises:
         MissionConfigError: A declared ``scalar`` on named x, y, z, w fields; fewer than four
@@ -122,9 +130,13 @@ def read_attitude_stream(
             repr(spec.scalar),
         )  # fmt: skip
     scalars = ('last',) if named else SCALARS
-    detection = detect_convention(gyro[0], gyro[1], t, v, scalars=scalars, directions=DIRECTIONS)
+    body_from_sensor = mounting[1] if mounting else None
+    detection = detect_convention(
+        gyro[0], gyro[1], t, v, scalars=scalars, directions=DIRECTIONS,
+        body_from_sensor=body_from_sensor,
+    )  # fmt: skip
     if not detection.decided and detection.fits and witness is not None:
-        detection = witness(t, v, detection)
+        detection = witness(t, v, detection, body_from_sensor)
     declared = spec.convention
     scalar = 'last' if named else spec.scalar
     direction = None if declared == 'auto' else declared
@@ -150,13 +162,26 @@ def read_attitude_stream(
         direction,
     )
     convention = StreamConvention(
-        name, scalar, direction, source, declared, detection, contradicted
-    )
-    return body_from_gcrf_xyzw(v, scalar, direction), convention
+        name, scalar, direction, source, declared, detection, contradicted,
+        mounting[0] if mounting else None,
+    )  # fmt: skip
+    return _to_body(v, scalar, direction, body_from_sensor), convention
 
 
-#: A second opinion where the gyro cannot tell: (epochs, values, undecided) → decision.
-Witness = Callable[[NDArray[np.int64], NDArray[np.float64], ConventionDecision], ConventionDecision]
+def _to_body(
+    v: NDArray[np.float64], scalar: str, direction: str, body_from_sensor: Rotation | None
+) -> NDArray[np.float64]:
+    """Rows read as ``scalar``/``direction``, turned into the body's by a mounting if any."""
+    q = body_from_gcrf_xyzw(v, scalar, direction)
+    if body_from_sensor is None:
+        return q
+    ok = np.all(np.isfinite(q), axis=1)
+    q[ok] = (body_from_sensor * Rotation.from_quat(q[ok])).as_quat()
+    return q
+
+
+#: A second opinion where the gyro cannot tell: (epochs, values, undecided, mounting) → decision.
+Witness = Callable[..., ConventionDecision]
 
 
 def direction_witness(
@@ -177,13 +202,16 @@ def direction_witness(
             body axes (N, 3) and the reference unit vectors in GCRF at those epochs (N, 3).
     """
 
-    def witness(t: NDArray[np.int64], v: NDArray[np.float64], undecided: ConventionDecision):
+    def witness(
+        t: NDArray[np.int64], v: NDArray[np.float64], undecided: ConventionDecision,
+        body_from_sensor: Rotation | None = None,
+    ):  # fmt: skip
         fitting = [
             e for e in undecided.evidence if e.scatter_rad_s <= fit_bound(undecided.rms_rate_rad_s)
         ]
         scores = []
         for e in fitting:
-            q = body_from_gcrf_xyzw(v, e.scalar, e.direction)
+            q = _to_body(v, e.scalar, e.direction, body_from_sensor)
             angles = []
             for _, ts, body, ref in sensors:
                 k = np.clip(np.searchsorted(t, ts), 1, len(t) - 1)

@@ -144,11 +144,12 @@ def guess_prediction(inputs: ReplayInputs, tracker: str | None) -> tuple[dict | 
     t, q = inputs.values(tracker)
     ok = np.flatnonzero(np.all(np.isfinite(q[:, :4]), axis=1))
     rows = ok[np.linspace(0, ok.size - 1, min(500, ok.size)).astype(int)]
-    t, att = t[rows], Rotation.from_quat(q[rows, :4])
-    fits = []
-    for law in ('lvlh', 'qsw'):
-        local = Rotation.from_quat(LocalOrbitalLaw(inputs.orbit, law).attitude(t).body_from_gcrf_xyzw)
-        fits.append((law, att * local.inv()))
+    t = t[rows]
+    # no orbit in a gap of its samples: the laws are judged where there is one
+    laws = {law: LocalOrbitalLaw(inputs.orbit, law).attitude(t).body_from_gcrf_xyzw for law in ('lvlh', 'qsw')}
+    known = np.all(np.isfinite(laws['lvlh']), axis=1)
+    t, att = t[known], Rotation.from_quat(q[rows[known], :4])
+    fits = [(law, att * Rotation.from_quat(laws[law][known]).inv()) for law in laws]
     fits.append(('inertial', att))
     scored = []
     for law, offset in fits:

@@ -30,12 +30,14 @@ import numpy as np
 from ingest.inspection import inspect_log
 from ingest.mission import load_mission, read_mission_pass
 from ingest.read import read_pass
+from ingest.static_transforms import read_static_transforms
 from replay.analysis.mission_orbit import mission_orbit
 from replay.analysis.draft_estimates import estimate_and_render
 from replay.analysis.draft_toml import Draft, dump_toml
 from replay.analysis.mission_tables import sensor_specs
 from replay.analysis.pass_events import event_settings
 from replay.analysis.replay_types import ReplayInputs
+from replay.analysis.sensor_frames import BODY_FRAMES
 from sensors.earth_rotation import EARTH_ROTATION_RATE
 
 _ITRF_NAMES = {'ecef', 'itrf', 'earth', 'wgs84', 'ecef_frame', 'itrf2020', 'itrf2014'}
@@ -65,6 +67,7 @@ class Channel:
     time_basis: str
     why: str
     frame_ids: tuple[str, ...] = ()
+    frame: str | None = None
     notes: dict[str, Any] = field(default_factory=dict)
 
 
@@ -116,7 +119,33 @@ def channel_roles(log: Path) -> list[Channel]:
         basis = 'log' if _short(c.schema) == 'std_msgs/Float64MultiArray' else 'header'
         out.append(Channel(name, c.topic, c.schema, kind, fields, unit, basis, why))
     _read_frames_and_values(log, out)
+    _sensor_frames(log, out)
     return out
+
+
+_TRACKER_HINTS = ('st', 'star', 'tracker', 'stt', 'str')
+
+
+def _sensor_frames(log: Path, channels: list[Channel]) -> None:
+    """An attitude stream of a sensor frame: the ``/tf_static`` frame no other stream claims.
+
+    A ``QuaternionStamped`` names only its reference (``gcrf``); the sensor frame whose
+    attitude it gives is found among the tree's frames that no channel's header names: the
+    one whose name reads like a star tracker's, or the only one.
+    """
+    tree = read_static_transforms(log)
+    if not tree:
+        return
+    claimed = {f.lstrip('/') for c in channels for f in c.frame_ids}
+    free = sorted(tree.frames - claimed - BODY_FRAMES)
+    for c in channels:
+        if c.role != 'attitude' or not c.name.startswith('star'):
+            continue
+        named = [f for f in free if any(h in f.lower() for h in _TRACKER_HINTS)]
+        pick = named[0] if len(named) == 1 else free[0] if len(free) == 1 else None
+        if pick is not None:
+            c.frame = pick
+            c.why += f'; the attitude of {pick!r}, the /tf_static frame no other stream names'
 
 
 def _attitude_name(topic: str) -> str:
@@ -187,6 +216,8 @@ def first_mission(channels: list[Channel], orbit: dict[str, Any] | None) -> dict
         s['field'] = c.fields[0] if len(c.fields) == 1 else c.fields
         if c.unit:
             s['unit'] = c.unit
+        if c.frame:
+            s['frame'] = c.frame
         if c.time_basis != 'header':
             s['time_basis'] = c.time_basis
         doc['streams'][c.name] = s
@@ -216,24 +247,21 @@ def first_mission(channels: list[Channel], orbit: dict[str, Any] | None) -> dict
 
 def _load_first(log: Path, doc: dict[str, Any], workdir: Path) -> ReplayInputs:
     """The first mission read as a replay reads it: streams in SI, conventions decided."""
-    from replay.analysis.pass_replay import read_attitude_streams
+    from replay.analysis.pass_replay import mount_vector_streams, read_attitude_streams
 
     path = workdir / 'first-draft.toml'
     path.write_text(dump_toml(doc), encoding='utf-8')
     mission = load_mission(path)
     gyro, sensors, settings = sensor_specs(mission)
     recorded = read_mission_pass(log, mission, optional=set(mission.streams) - {gyro})
-    t_g = recorded[gyro].t_ns
-    orbit = (
-        mission_orbit(mission, recorded, (int(t_g.min()), int(t_g.max())))
-        if 'orbit' in doc
-        else None
-    )
+    orbit = mission_orbit(mission, recorded, recorded[gyro].t_ns) if 'orbit' in doc else None
     sensors = tuple(s for s in sensors if s.name in recorded)
     inputs = ReplayInputs(
         mission, recorded, orbit, gyro, sensors, settings, mission.raw, event_settings(mission)
     )  # type: ignore[arg-type]
-    read_attitude_streams(inputs)
+    tree = read_static_transforms(log)
+    mount_vector_streams(inputs, tree)
+    read_attitude_streams(inputs, tree)
     return inputs
 
 
@@ -253,6 +281,23 @@ def draft_mission(log: Path | str) -> Draft:
     return estimate_and_render(log, channels, doc, inputs, orbit_why, decisions)
 
 
+def log_conventions(log: Path | str) -> list[tuple[str, str, Any]]:
+    """(topic, stream name, ``StreamConvention``) of every attitude stream of a log, from the
+    log alone (``marmotte inspect --conventions``): as ``draft-mission`` decides them."""
+    log = Path(log)
+    channels = channel_roles(log)
+    if not any(c.role == 'gyro' for c in channels):
+        from ingest.errors import MissionConfigError
+
+        raise MissionConfigError(log, 'channels', 'a gyro (sensor_msgs/Imu) to read attitudes against', 'none in the log')
+    orbit, _ = _orbit_table(log, channels)
+    doc = first_mission(channels, orbit)
+    with tempfile.TemporaryDirectory(prefix='marmotte-inspect-') as tmp:
+        inputs = _load_first(log, doc, Path(tmp))
+    topics = {c.name: c.topic for c in channels}
+    return [(topics[n], n, conv) for n, conv in inputs.conventions.items()]
+
+
 def _orbit_table(log: Path, channels: list[Channel]) -> tuple[dict[str, Any] | None, str]:
     """``[orbit] stream`` from the first position/velocity channel, its frame decided."""
     gnss = next((c for c in channels if c.role == 'orbit'), None)
@@ -266,4 +311,11 @@ def _orbit_table(log: Path, channels: list[Channel]) -> tuple[dict[str, Any] | N
     return {'stream': gnss.name, 'frame': frame}, why
 
 
-__all__ = ['Channel', 'channel_roles', 'draft_mission', 'first_mission', 'orbit_frame']
+__all__ = [
+    'Channel',
+    'channel_roles',
+    'draft_mission',
+    'first_mission',
+    'log_conventions',
+    'orbit_frame',
+]

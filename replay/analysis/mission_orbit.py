@@ -31,8 +31,8 @@ def orbit_streams(mission: Mission) -> list[str]:
     return [table[k] for k in ('stream', 'velocity_stream') if isinstance(table.get(k), str)]
 
 
-def mission_orbit(mission: Mission, recorded: Pass, span_ns: tuple[int, int]) -> OrbitSource:
-    """The ``[orbit]`` source, covering ``span_ns`` (the gyro's first and last epochs).
+def mission_orbit(mission: Mission, recorded: Pass, epochs_ns: np.ndarray) -> OrbitSource:
+    """The ``[orbit]`` source, covering ``epochs_ns`` (the gyro's epochs).
 
     Raises:
         MissionConfigError: No ``[orbit]``, a stream it names absent from the log, or an orbit
@@ -51,15 +51,16 @@ def mission_orbit(mission: Mission, recorded: Pass, span_ns: tuple[int, int]) ->
             )  # fmt: skip
     orbit = orbit_from_table(table, mission.path, lambda n: sorted_values(recorded[n]))
     if isinstance(orbit, SampledOrbit):
-        _check_coverage(mission, orbit, span_ns)
+        _check_coverage(mission, orbit, np.sort(np.asarray(epochs_ns, dtype=np.int64)))
     return orbit
 
 
-def _check_coverage(mission: Mission, orbit: SampledOrbit, span_ns: tuple[int, int]) -> None:
-    lo, hi = orbit.span_ns
-    first = span_ns[0] if span_ns[0] < lo else span_ns[1] if span_ns[1] > hi else None
-    if first is None:
+def _check_coverage(mission: Mission, orbit: SampledOrbit, epochs_ns: np.ndarray) -> None:
+    outside = orbit.uncovered(epochs_ns)
+    if not outside.any():
         return
+    first = int(epochs_ns[outside][0])
+    span_ns = (int(epochs_ns[0]), int(epochs_ns[-1]))
     key = 'stream' if 'stream' in mission.raw['orbit'] else 'oem'
     raise MissionConfigError(
         mission.path, f'[orbit] {key}',

@@ -124,6 +124,8 @@ TABLES: tuple[Table, ...] = (
            'the name, upper case'),
         _k('object_id', 'string', "The spacecraft's international designator in the AEM header",
            'UNKNOWN'),
+        _k('body_frame', 'string', "The body frame's name in the log's /tf_static (sensor frames "
+           'are turned into it)', 'base_link, else the tree\'s root'),
     )),
     Table('streams', 'The measurement streams, one table each.'),
     Table('streams.*', 'One measurement stream: a topic and the fields it is read from, in SI '

@@ -161,6 +161,26 @@ def _explained(res: ReplayResult, spec, lo: int, hi: int) -> str | None:
     return None
 
 
+def orbit_gaps(res: ReplayResult) -> list[dict]:
+    """The gaps of an orbit stream longer than its ``max_gap_s``: no orbit there, so the
+    sensors whose reference needs one were not used (an expected outage, not an error)."""
+    gaps = getattr(res.inputs.orbit, 'gaps_ns', None)
+    if not gaps:
+        return []
+    table = res.inputs.mission.raw.get('orbit') or {}
+    name = str(table.get('stream', 'orbit'))
+    lo, hi = int(res.fi.t_ns[0]), int(res.fi.t_ns[-1])
+    out = []
+    for a, b in gaps:
+        a, b = max(a, lo), min(b, hi)
+        if b > a:
+            out.append({
+                'channel': name, 'start_ns': a, 'end_ns': b, 'duration_s': (b - a) * 1e-9,
+                'reason': 'no orbit',
+            })  # fmt: skip
+    return out
+
+
 def _attitude_at(res: ReplayResult, t_ns: NDArray[np.int64]):
     from replay.prediction.attitude_provider import interpolate_attitude
 
@@ -435,6 +455,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
     """Every detector's events, in time order, and the expected (geometric) outages."""
     cfg = res.inputs.events
     drops, expected = dropouts(res, cfg)
+    expected += orbit_gaps(res)
     events = [
         *drops,
         *time_anomalies(res, cfg),

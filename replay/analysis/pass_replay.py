@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from ingest.errors import MissionConfigError
 from ingest.mission import load_mission, read_mission_pass
+from ingest.static_transforms import FrameTree, read_static_transforms
 from reconstruct.attitude_filter import (
     DihedralPairMeasurements,
     QuaternionMeasurements,
@@ -52,6 +53,7 @@ from replay.analysis.mission_tables import (
     sensor_specs,
 )
 from replay.analysis.pass_events import event_settings
+from replay.analysis.sensor_frames import mounting_of, rotate_into_body
 from replay.analysis.replay_types import FilterInputs, ReplayInputs, ReplayResult, sorted_values
 from replay.guidance.plan_comparison import PlanComparison, compare_plan_to_flight
 from replay.prediction.attitude_provider import interpolate_attitude
@@ -69,23 +71,37 @@ def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInput
     # Only the gyro is indispensable: a sensor silent for a whole pass is a finding
     # (sensor_dropout or an expected outage), not a reason to refuse the pass.
     recorded = read_mission_pass(log, mission, optional=set(mission.streams) - {gyro})
-    t_gyro = recorded[gyro].t_ns
-    orbit = mission_orbit(mission, recorded, (int(t_gyro.min()), int(t_gyro.max())))
+    orbit = mission_orbit(mission, recorded, recorded[gyro].t_ns)
     absent = tuple(s for s in sensors if s.name not in recorded)
     sensors = tuple(s for s in sensors if s.name in recorded)
     inputs = ReplayInputs(
         mission, recorded, orbit, gyro, sensors, settings, mission.raw, events, plan, absent
     )
-    read_attitude_streams(inputs)
+    tree = read_static_transforms(log)
+    mount_vector_streams(inputs, tree)
+    read_attitude_streams(inputs, tree)
     return inputs
 
 
-def read_attitude_streams(inputs: ReplayInputs) -> None:
+def mount_vector_streams(inputs: ReplayInputs, tree: FrameTree) -> None:
+    """The gyro's and the vector sensors' readings rotated into body axes (``sensor_frames``)."""
+    names = [inputs.gyro, *(s.name for s in inputs.sensors if s.kind == 'vector')]
+    for name in names:
+        mounting = mounting_of(inputs.mission, inputs.recorded, tree, name, attitude=False)
+        if mounting is not None:
+            t, v = inputs.values(name)
+            inputs._values[name] = (t, rotate_into_body(v, mounting))
+            inputs.mountings[name] = mounting
+
+
+def read_attitude_streams(inputs: ReplayInputs, tree: FrameTree | None = None) -> None:
     """Every attitude stream's values replaced by ``body_from_gcrf`` scalar-last quaternions.
 
     The reading of each (declared or detected from the gyro, ``attitude_streams``) is kept in
-    ``inputs.conventions`` for the summary and the events.
+    ``inputs.conventions`` for the summary and the events; a stream of a sensor frame of
+    ``tree`` is turned into the body's with its mounting.
     """
+    tree = tree if tree is not None else FrameTree()
     quaternion_sensors = [s.name for s in inputs.sensors if s.kind == 'quaternion']
     gyro = inputs.values(inputs.gyro)
     witness = direction_witness(list(vector_readings(inputs)))
@@ -93,9 +109,13 @@ def read_attitude_streams(inputs: ReplayInputs) -> None:
         if name not in inputs.recorded or name == inputs.gyro:
             continue
         t, v = inputs.values(name)
+        mounting = mounting_of(inputs.mission, inputs.recorded, tree, name, attitude=True)
+        if mounting is not None:
+            inputs.mountings[name] = mounting
         q, convention = read_attitude_stream(
-            inputs.mission, inputs.recorded, name, gyro, (t, v), witness
-        )
+            inputs.mission, inputs.recorded, name, gyro, (t, v), witness,
+            (mounting.frame, mounting.body_from_frame) if mounting else None,
+        )  # fmt: skip
         inputs._values[name] = (t, q)
         inputs.conventions[name] = convention
 
@@ -300,8 +320,9 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
     res.predictor = pred[1] if pred else None
     cov = sm.p[:, :3, :3]
     if pred_q is not None:
+        known = np.all(np.isfinite(pred_q), axis=1)  # none in a gap of the orbit's samples
         res.comparisons['prediction'] = Comparison(
-            'prediction', fi.t_ns, attitude_error(pred_q, sm.q), cov
+            'prediction', fi.t_ns[known], attitude_error(pred_q[known], sm.q[known]), cov[known]
         )
     for key in ('truth', 'onboard'):
         name = (inputs.config.get('compare') or {}).get(key)

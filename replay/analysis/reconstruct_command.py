@@ -60,8 +60,7 @@ def reconstruct_pass(log: Path, mission_path: Path) -> AttitudeSeries:
     check_mission(mission)
     names, sensors = control_sensors(mission)
     passed = read_mission_pass(log, mission)
-    t_first = passed[names[0]].t_ns
-    orbit = mission_orbit(mission, passed, (int(t_first.min()), int(t_first.max())))
+    orbit = mission_orbit(mission, passed, passed[names[0]].t_ns)
     table = mission.raw['reconstruct']
     initial = None
     if 'initial_attitude_xyzw' in table:

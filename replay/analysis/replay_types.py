@@ -43,6 +43,8 @@ class ReplayInputs:
     _values: dict = field(default_factory=dict, compare=False, repr=False)
     # how each attitude stream was read (replay.analysis.attitude_streams.StreamConvention)
     conventions: dict[str, Any] = field(default_factory=dict, compare=False)
+    # streams read in a sensor frame of /tf_static (replay.analysis.sensor_frames.Mounting)
+    mountings: dict[str, Any] = field(default_factory=dict, compare=False)
 
     def values(self, name: str) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """``sorted_values`` of a stream, computed once (every stage reads the same arrays)."""

@@ -130,6 +130,7 @@ def summary(res: ReplayResult) -> dict[str, Any]:
         'events': [e.as_dict() for e in res.events],
         'expected_outages': res.expected_outages,
         'conventions': {k: c.as_dict() for k, c in res.inputs.conventions.items()},
+        'mountings': {k: m.as_dict() for k, m in res.inputs.mountings.items()},
     }
     if sm.calibration is not None and sm.calibration.size:
         doc['gyro_calibration'] = _calibration_summary(res)
@@ -424,6 +425,11 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
         f'<li>{html.escape(k)}: {html.escape(c["direction"])}, scalar {html.escape(c["scalar"])} '
         f'({html.escape(c["source"])}): {html.escape(c["detection"]["reason"])}</li>'
         for k, c in doc.get('conventions', {}).items()
+    )
+    readings += ''.join(
+        f'<li>{html.escape(k)}: in frame {html.escape(m["frame"])}, turned into '
+        f'{html.escape(m["body_frame"])} with its /tf_static mounting</li>'
+        for k, m in doc.get('mountings', {}).items()
     )
     readings_html = f'<h2>Attitude streams read as</h2><ul>{readings}</ul>' if readings else ''
     return f"""<!DOCTYPE html>

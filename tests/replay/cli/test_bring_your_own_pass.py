@@ -108,3 +108,77 @@ def test_conventions_declared_wrong_raise_the_warning(drafted, tmp_path):
     doc = _replay(log, wrong, tmp_path / 'out')
     flagged = {s for e in doc['events'] if e['kind'] == 'convention_mismatch' for s in e['channels']}
     assert len(flagged) == 2, flagged
+
+
+def test_a_tracker_in_its_own_frame_takes_its_mounting_from_tf_static(tmp_path):
+    """The same pass with the tracker reporting the attitude of a rotated ``st_link``,
+    published once on ``/tf_static``: the draft names the frame, the mission states no
+    mounting, the replay reaches the same accuracy."""
+    from tests.independent_pass import IndependentPass
+
+    log = tmp_path / 'tf.mcap'
+    truth = write_independent_pass(log, IndependentPass(tracker_frame='st_link'))
+    mission = tmp_path / 'tf.toml'
+    assert main(['draft-mission', str(log), '-o', str(mission), '--quiet']) == 0
+    doc = tomllib.loads(mission.read_text())
+    assert doc['streams']['star_tracker']['frame'] == 'st_link'
+    summary = _replay(log, mission, tmp_path / 'out')
+    assert summary['mountings']['star_tracker']['frame'] == 'st_link'
+    assert summary['conventions']['star_tracker']['sensor_frame'] == 'st_link'
+    rms = _rms_error_deg(tmp_path / 'out', truth)
+    print(f'\nindependent pass, tracker in st_link: smoothed error against truth RMS {rms:.4f} deg')
+    assert rms < 0.01
+
+
+def test_a_frame_the_tree_does_not_know_is_named(drafted, tmp_path, capsys):
+    from tests.independent_pass import IndependentPass
+
+    log = tmp_path / 'tf.mcap'
+    write_independent_pass(log, IndependentPass(tracker_frame='st_link', duration_s=300.0))
+    mission = tmp_path / 'tf.toml'
+    assert main(['draft-mission', str(log), '-o', str(mission), '--quiet']) == 0
+    mission.write_text(mission.read_text().replace('frame = "st_link"', 'frame = "st_lnk"'))
+    assert main(['replay', str(log), '--config', str(mission), '-o', str(tmp_path / 'o')]) == 1
+    err = capsys.readouterr().err
+    assert "[streams.star_tracker] frame" in err and "'st_lnk'" in err and 'st_link' in err
+
+
+def test_inspect_conventions_on_the_log_alone(drafted, capsys):
+    log, _, _ = drafted
+    assert main(['inspect', str(log), '--conventions', '--json']) == 0
+    doc = json.loads(capsys.readouterr().out)
+    got = {v['topic']: (v['direction'], v['scalar']) for v in doc.values()}
+    assert got == {'/star_tracker': ('gcrf_from_body', 'last'), '/attitude_estimate': ('body_from_gcrf', 'first')}
+    assert main(['inspect', str(log), '--conventions']) == 0
+    text = capsys.readouterr().out
+    assert 'rate scatter' in text and '/attitude_estimate: body_from_gcrf, scalar first' in text
+
+
+def test_an_orbit_that_does_not_cover_the_pass_names_the_key_and_the_epoch(drafted, tmp_path, capsys):
+    log, mission, _ = drafted
+    short = tmp_path / 'short.toml'
+    # the GNSS ends at 2399 s, the gyro at 2399.9 s: without extrapolation, uncovered
+    short.write_text(mission.read_text().replace('frame = "itrf"', 'frame = "itrf"\nextrapolate_s = 0.0'))
+    assert main(['replay', str(log), '--config', str(short), '-o', str(tmp_path / 'o')]) == 1
+    err = capsys.readouterr().err
+    assert 'short.toml: [orbit] stream' in err and 'first uncovered epoch 2025-03-10T10:39:59.100Z' in err
+    # with its 60 s default the same stream covers the pass
+    assert main(['replay', str(log), '--config', str(mission), '-o', str(tmp_path / 'o2'), '--quiet']) == 0
+
+
+def test_a_gnss_outage_is_an_expected_outage_not_an_error(tmp_path):
+    """Five minutes without a GNSS fix (longer than max_gap_s = 120 s): the sun sensor and
+    magnetometer have no reference there and are not used; the tracker and gyro carry on."""
+    from tests.independent_pass import IndependentPass
+
+    log = tmp_path / 'gap.mcap'
+    truth = write_independent_pass(log, IndependentPass(gnss_gap_s=(600.0, 900.0)))
+    mission = tmp_path / 'gap.toml'
+    assert main(['draft-mission', str(log), '-o', str(mission), '--quiet']) == 0
+    doc = _replay(log, mission, tmp_path / 'out')
+    gaps = [o for o in doc['expected_outages'] if o['reason'] == 'no orbit']
+    assert len(gaps) == 1 and gaps[0]['channel'] == 'gnss'
+    assert 299.0 <= gaps[0]['duration_s'] <= 302.0
+    # the prediction is compared where there is an orbit, not spoiled by the gap
+    assert doc['comparisons']['prediction']['angle_deg']['rms'] is not None
+    assert _rms_error_deg(tmp_path / 'out', truth) < 0.01
