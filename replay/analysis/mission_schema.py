@@ -436,4 +436,31 @@ def check_mission(mission: Mission) -> None:
         load_sensors(mission.path)
 
 
-__all__ = ['LARGEST', 'TABLES', 'Key', 'Table', 'check_mission', 'table_schema']
+def reference_markdown() -> str:
+    """The reference section of ``docs/mission-file.md``: one table of keys per table."""
+    out = []
+    for t in TABLES:
+        out.append(f'### `[{t.name}]`\n')
+        more = ' Its keys are those of `docs/sensor-definitions.md`, checked by `sensors.catalogue`.'
+        out.append(t.doc + (more if t.checked_by else '') + '\n')
+        if not t.keys:
+            continue
+        out.append('| key | type | unit | default | range / values | meaning |')
+        out.append('|---|---|---|---|---|---|')
+        for k in t.keys:
+            values = ', '.join(f'`{c}`' for c in k.choices)
+            rng = k.range_text() if k.kind in ('number', 'integer') else values
+            out.append(f'| `{k.name}` | {k.kind} | {k.unit} | {k.default} | {rng} | {k.doc} |')
+        out.append('')
+    return '\n'.join(out) + '\n'
+
+
+__all__ = [
+    'LARGEST',
+    'TABLES',
+    'Key',
+    'Table',
+    'check_mission',
+    'reference_markdown',
+    'table_schema',
+]

@@ -197,6 +197,7 @@ def sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterS
         sigma = t.get('sigma')
         if not isinstance(sigma, int | float) or sigma <= 0:
             raise MissionConfigError(path, f'{where} sigma', 'a positive number (rad)', repr(sigma))
+        _check_kind_keys(t, kind, target, path, where)
         direction = t.get('direction')
         if target == 'direction' and not (isinstance(direction, list) and len(direction) == 3):
             raise MissionConfigError(
@@ -227,6 +228,31 @@ _SENSOR_KEYS = {
     'disturbance_threshold', 'sensitive_axes', 'zero_references', 'field_of_view_deg',
     'roll_sigma',
 }  # fmt: skip
+
+
+#: Keys that mean something for one kind of sensor only: elsewhere they would be ignored.
+_KIND_ONLY = {
+    'target': ('vector', 'dihedral_pair'),
+    'eclipses': ('vector', 'dihedral_pair'),
+    'disturbance_threshold': ('vector',),
+    'sensitive_axes': ('dihedral_pair',),
+    'zero_references': ('dihedral_pair',),
+}
+
+
+def _check_kind_keys(t: dict, kind: str, target: str | None, path: Path, where: str) -> None:
+    """A key the sensor's kind (or target) does not use is an error, not silence."""
+    for key, kinds in _KIND_ONLY.items():
+        if key in t and kind not in kinds:
+            raise MissionConfigError(
+                path, f'{where} {key}', f'no {key} on a {kind} sensor (only on {" or ".join(kinds)})',
+                repr(t[key]),
+            )  # fmt: skip
+    if 'direction' in t and target != 'direction':
+        raise MissionConfigError(
+            path, f'{where} direction', 'a direction only with target = "direction"',
+            f'{t["direction"]!r} with target {target!r}',
+        )  # fmt: skip
 
 
 def _roll_sigma(t: dict, kind: str, path: Path, where: str) -> float | None:

@@ -34,6 +34,15 @@ def test_every_accepted_key_is_documented_and_every_documented_key_accepted():
     assert doc == schema
 
 
+def test_the_reference_section_is_the_one_the_schema_prints():
+    from replay.analysis.mission_schema import reference_markdown
+
+    text = DOC.read_text(encoding='utf-8')
+    assert text[text.index('### `[mission]`') :] == reference_markdown(), (
+        'regenerate: docs/mission-file.md from "### `[mission]`" on is reference_markdown()'
+    )
+
+
 def test_the_checker_knows_every_key_the_readers_take():
     keys = lambda name: {k.name for k in table_schema(name).keys}  # noqa: E731
     assert ingest_mission._STREAM_KEYS == keys('streams.*')

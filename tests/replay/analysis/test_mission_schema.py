@@ -136,3 +136,47 @@ def test_the_command_line_says_it_in_one_line_before_any_work(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and '[filter] gyro_noise' in err and 'nan' in err
     assert not Path(tmp_path / 'o').exists()
+
+
+def _filter_mission(tmp_path, sensor: str) -> Path:
+    path = tmp_path / 'm.toml'
+    path.write_text(
+        '[streams.gyro]\ntopic = "/imu"\nfield = "w"\n[streams.st]\ntopic = "/st"\nfield = "q"\n'
+        f'[filter]\ngyro = "gyro"\n[filter.sensors.st]\n{sensor}'
+    )
+    return path
+
+
+@pytest.mark.parametrize(
+    ('sensor', 'key'),
+    [
+        ('kind = "quaternion"\nsigma = 1e-4\ndirection = [0.0, 0.0, 1.0]\n', 'direction'),
+        ('kind = "quaternion"\nsigma = 1e-4\ntarget = "sun"\n', 'target'),
+        ('kind = "vector"\ntarget = "sun"\nsigma = 1e-3\ndirection = [0.0, 0.0, 1.0]\n', 'direction'),
+        ('kind = "vector"\ntarget = "sun"\nsigma = 1e-3\nsensitive_axes = [[1.0, 0, 0], [0, 1.0, 0]]\n', 'sensitive_axes'),
+    ],
+)
+def test_a_key_the_sensor_kind_does_not_use_is_refused(tmp_path, sensor, key):
+    """The issue's case: ``direction = [0, 0, 1]`` on a quaternion sensor was accepted silently."""
+    from replay.analysis.mission_tables import sensor_specs
+
+    mission = load_mission(_filter_mission(tmp_path, sensor))
+    check_mission(mission)  # each key is well formed on its own
+    with pytest.raises(MissionConfigError, match=rf'\[filter.sensors.st\] {key}'):
+        sensor_specs(mission)
+
+
+@pytest.mark.parametrize(
+    'line',
+    ['sigma = 1e308', 'reinit_after_s = 1e308', 'reinit_after_s = 99999999999999999999999999999',
+     'direction = "gcrf_from_body"'],
+)  # fmt: skip
+def test_the_issues_overflows_are_range_errors_on_one_line(tmp_path, capsys, line):
+    key = line.split(' = ')[0]
+    table = '[filter]\ngyro = "gyro"\n' + (line + '\n' if key == 'reinit_after_s' else '')
+    sensor = '' if key == 'reinit_after_s' else f'[filter.sensors.gyro]\nkind = "vector"\ntarget = "sun"\nsigma = 0.1\n{line}\n'.replace('sigma = 0.1\nsigma', 'sigma')
+    path = tmp_path / 'm.toml'
+    path.write_text('[streams.gyro]\ntopic = "/imu"\nfield = "w"\n' + table + sensor)
+    assert main(['replay', str(tmp_path / 'x.mcap'), '--config', str(path), '-o', str(tmp_path / 'o')]) == 1
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and f'] {key}: expected' in err, err
