@@ -28,6 +28,17 @@ error (``recovery_variance``); epoch k's readings are then ordinary measurements
 covariance is thus honest about what went unseen, and the smoother can cross it. Should
 epoch k's readings still be rejected, the state restarts there from the solution (its
 readings recorded as ``REASON_REINIT``).
+
+Lock-out (``lockout_s``, on by default): the other sensors may still be accepted while the
+most precise one is rejected reading after reading (a gyro bias step, a drift across a long
+outage of the tracker, a misaligned sun sensor pulling the attitude away). The χ² gate
+would then keep the filter off its best sensor for good. When that sensor's readings have
+all been rejected for ``lockout_s`` (at least ``LOCKOUT_READINGS`` of them), the filter
+tests the hypothesis that it drifted: the stretch since that sensor's last accepted
+reading is filtered again exactly as for a re-initialization (bias and attitude noise
+opened over it), so the sensor's reading at the end decides; if it is still rejected the
+state restarts from it. Each is recorded in ``FilterRecord.lockouts`` with the drift it
+corrected.
 """
 
 from __future__ import annotations
@@ -65,6 +76,8 @@ REASON_REINIT = 3
 
 #: Directions closer than this sine to parallel do not make a deterministic attitude.
 MIN_DIRECTION_SINE = 0.05
+#: A lock-out needs at least this many rejected readings in a row (one outlier is not one).
+LOCKOUT_READINGS = 5
 
 
 @dataclass(frozen=True)
@@ -85,6 +98,13 @@ class FilterSettings:
         misalignment: Also estimate its six misalignments.
         initial_scale_sigma: 1σ of the initial scale-factor errors (dimensionless).
         initial_misalignment_sigma: 1σ of the initial misalignments, rad.
+        lockout_s: When the most precise sensor (the quaternion sensor of smallest
+            covariance) has had every reading rejected for this long, at least
+            ``LOCKOUT_READINGS`` of them, test the hypothesis that the filter drifted (see
+            the module; None: never).
+        estimate_misalignment: For a replay: filter and smooth the pass a second time with
+            each vector sensor's estimated misalignment taken out of its readings
+            (``replay.analysis.sensor_alignment``; the gyro's own are ``misalignment``).
     """
 
     gyro_noise: float = 1e-3
@@ -97,6 +117,8 @@ class FilterSettings:
     misalignment: bool = False
     initial_scale_sigma: float = 1e-3
     initial_misalignment_sigma: float = 1e-3
+    lockout_s: float | None = 30.0
+    estimate_misalignment: bool = False
 
     @property
     def gyro_parameters(self) -> GyroParameters:
@@ -154,6 +176,9 @@ class FilterRecord(ErrorCovariance):
         decision: Per sensor: (N,) REASON_* code (−1: no measurement, 0 accepted, 1 rejected
             by the χ² gate, 2 rejected as disturbed, 3 used to re-initialize).
         reinitialized: Epoch indices where the filter re-initialized.
+        lockouts: Each lock-out it recovered from: ``epoch`` (index), ``since`` (the index
+            of the sensor's last accepted reading), ``sensor``, ``rejected_for_s``,
+            ``drift_rad`` (its predicted attitude against the sensor's solution).
         calibration: Scale factors then misalignments, when estimated (N, nx − 6).
         calibration_pred: The same after propagation.
     """
@@ -170,6 +195,7 @@ class FilterRecord(ErrorCovariance):
     nis: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     decision: dict[str, NDArray[np.int8]] = field(default_factory=dict)
     reinitialized: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
+    lockouts: list[dict] = field(default_factory=list)
     calibration: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
     calibration_pred: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
 
@@ -390,6 +416,37 @@ def _reset(out, k: int, solution, s: FilterSettings) -> None:
     q_out[k], b_out[k], p_out[k] = q, bp_out[k], p
 
 
+def most_precise_sensor(measurements: list[Measurement]) -> int | None:
+    """The index of the quaternion sensor of smallest covariance trace (None without one)."""
+    best = None
+    for i, m in enumerate(measurements):
+        if isinstance(m, QuaternionMeasurements):
+            trace = float(np.trace(np.atleast_3d(m.covariance).reshape(-1, 3, 3)[0]))
+            if best is None or trace < best[0]:
+                best = (trace, i)
+    return None if best is None else best[1]
+
+
+def first_lockout(
+    decision: NDArray[np.int8], t_ns: NDArray[np.int64], start: int, lockout_ns: int
+) -> tuple[int, int] | None:
+    """The first epoch k ≥ ``start`` where a sensor's readings have all been rejected for
+    more than ``lockout_ns`` since its last accepted one (epoch j), at least
+    ``LOCKOUT_READINGS`` of them: (k, j), or None."""
+    accepted = np.flatnonzero(decision == REASON_ACCEPTED)
+    rejected = np.flatnonzero(decision == REASON_GATED)
+    candidates = rejected[rejected >= start]
+    if candidates.size == 0:
+        return None
+    pos = np.searchsorted(accepted, candidates) - 1
+    last = np.where(pos >= 0, accepted[np.maximum(pos, 0)], 0)
+    count = np.searchsorted(rejected, candidates, 'right') - np.searchsorted(rejected, last, 'right')
+    hit = np.flatnonzero((t_ns[candidates] - t_ns[last] > lockout_ns) & (count >= LOCKOUT_READINGS))
+    if hit.size == 0:
+        return None
+    return int(candidates[hit[0]]), int(last[hit[0]])
+
+
 def first_deterministic_attitude(
     measurements: list[Measurement], n: int
 ) -> tuple[int, NDArray[np.float64], NDArray[np.float64]] | None:
@@ -492,7 +549,11 @@ def run_mekf(
     def state(k):
         return q_out[k].copy(), b_out[k].copy(), p_out[k].copy()
 
-    reinitialized = []
+    reinitialized: list[int] = []
+    lockouts: list[dict] = []
+    precise = most_precise_sensor(measurements)
+    lock_ns = 0 if s.lockout_s is None or precise is None else max(1, round(s.lockout_s * 1e9))
+    scan_from = 0  # lock-outs are looked for after the last one recovered from
     k0, k_end, t_last = 0, n, int(t_ns[0]) if n else 0
     recovering = -1  # the epoch whose gap is being filtered again, with more noise
     while k0 < n:
@@ -507,16 +568,26 @@ def run_mekf(
             recovering, k_end = -1, n
             k0, (q, b, p) = stop, state(stop - 1)
             continue
+        lock = None
         if stop >= n:
-            break
-        solution = deterministic_attitude(measurements, packed, stop)
-        solvable[stop] = False  # its readings are measurements again, whatever follows
-        if solution is None:  # parallel directions after all: run this epoch as usual
-            k0, (q, b, p) = stop, state(stop - 1)
-            continue
+            lock = first_lockout(decision[precise], t_ns, scan_from, lock_ns) if lock_ns else None
+            if lock is None:
+                break
+            stop, j = lock
+            scan_from = stop + 1
+            solution = deterministic_attitude(measurements, packed, stop)
+            if solution is None:
+                k0 = n
+                continue
+        else:
+            solution = deterministic_attitude(measurements, packed, stop)
+            solvable[stop] = False  # its readings are measurements again, whatever follows
+            if solution is None:  # parallel directions after all: run this epoch as usual
+                k0, (q, b, p) = stop, state(stop - 1)
+                continue
+            j = max(0, int(np.searchsorted(t_ns, t_last, side='right')) - 1)
         # Recover: filter the gap again from the last accepted epoch j, with the bias
         # covariance re-opened there and the attitude noise the jump to the solution asks.
-        j = max(0, int(np.searchsorted(t_ns, t_last, side='right')) - 1)
         gap_s = (t_ns[stop] - t_ns[j]) * 1e-9
         jump = -rotvec_from_xyzw(compose_xyzw(solution[0], qp_out[stop] * _CONJ))
         # the bias may have changed anywhere in the gap: a random walk of initial_bias_sigma
@@ -526,7 +597,13 @@ def run_mekf(
         base = pp_out[stop, :3, :3] + np.eye(3) * (s.initial_bias_sigma * gap_s) ** 2 / 3.0
         extra = recovery_variance(jump, base + solution[1])
         att_kick[j + 1 : stop + 1] += extra * spread
-        reinitialized.append(stop)
+        if lock is None:
+            reinitialized.append(stop)
+        else:
+            lockouts.append({
+                'epoch': stop, 'since': j, 'sensor': measurements[precise].name,
+                'rejected_for_s': float(gap_s), 'drift_rad': float(np.linalg.norm(jump)),
+            })  # fmt: skip
         recovering, k_end = stop + 1, stop + 1
         k0, t_last = j + 1, int(t_ns[j])
         q, b, p = state(j)
@@ -534,6 +611,7 @@ def run_mekf(
     rec = FilterRecord(t_ns, q_out, b_out[:, :3], p_out, pp_out, q_pred, bp_out[:, :3], phi)
     rec.calibration, rec.calibration_pred = b_out[:, 3:], bp_out[:, 3:]
     rec.reinitialized = np.asarray(reinitialized, dtype=np.int64)
+    rec.lockouts = lockouts
     for i, m in enumerate(measurements):
         rec.innovations[m.name] = out[7][i]
         rec.nis[m.name] = out[8][i]

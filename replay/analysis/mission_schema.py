@@ -181,9 +181,13 @@ TABLES: tuple[Table, ...] = (
            'reading accepted', 's', 'never', 0.0, 1e9, lo_open=True),
         _k('scale_factor', 'bool', "Also estimate the gyro's three scale-factor errors", 'false'),
         _k('misalignment', 'bool', "Also estimate the gyro's six misalignments", 'false'),
+        _k('estimate_misalignment', 'bool', "Filter the pass again with each vector sensor's "
+           'estimated misalignment taken out (always estimated and reported)', 'false'),
         _n('initial_scale_sigma', '1σ of the initial scale-factor errors', '-', '1e-3', 0.0,
            1.0, lo_open=True),
         _sigma('initial_misalignment_sigma', '1σ of the initial misalignments', '1e-3'),
+        _n('lockout_s', 'Test the drift hypothesis when the most precise sensor has been '
+           'rejected this long (a filter_lockout event)', 's', '30', 0.0, 1e9, lo_open=True),
     )),
     Table('filter.sensors', 'The sensors the filter reads, one table each, named as their '
           'stream.'),

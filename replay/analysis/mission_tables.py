@@ -156,10 +156,11 @@ def sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterS
         'initial_bias_sigma',
         'gate_probability',
         'reinit_after_s',
+        'lockout_s',
         'initial_scale_sigma',
         'initial_misalignment_sigma',
     }
-    switches = {'scale_factor', 'misalignment'}
+    switches = {'scale_factor', 'misalignment', 'estimate_misalignment'}
     for key in switches & set(table):
         if not isinstance(table[key], bool):
             raise MissionConfigError(path, f'[filter] {key}', 'true or false', repr(table[key]))

@@ -15,6 +15,9 @@ Detectors (thresholds from the mission's ``[events]`` table):
 - ``outlier_burst``: ``burst_count`` or more measurements of one sensor rejected by the χ²
   gate within ``burst_window_s`` (folded into a ``stuck_sensor`` event of that sensor when
   they fall within it: one fault, one event).
+- ``filter_lockout``: the most precise sensor's readings all rejected by the χ² gate for
+  ``[filter] lockout_s``; the filter tested the drift hypothesis and recovered (the drift
+  it corrected is in the event).
 - ``filter_reinitialized``: with ``[filter] reinit_after_s`` set, the filter accepted no
   reading for that long (a gap in every sensor, or a divergence: all rejected) and restarted
   its attitude from a deterministic solution; the event says how far it had drifted.
@@ -287,6 +290,29 @@ def filter_reinitializations(res: ReplayResult, cfg: dict) -> list[Event]:
     return events
 
 
+def filter_lockouts(res: ReplayResult, cfg: dict) -> list[Event]:
+    """The filter kept off its most precise sensor by its own gate, and recovered
+    (``FilterSettings.lockout_s``): the stretch, and the drift the recovery corrected."""
+    del cfg
+    rec = res.record
+    events = []
+    for lk in rec.lockouts:
+        lo, hi = int(rec.t_ns[lk['since']]), int(rec.t_ns[lk['epoch']])
+        name = lk['sensor']
+        topics = (res.inputs.recorded[name].source.topic,) if name in res.inputs.recorded else ()
+        drift = float(np.degrees(lk['drift_rad']))
+        events.append(
+            Event(
+                'filter_lockout', lo, hi, Severity.WARNING, topics,
+                f'{name}: every reading rejected for {lk["rejected_for_s"]:.0f} s from '
+                f'{_s(res, lo):.1f} s while the filter had drifted {drift:.3f}° from it; '
+                'the stretch filtered again with its readings',
+                {'drift_deg': drift, 'rejected_for_s': float(lk['rejected_for_s']), 'sensor': name},
+            )
+        )  # fmt: skip
+    return events
+
+
 def outlier_bursts(res: ReplayResult, cfg: dict) -> list[Event]:
     """Bursts of χ²-gated measurements per sensor."""
     from reconstruct.attitude_filter import REASON_GATED
@@ -463,6 +489,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *bias_steps(res, cfg),
         *outlier_bursts(res, cfg),
         *filter_reinitializations(res, cfg),
+        *filter_lockouts(res, cfg),
         *pointing_errors(res, cfg),
         *rate_steps(res, cfg),
         *solution_events(res, cfg),

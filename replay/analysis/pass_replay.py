@@ -53,6 +53,7 @@ from replay.analysis.mission_tables import (
     sensor_specs,
 )
 from replay.analysis.pass_events import event_settings
+from replay.analysis.sensor_alignment import corrected, sensor_misalignments
 from replay.analysis.sensor_frames import mounting_of, rotate_into_body
 from replay.analysis.replay_types import FilterInputs, ReplayInputs, ReplayResult, sorted_values
 from replay.guidance.plan_comparison import PlanComparison, compare_plan_to_flight
@@ -311,12 +312,20 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
     rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
     step('smoother')
     sm = rts_smooth(rec)
+    misalignments = sensor_misalignments(fi, sm, rec)
+    if inputs.settings.estimate_misalignment and misalignments:
+        # the same pass again with each sensor's misalignment taken out of its readings
+        fi = corrected(fi, misalignments)
+        rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
+        sm = rts_smooth(rec)
     step('prediction and comparisons')
     pred = prediction_provider(inputs.mission, inputs.orbit)
     pred_q = None
     if pred is not None:
         pred_q = pred[1].attitude(fi.t_ns).body_from_gcrf_xyzw
     res = ReplayResult(inputs, fi, rec, sm, pred[0] if pred else None, pred_q, steps)
+    res.misalignments = misalignments
+    res.misalignment_applied = bool(inputs.settings.estimate_misalignment and misalignments)
     res.predictor = pred[1] if pred else None
     cov = sm.p[:, :3, :3]
     if pred_q is not None:

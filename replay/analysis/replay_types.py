@@ -93,6 +93,10 @@ class ReplayResult:
     )
     events: list = field(default_factory=list)
     expected_outages: list[dict] = field(default_factory=list)
+    # per vector sensor (reconstruct.sensor_misalignment.Misalignment), and whether the
+    # pass was filtered again with them taken out
+    misalignments: dict[str, Any] = field(default_factory=dict)
+    misalignment_applied: bool = False
 
 
 __all__ = ['FilterInputs', 'ReplayInputs', 'ReplayResult', 'sorted_values']

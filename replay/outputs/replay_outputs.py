@@ -131,6 +131,10 @@ def summary(res: ReplayResult) -> dict[str, Any]:
         'expected_outages': res.expected_outages,
         'conventions': {k: c.as_dict() for k, c in res.inputs.conventions.items()},
         'mountings': {k: m.as_dict() for k, m in res.inputs.mountings.items()},
+        'misalignments': {
+            k: {**m.as_dict(), 'applied': res.misalignment_applied}
+            for k, m in res.misalignments.items()
+        },
     }
     if sm.calibration is not None and sm.calibration.size:
         doc['gyro_calibration'] = _calibration_summary(res)
@@ -432,6 +436,19 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
         for k, m in doc.get('mountings', {}).items()
     )
     readings_html = f'<h2>Attitude streams read as</h2><ul>{readings}</ul>' if readings else ''
+    mis = ''.join(
+        f'<tr><td class="l">{html.escape(k)}</td><td>{m["angle_deg"]:.3f}</td><td>'
+        + ', '.join(f'{x:+.3f} ± {sg:.3f}' for x, sg in zip(m['rotvec_deg'], m['sigma_deg'], strict=True))
+        + f'</td><td>{m["readings"]}</td><td>{"yes" if m["applied"] else "no"}</td></tr>'
+        for k, m in doc.get('misalignments', {}).items()
+    )
+    readings_html += (
+        '<h2>Sensor misalignment against the body</h2><table><tr><th class="l">sensor</th>'
+        '<th>angle deg</th><th>rotation vector x, y, z deg (1σ)</th><th>readings</th>'
+        f'<th>taken out</th></tr>{mis}</table>'
+        if mis
+        else ''
+    )
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>marmotte replay: {html.escape(p['mission'])}</title>
 <style>{CSS}</style></head><body>

@@ -82,6 +82,10 @@ class LeoScenario:
     sun_noise: float = 5e-3  # rad
     sun_sensor_output: str = 'vector'  # coarse sun sensors (a vector) or 'angles' (two-axis)
     sun_fov_deg: float = 60.0  # half-angle of a two-axis sun sensor's field
+    # the sun sensor's mounting error: a rotation vector (body axes, rad) between its true
+    # axes and the body axes the mission file states (0: perfectly aligned)
+    sun_misalignment_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mag_misalignment_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the same, magnetometer
     earth_rate_hz: float = 2.0
     earth_noise: float = 1.5e-3  # rad
     star_rate_hz: float = 2.0
@@ -260,6 +264,8 @@ def simulate_attitude_sensors(
         t_m = sample_grid(t0, sc.duration_s, sc.mag_rate_hz)
         q_m, scene = truth_at(t_m, bundled_wmm())
         b_body = rotate_xyzw(q_m, MagneticFieldTarget().field_gcrf(scene))
+        if any(sc.mag_misalignment_rad):
+            b_body = Rotation.from_rotvec(sc.mag_misalignment_rad).apply(b_body)
         b_body += rng.normal(0.0, sc.mag_noise_t, b_body.shape)
         log_m = t_m.copy()
         if 'stuck_mag' in sc.planted:
@@ -283,6 +289,8 @@ def simulate_attitude_sensors(
         lit = ~in_eclipse(scene_s)
         to_sun = scene_s.sun_gcrf - scene_s.r_gcrf
         u = rotate_xyzw(q_s, to_sun / np.linalg.norm(to_sun, axis=1, keepdims=True))
+        if any(sc.sun_misalignment_rad):
+            u = Rotation.from_rotvec(sc.sun_misalignment_rad).apply(u)
         if sc.sun_sensor_output == 'angles':
             # a two-axis sun sensor, boresight +z: its dihedral angles, within its field
             pair = two_axis_pair(SunTarget())
