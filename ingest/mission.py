@@ -36,6 +36,7 @@ import numpy as np
 
 from ingest.damage import Notice
 from ingest.errors import FieldError, MissionConfigError
+from ingest.input_files import check_input_file
 from ingest.read import read_pass
 from ingest.stream import Pass, TimeBasis
 
@@ -131,7 +132,7 @@ def load_mission(path: Path | str) -> Mission:
         MissionConfigError: On a TOML syntax error (with its line), a missing or misspelled key,
             or a value of the wrong type; the message names the key.
     """
-    path = Path(path)
+    path = check_input_file(path, 'mission file')
     try:
         doc = tomllib.loads(path.read_text(encoding='utf-8'))
     except tomllib.TOMLDecodeError as err:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ingest.errors import FormatError
+from ingest.input_files import check_input_file
 from ingest.log_reader import LogReader
 from ingest.mcap_reader import McapReader
 from ingest.rosbag1_reader import MAGIC as ROSBAG1_MAGIC
@@ -28,9 +29,7 @@ def sniff_format(path: Path | str) -> str:
         raise FormatError(
             path, None, 'a ROS 2 bag directory (metadata.yaml, .db3 or .mcap files)', 'none of them'
         )
-    if not path.exists():
-        msg = f'{path}: no such file or directory'
-        raise FileNotFoundError(msg)
+    check_input_file(path, 'log')  # not a device or a pipe: those would never end
     with path.open('rb') as f:
         head = f.read(16)
     if not head:

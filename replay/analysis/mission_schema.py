@@ -16,11 +16,13 @@ from __future__ import annotations
 import difflib
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ingest.errors import MissionConfigError
+from ingest.input_files import InputFileError, check_input_file
 from ingest.mission import Mission
 
 #: Numbers beyond this magnitude are refused where a key has no tighter bound: nothing a
@@ -39,7 +41,8 @@ class Key:
             (a ``[streams.*]`` name), ``field`` (a field path or a list of them), ``utc``
             (ISO-8601), ``vector3``, ``unit_vector3``, ``quaternion`` (x, y, z, w, unit),
             ``positive_vector3``, ``vector3_pair``, ``lines2`` (two strings), ``names3``
-            (three strings).
+            (three strings), ``file`` (a regular file relative to the mission file, within
+            the size limit of its kind ``what``).
         doc: What it means (one line; the reference and the drafted files print it).
         unit: Its unit (``-`` for none).
         default: The default as documented (``required``, or ``none``: absent means off).
@@ -57,6 +60,7 @@ class Key:
     low_open: bool = False
     high_open: bool = False
     choices: tuple[str, ...] = ()
+    what: str = ''  # for ``file``: the kind of file (``ingest.input_files.LIMITS``)
 
     @property
     def required(self) -> bool:
@@ -105,6 +109,10 @@ def _k(name: str, kind: str, doc: str, default: str = 'none', unit: str = '-') -
     return Key(name, kind, doc, unit, default)
 
 
+def _f(name: str, what: str, doc: str, default: str = 'none') -> Key:
+    return Key(name, 'file', doc, '-', default, what=what)
+
+
 UNITS = (
     'rad', 'rad/s', 'T', 'm', 'm/s', 'm/s^2', 's', '1', 'K', 'N.m', 'W', 'A', 'V',
     'deg', 'deg/s', 'uT', 'nT', 'mG', 'G', 'km', 'km/s', 'mm', 'g',
@@ -145,7 +153,7 @@ TABLES: tuple[Table, ...] = (
     )),
     Table('orbit', "Where the spacecraft is: exactly one of tle, oem, elements, stream.", (
         _k('tle', 'lines2', 'Two TLE lines (SGP4, TEME to GCRF)'),
-        _k('oem', 'string', 'A CCSDS OEM (KVN) file, relative to the mission file'),
+        _f('oem', 'OEM', 'A CCSDS OEM (KVN) file, relative to the mission file'),
         _k('stream', 'stream', 'A position/velocity stream of the log (6 columns: position, '
            'velocity; or position only with velocity_stream)'),
         _k('velocity_stream', 'stream', "The velocity stream, when the position's has 3 "
@@ -215,7 +223,7 @@ TABLES: tuple[Table, ...] = (
     )),
     Table('prediction', 'The attitude the mission predicts: a law, Bois\'s theory, or an AEM.', (
         _c('law', 'The attitude law', LAWS, 'none (or aem)'),
-        _k('aem', 'string', 'A CCSDS AEM file of predicted attitude, relative to the mission '
+        _f('aem', 'AEM', 'A CCSDS AEM file of predicted attitude, relative to the mission '
            'file'),
         _k('body_from_gcrf', 'quaternion', 'law = "inertial": the fixed attitude (x, y, z, w)'),
         _k('body_from_local', 'quaternion', 'law = "nadir", "lvlh" or "qsw": the body\'s constant '
@@ -258,7 +266,7 @@ TABLES: tuple[Table, ...] = (
         _k('onboard', 'stream', "The spacecraft's own estimate"),
     )),
     Table('plan', 'A rendezvous guidance plan and the relative navigation to compare with it.', (
-        _k('file', 'string', 'The plan (marmotte plan), relative to the mission file',
+        _f('file', 'guidance plan', 'The plan (marmotte plan), relative to the mission file',
            'required'),
         _k('navigation', 'stream', 'Relative navigation: position, velocity in the target\'s '
            'LVLH', 'required'),
@@ -278,8 +286,8 @@ TABLES: tuple[Table, ...] = (
            'rate-gyro controls', 'true'),
     )),
     Table('environment', 'Models of the environment.', (
-        _k('magnetic_model', 'string', 'A magnetic model (.COF), relative to the mission file',
-           'the bundled WMM'),
+        _f('magnetic_model', 'magnetic model', 'A magnetic model (.COF), relative to the mission '
+           'file', 'the bundled WMM'),
     )),
     Table('sensors', 'The MARMOTTES sensor catalogue (docs/sensor-definitions.md).'),
     Table('sensors.*', 'One MARMOTTES sensor.', checked_by='sensors.catalogue'),
@@ -336,9 +344,22 @@ def _number_problem(key: Key, value: Any) -> str | None:
     return None
 
 
-def _problem(key: Key, value: Any, streams: list[str]) -> str | None:
+def _file_problem(key: Key, value: Any, base: Path) -> str | None:
+    """A file key's problem: not a string, absent, a device or a pipe, too large."""
+    if not (isinstance(value, str) and value.strip()):
+        return f'a {key.what} file name'
+    try:
+        check_input_file(base / value, key.what)
+    except (InputFileError, FileNotFoundError) as err:
+        return f'a {key.what} file ({err})'
+    return None
+
+
+def _problem(key: Key, value: Any, streams: list[str], base: Path) -> str | None:
     """What the value should have been, or None when it is right."""
     kind = key.kind
+    if kind == 'file':
+        return _file_problem(key, value, base)
     if kind in ('number', 'integer'):
         return _number_problem(key, value)
     if kind == 'bool':
@@ -407,7 +428,7 @@ def _check_table(mission: Mission, name: str, table: dict, streams: list[str]) -
                 mission.path, f'{where} {key}',
                 f'a key of {where}: {", ".join(options) or "none"}', repr(key) + _suggest(key, options),
             )  # fmt: skip
-        expected = _problem(spec, value, streams)
+        expected = _problem(spec, value, streams, mission.path.parent)
         if expected is not None:
             raise MissionConfigError(mission.path, f'{where} {key}', expected, repr(value))
     for spec in schema.keys:

@@ -270,6 +270,10 @@ def serve_paths(target: Path) -> list[Path]:
             msg = f'{target}: expected a replay directory (replay.mcap), found none'
             raise FileNotFoundError(msg)
         paths = [mcap]
+        from replay.outputs.output_set import check_output_set
+
+        for problem in check_output_set(target):  # a mixed or unfinished set is said, not hidden
+            sys.stderr.write(f'marmotte serve: warning: {problem}\n')
         summary = target / 'summary.json'
         if summary.exists():
             recorded = Path(json.loads(summary.read_text())['pass']['file'])

@@ -33,6 +33,7 @@ from replay.analysis.attitude_comparison import lvlh_cardan_angles
 from replay.analysis.replay_types import ReplayResult
 from replay.ccsds.aem import aem_from_attitude, write_aem
 from replay.outputs.console_series import write_console_series
+from replay.outputs.output_set import begin_output_set, finish_output_set, new_run_id
 from replay.outputs.replay_mcap import write_replay_mcap
 from replay.outputs.svg_plot import COLOURS, CSS, PAD, WIDTH, ZOOM_JS, line_plot
 
@@ -516,11 +517,15 @@ OUTPUT_STEPS = 5
 def write_outputs(
     res: ReplayResult, out: Path, progress: Callable[[str], None] | None = None
 ) -> dict[str, Path]:
-    """All outputs into ``out`` (created if needed); ``progress`` is told each step."""
+    """All outputs into ``out`` (created if needed), then their manifest
+    (``replay.outputs.output_set``); ``progress`` is told each step."""
     step = progress or (lambda _msg: None)
     out.mkdir(parents=True, exist_ok=True)
+    run_id = new_run_id()
+    begin_output_set(out)  # a set without its manifest is incomplete until the last file
     step('summary.json')
     doc = summary(res)
+    doc['run_id'] = run_id
     written = {'summary': write_summary(doc, out / 'summary.json')}
     step('replay.mcap')
     write_replay_mcap(res, out / 'replay.mcap')
@@ -531,6 +536,7 @@ def write_outputs(
     written['report'] = write_report(res, doc, out / 'report.html')
     step('console.json')
     written['console'] = write_console_series(res, out / 'console.json')
+    finish_output_set(out, run_id, written)
     return written
 
 

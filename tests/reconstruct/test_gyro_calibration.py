@@ -72,7 +72,10 @@ def test_scale_factors_and_misalignments_are_found_within_3_sigma(slews, capsys)
     after = slice(2400, None)
     nees = _nees(truth, rec.q, rec.p)[after]
     nees_s = _nees(truth, smooth.q, smooth.p)[after]
-    plain = run_mekf(t, gyro, meas, truth[0].as_quat(), settings=FilterSettings(**SETTINGS))
+    # bias only, and no lock-out test (its recoveries would hide the model's inadequacy)
+    plain = run_mekf(
+        t, gyro, meas, truth[0].as_quat(), settings=FilterSettings(**SETTINGS, lockout_s=None)
+    )
     nees_plain = _nees(truth, plain.q, plain.p)[after]
     with capsys.disabled():
         print('\ngyro calibration after 20 min of slews (estimate − truth, in σ):')

@@ -7,6 +7,8 @@ the filter recovers only by re-initializing.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -156,9 +158,11 @@ def test_a_diverged_filter_recovers_by_reinitializing(simulated):
     gyro[2000:2400, 2] += 0.02  # ...while the gyro is off by 0.02 rad/s: 46° unseen
     q0 = truth[0].as_quat()
     meas = [QuaternionMeasurements('star', star, _star_covariance())]
-    stuck = run_mekf(t, gyro, meas, q0, settings=SETTINGS)
+    # neither re-initialization nor the lock-out test: the gate keeps the filter off for good
+    stuck = run_mekf(t, gyro, meas, q0, settings=replace(SETTINGS, lockout_s=None))
     s = FilterSettings(
-        gyro_noise=GYRO_NOISE, bias_walk=BIAS_WALK, initial_bias_sigma=1e-3, reinit_after_s=20.0
+        gyro_noise=GYRO_NOISE, bias_walk=BIAS_WALK, initial_bias_sigma=1e-3, reinit_after_s=20.0,
+        lockout_s=None,
     )
     recovered = run_mekf(t, gyro, meas, q0, settings=s)
     _, err_stuck = _nees(truth, stuck)

@@ -18,6 +18,7 @@ GOOD = {
     'unit_vector3': [0.0, 0.0, 1.0], 'quaternion': [0.0, 0.0, 0.0, 1.0],
     'positive_vector3': [1.0, 2.0, 3.0], 'vector3_pair': [[1.0, 0, 0], [0, 1.0, 0]],
     'lines2': ['1 a', '2 b'], 'names3': ['a', 'b', 'c'],
+    'file': 'm.toml',  # the mission file itself: a regular file beside it
 }  # fmt: skip
 BAD_NUMBERS = {
     'string': '"1.0"', 'bool': 'true', 'nan': 'nan', '+inf': 'inf', '-inf': '-inf',
@@ -72,6 +73,8 @@ def _bad_literals(key) -> dict[str, str]:
     if key.kind in ('quaternion', 'unit_vector3'):
         return {'not unit': '[1.0, 1.0, 1.0' + (', 1.0]' if key.kind == 'quaternion' else ']'),
                 'short': '[1.0]', 'nan': '[nan, 0.0, 0.0, 1.0]', 'strings': '["a", "b", "c"]'}
+    if key.kind == 'file':
+        return {'number': '12.5', 'device': '"/dev/zero"', 'absent': '"nowhere.txt"', 'empty': '""'}
     return {'number': '12.5', 'empty list': '[]', 'table-like': '{ a = 1 }'}
 
 
