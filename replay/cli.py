@@ -3,7 +3,10 @@
 Exit codes: 0 success; 1 the input is damaged or invalid (the message names the file and
 where: a log, a mission file, a plan); 2 the command line is wrong; 3 a requested topic,
 field or message type does not exist; 4 ``replay --fail-on SEVERITY`` found an event at or
-above that severity (the outputs are written all the same).
+above that severity (the outputs are written all the same); 5 ``replay --strict`` salvaged
+a damaged pass (data was lost while reading; the outputs are written all the same, the
+losses on stderr and in the report). Without ``--strict`` a salvaged replay exits 0: the
+losses are findings about the pass, stated on stderr and in the report, not a failure.
 Heavy modules are imported inside each command so that ``marmotte --help`` stays fast.
 """
 
@@ -21,6 +24,7 @@ EXIT_BAD_INPUT = 1
 EXIT_USAGE = 2
 EXIT_NOT_FOUND = 3
 EXIT_EVENTS = 4
+EXIT_SALVAGED = 5
 
 
 def _fmt_ns(t_ns: int) -> str:
@@ -214,6 +218,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         floor = Severity[args.fail_on.upper()]
         if any(e.severity >= floor for e in res.events):
             return EXIT_EVENTS
+    if args.strict and res.inputs.recorded.warnings:
+        return EXIT_SALVAGED
     return EXIT_OK
 
 
@@ -376,11 +382,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
     plan, written = run(Path(args.config), Path(args.output))
     imp = plan.impulses
     assert imp is not None
+    # a grid LP leaves exact zeros and the primer iteration vanishing impulses: count the rest
+    shown = imp.significant()
+    left = imp.t_s.size - shown.t_s.size
     sys.stdout.write(
-        f'{plan.planner.get("method")}: {imp.t_s.size} impulses, L1 {imp.cost_l1:.4f} m/s, '
-        f'L2 {imp.cost_l2:.4f} m/s\n'
+        f'{plan.planner.get("method")}: {shown.t_s.size} impulses'
+        + (f' ({left} below 1e-3 of the largest not counted)' if left else '')
+        + f', L1 {imp.cost_l1:.4f} m/s, L2 {imp.cost_l2:.4f} m/s\n'
     )
-    for t, dv in zip(imp.t_s, imp.dv_lvlh, strict=True):
+    for t, dv in zip(shown.t_s, shown.dv_lvlh, strict=True):
         sys.stdout.write(
             f'  t = {t:10.1f} s  dv_lvlh = [{dv[0]:+.4f}, {dv[1]:+.4f}, {dv[2]:+.4f}] m/s\n'
         )
@@ -502,6 +512,10 @@ def build_parser() -> argparse.ArgumentParser:
         choices=('info', 'warning', 'alarm'),
         help='exit with 4 if an event at or above this severity is found',
     )
+    p.add_argument(
+        '--strict', action='store_true',
+        help='exit with 5 if data was lost reading a damaged pass (outputs still written)',
+    )  # fmt: skip
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser(

@@ -78,10 +78,36 @@ def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInput
     inputs = ReplayInputs(
         mission, recorded, orbit, gyro, sensors, settings, mission.raw, events, plan, absent
     )
+    check_columns(inputs)
     tree = read_static_transforms(log)
     mount_vector_streams(inputs, tree)
     read_attitude_streams(inputs, tree)
     return inputs
+
+
+#: How many values a reading of each kind has.
+_COLUMNS = {'vector': 3, 'dihedral_pair': 2, 'quaternion': 4}
+
+
+def check_columns(inputs: ReplayInputs) -> None:
+    """The gyro gives three rates, each sensor as many values as its kind reads.
+
+    Raises:
+        MissionConfigError: Naming the table and the stream, and the columns found.
+    """
+    wanted = [('[filter] gyro', inputs.gyro, 3, 'three rates (rad/s)')]
+    wanted += [
+        (f'[filter.sensors.{s.name}] kind', s.name, _COLUMNS[s.kind], f'{_COLUMNS[s.kind]} values for a {s.kind}')
+        for s in inputs.sensors
+    ]  # fmt: skip
+    for key, name, n, what in wanted:
+        _, v = inputs.values(name)
+        # a quaternion may come with more (a covariance); rates and directions are exactly so
+        if v.shape[1] < n or (n < 4 and v.shape[1] != n):
+            raise MissionConfigError(
+                inputs.mission.path, key, f'a stream of {what}',
+                f'[streams.{name}] with {v.shape[1]} column{"s" * (v.shape[1] != 1)} ({", ".join(inputs.recorded[name].columns) or "none"})',
+            )  # fmt: skip
 
 
 def mount_vector_streams(inputs: ReplayInputs, tree: FrameTree) -> None:
@@ -106,8 +132,16 @@ def read_attitude_streams(inputs: ReplayInputs, tree: FrameTree | None = None) -
     quaternion_sensors = [s.name for s in inputs.sensors if s.kind == 'quaternion']
     gyro = inputs.values(inputs.gyro)
     witness = direction_witness(list(vector_readings(inputs)))
+    compare = inputs.config.get('compare') or {}
+    for key, name in compare.items():
+        vectors = {s.name for s in inputs.sensors if s.kind != 'quaternion'}
+        if name == inputs.gyro or name in vectors:
+            raise MissionConfigError(
+                inputs.mission.path, f'[compare] {key}', 'an attitude stream (quaternions)',
+                f'{name!r}, the {"gyro" if name == inputs.gyro else "vector sensor"}',
+            )  # fmt: skip
     for name in attitude_stream_names(inputs.mission, quaternion_sensors):
-        if name not in inputs.recorded or name == inputs.gyro:
+        if name not in inputs.recorded:
             continue
         t, v = inputs.values(name)
         mounting = mounting_of(inputs.mission, inputs.recorded, tree, name, attitude=True)

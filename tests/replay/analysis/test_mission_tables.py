@@ -86,4 +86,8 @@ def test_plan_table_names_a_stream_and_a_plan(leo, tmp_path):
     mission.write_text(text + '\n[plan]\nfile = "none.json"\nnavigation = "relnav"\n')
     with pytest.raises(MissionConfigError) as err:
         load_replay_inputs(path, mission)
+    assert err.value.key == '[plan] file'  # no such file: said before anything is read
+    (tmp_path / 'none.json').write_text('{}')
+    with pytest.raises(MissionConfigError) as err:
+        load_replay_inputs(path, mission)
     assert err.value.key == '[plan] navigation'

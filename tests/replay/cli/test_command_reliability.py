@@ -190,6 +190,13 @@ def test_a_salvaged_replay_says_what_it_lost_on_stderr_and_in_the_report(short_p
     assert 'marmotte replay: warning:' in out.stderr and 'damaged.mcap' in out.stderr
     report = (tmp_path / 'r' / 'report.html').read_text()
     assert 'Data lost or doubtful while reading the pass' in report
+    strict = run(
+        'replay', str(damaged), '--config', str(mission), '--out', str(tmp_path / 's'), '--quiet',
+        '--strict',
+    )  # fmt: skip
+    assert strict.returncode == 5 and (tmp_path / 's' / 'report.html').exists()
+    clean = run('replay', str(path), '--config', str(mission), '--out', str(tmp_path / 'c'), '--quiet', '--strict')
+    assert clean.returncode == 0, clean.stderr
 
 
 def test_summary_names_the_pass_absolutely(short_pass, tmp_path):

@@ -244,3 +244,30 @@ def test_replay_progress_logs_every_step_on_stderr(tmp_path: Path):
     assert any(line.endswith('report.html') for line in res.stdout.splitlines())
     silent = run('replay', str(tmp_path / 'p.mcap'), '--config', str(tmp_path / 'p.mission.toml'), '--out', str(tmp_path / 'q'), '--quiet')  # fmt: skip
     assert silent.returncode == 0 and silent.stderr == '' and silent.stdout == ''
+
+
+def test_plan_command_counts_significant_impulses_only(tmp_path, capsys):
+    """An rdv_dir grid of 100 dates leaves exact zeros: the count printed is of the
+    impulses above 1e-3 of the largest, and the rest are said to be left out."""
+    from replay.cli import main
+
+    config = tmp_path / 'atv.toml'
+    config.write_text(
+        '[target]\nepoch = "2026-03-01T00:00:00"\nsemi_major_axis_m = 6763e3\neccentricity = 0.0052\n'
+        'mu_m3_s2 = 3.986e14\n[start]\noffset_s = 7\nstate_lvlh = [-30e3, 0, 5e3, 8.51, 0, 0]\n'
+        '[end]\noffset_s = 2707\nstate_lvlh = [-3.5e3, 0, -100, 0, 0, 0]\n[planner]\nmethod = "rdv_dir"\n'
+    )
+    import json
+
+    from replay.guidance.impulse_planning import ImpulsePlan
+
+    assert main(['plan', '--config', str(config), '-o', str(tmp_path / 'p.json')]) == 0
+    out = capsys.readouterr().out
+    head = out.splitlines()[0]
+    n = int(head.split(': ')[1].split(' impulses')[0])
+    assert 2 <= n <= 6
+    assert sum(line.startswith('  t = ') for line in out.splitlines()) == n
+    assert len(json.loads((tmp_path / 'p.json').read_text())['impulse']) == n
+    # a vanishing impulse (Carter-C's 2.2e-9) is not one
+    tiny = ImpulsePlan(np.array([0.0, 1.0, 2.0]), np.array([[1.0, 0, 0], [2.2e-9, 0, 0], [0, 0, 1.0]]), 'x', {})
+    assert tiny.significant().t_s.tolist() == [0.0, 2.0]

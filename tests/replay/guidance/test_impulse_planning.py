@@ -27,7 +27,14 @@ def test_carter_cases_by_primer_vector_iteration(case, cost_l2, count, capsys):
             f'{np.round(plan.t_s, 4).tolist()}, max primer {sol.primer_norm.max():.6f}, {len(sol.history)} iterations'
         )
     assert plan.cost_l2 == pytest.approx(cost_l2, rel=2e-3)
-    assert plan.t_s.size == count
+    # significant impulses only: the iteration can leave a vanishing one (2.2e-9 on Carter-C,
+    # 4e-8 of its largest). Carter-C's optimum is degenerate (two to four impulses cost within
+    # 0.2 %, the thesis's L4730): there the count is bounded, not fixed.
+    significant = plan.significant().t_s.size
+    if case == 'C':
+        assert 2 <= significant <= count
+    else:
+        assert significant == count
     # Lawden/Carter: the primer norm stays ≤ 1 over the transfer at the optimum, and the
     # plan meets the boundary conditions.
     assert sol.primer_norm.max() <= 1 + 1e-3
