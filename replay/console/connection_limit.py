@@ -8,6 +8,13 @@ handshake, and stops reading from the server for a client whose unsent bytes rea
 ``max_buffer_bytes``: TCP back-pressure then fills that client's queue in the SDK, which drops
 its oldest messages. Memory per client is thus at most the front's buffer plus the SDK's
 backlog, and the number of clients is capped.
+
+A connection takes a client's place only once its request has arrived: one that sends
+nothing (or not a whole request) within ``HANDSHAKE_TIMEOUT_S`` is closed, and at most
+``PENDING_PER_CLIENT`` × ``max_clients`` may be waiting at once (a new one evicts the
+oldest), so idle sockets cannot hold the places real clients need. A client asking only for the protocol's former name,
+``foxglove.websocket.v1``, is given the SDK's ``foxglove.sdk.v1`` (the same protocol,
+renamed) and the server's answer is renamed back.
 """
 
 from __future__ import annotations
@@ -16,9 +23,28 @@ import asyncio
 import contextlib
 import threading
 
-#: How long a refused client has to send its request's headers before the 503 goes anyway.
-REQUEST_TIMEOUT_S = 5.0
+#: How long a connection has to send its request's headers before it is closed.
+HANDSHAKE_TIMEOUT_S = 10.0
+REQUEST_TIMEOUT_S = HANDSHAKE_TIMEOUT_S  # the former name
+#: Connections still sending their request, per place: beyond, the oldest is closed.
+PENDING_PER_CLIENT = 8
 REFUSAL = b'HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\nConnection: close\r\n\r\n'
+SDK_PROTOCOL = b'foxglove.sdk.v1'
+LEGACY_PROTOCOL = b'foxglove.websocket.v1'
+
+
+def rename_protocol(head: bytes, old: bytes, new: bytes) -> tuple[bytes, bool]:
+    """``head`` with ``old`` renamed ``new`` in its Sec-WebSocket-Protocol line, when that line
+    names ``old`` and not ``new``; and whether it did."""
+    lines = head.split(b'\r\n')
+    for i, line in enumerate(lines):
+        name, sep, value = line.partition(b':')
+        if sep and name.strip().lower() == b'sec-websocket-protocol':
+            offered = [v.strip() for v in value.split(b',')]
+            if old in offered and new not in offered:
+                lines[i] = name + b': ' + b', '.join(new if v == old else v for v in offered)
+                return b'\r\n'.join(lines), True
+    return head, False
 
 
 class ConnectionLimiter:
@@ -41,6 +67,8 @@ class ConnectionLimiter:
         self.max_buffer_bytes = max_buffer_bytes
         self.active = 0
         self.refused = 0
+        self._pending: list[asyncio.StreamWriter] = []
+        self.idle_closed = 0
         self._loop = asyncio.new_event_loop()
         started = threading.Event()
         self._thread = threading.Thread(
@@ -66,10 +94,38 @@ class ConnectionLimiter:
         started.set()
         self._loop.run_forever()
 
+    async def _request(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter):
+        """The client's request headers, or None (closed) when they do not come in time.
+
+        With ``PENDING_PER_CLIENT`` × ``max_clients`` connections already waiting, the one
+        that has waited longest is closed to make room: a flood of idle sockets then only
+        ever evicts itself, and a real client's request, which comes at once, gets through.
+        """
+        if len(self._pending) >= PENDING_PER_CLIENT * self.max_clients:
+            self._pending.pop(0).close()
+        self._pending.append(writer)
+        try:
+            return await asyncio.wait_for(reader.readuntil(b'\r\n\r\n'), HANDSHAKE_TIMEOUT_S)
+        except (asyncio.IncompleteReadError, asyncio.LimitOverrunError, TimeoutError, OSError):
+            self.idle_closed += 1
+            writer.close()
+            return None
+        finally:
+            if writer in self._pending:
+                self._pending.remove(writer)
+
+    @property
+    def pending(self) -> int:
+        """Connections whose request has not arrived yet."""
+        return len(self._pending)
+
     async def _client(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        head = await self._request(reader, writer)
+        if head is None:
+            return
         if self.active >= self.max_clients:
             self.refused += 1
-            await self._refuse(reader, writer)
+            await self._refuse(writer)
             return
         self.active += 1
         try:
@@ -79,6 +135,12 @@ class ConnectionLimiter:
             writer.close()
             return
         writer.transport.set_write_buffer_limits(high=self.max_buffer_bytes)
+        head, legacy = rename_protocol(head, LEGACY_PROTOCOL, SDK_PROTOCOL)
+        up_writer.write(head)
+        if legacy:  # the answer names the protocol the client asked for
+            with contextlib.suppress(asyncio.IncompleteReadError, asyncio.LimitOverrunError, OSError):
+                answer = await up_reader.readuntil(b'\r\n\r\n')
+                writer.write(rename_protocol(answer, SDK_PROTOCOL, LEGACY_PROTOCOL)[0])
 
         async def pipe(src: asyncio.StreamReader, dst: asyncio.StreamWriter) -> None:
             try:
@@ -99,13 +161,9 @@ class ConnectionLimiter:
             self.active -= 1
 
     @staticmethod
-    async def _refuse(reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-        # Read the client's request before answering: closing a socket with unread bytes makes
-        # the kernel send a reset, and the client may then lose the 503 it was sent.
-        with contextlib.suppress(
-            asyncio.IncompleteReadError, asyncio.LimitOverrunError, TimeoutError, OSError
-        ):
-            await asyncio.wait_for(reader.readuntil(b'\r\n\r\n'), timeout=REQUEST_TIMEOUT_S)
+    async def _refuse(writer: asyncio.StreamWriter) -> None:
+        # The client's request was read first: closing a socket with unread bytes makes the
+        # kernel send a reset, and the client may then lose the 503 it was sent.
         try:
             writer.write(REFUSAL)
             await writer.drain()
@@ -132,4 +190,4 @@ class ConnectionLimiter:
             self._loop.close()
 
 
-__all__ = ['REFUSAL', 'ConnectionLimiter']
+__all__ = ['HANDSHAKE_TIMEOUT_S', 'REFUSAL', 'ConnectionLimiter', 'rename_protocol']

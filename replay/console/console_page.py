@@ -125,8 +125,45 @@ main().catch(err => { document.getElementById('summary').textContent = 'could no
 """
 
 
+#: Requests served at once; more connections are closed without a thread.
+MAX_REQUESTS = 16
+#: A request's line and headers must arrive within this long (a half-open one is dropped).
+READ_TIMEOUT_S = 10.0
+
+
+class _CappedServer(ThreadingHTTPServer):
+    """At most ``MAX_REQUESTS`` threads: a connection beyond is closed, not queued."""
+
+    daemon_threads = True
+    request_queue_size = 128  # the listen backlog: a burst waits there, not in SYN retries
+
+    def __init__(self, *args, **kwargs) -> None:
+        self._slots = threading.BoundedSemaphore(MAX_REQUESTS)
+        self.dropped = 0
+        super().__init__(*args, **kwargs)
+
+    def process_request(self, request, client_address) -> None:
+        if not self._slots.acquire(blocking=False):
+            self.dropped += 1
+            self.shutdown_request(request)
+            return
+        try:
+            super().process_request(request, client_address)
+        except BaseException:
+            self._slots.release()
+            raise
+
+    def process_request_thread(self, request, client_address) -> None:
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self._slots.release()
+
+
 class _Handler(BaseHTTPRequestHandler):
     """Serves the page and the replay's documents; nothing else."""
+
+    timeout = READ_TIMEOUT_S  # the socket's: a client that stops sending is let go
 
     def __init__(self, *args, routes: dict[str, tuple[bytes, str]], **kwargs) -> None:
         self.routes = routes
@@ -173,7 +210,7 @@ class ConsoleServer:
             '/player.json': (json.dumps({'ws_port': ws_port}).encode(), 'application/json'),
             **docs,
         }
-        self.httpd = ThreadingHTTPServer((host, port), partial(_Handler, routes=routes))
+        self.httpd = _CappedServer((host, port), partial(_Handler, routes=routes))
         self.port = self.httpd.server_address[1]
         self._thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
         self._thread.start()
@@ -184,4 +221,4 @@ class ConsoleServer:
         self.httpd.server_close()
 
 
-__all__ = ['CONSOLE_HTML', 'ConsoleServer']
+__all__ = ['CONSOLE_HTML', 'MAX_REQUESTS', 'READ_TIMEOUT_S', 'ConsoleServer']
