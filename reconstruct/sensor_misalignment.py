@@ -126,6 +126,8 @@ def estimate_misalignment(
         left = r - np.einsum('naj,j->na', h, m)
         chi = np.einsum('na,nab,nb->n', left, w, left)
         keep = chi <= 25.0 * 2  # five σ in each of the two components
+        if keep.sum() < 20:  # not a small misalignment: the readings disagree wholesale
+            return None
     residual = float(np.sqrt(np.mean(np.sum(left[keep] ** 2, axis=1))))
     return Misalignment(sensor, m, cov, int(keep.sum()), residual)
 

@@ -265,35 +265,34 @@ def _load_first(log: Path, doc: dict[str, Any], workdir: Path) -> ReplayInputs:
     return inputs
 
 
-def draft_mission(log: Path | str) -> Draft:
-    """The mission file for ``log`` (module steps 1–5)."""
-    log = Path(log)
+def _read_as_drafted(log: Path, purpose: str):
+    """Module steps 1–3: roles, the orbit, and the first mission read as a replay reads it.
+
+    Returns (channels, first mission, replay inputs, why the orbit frame).
+    """
     channels = channel_roles(log)
-    decisions: list[str] = []
     if not any(c.role == 'gyro' for c in channels):
         from ingest.errors import MissionConfigError
 
-        raise MissionConfigError(log, 'channels', 'a gyro (sensor_msgs/Imu)', 'none in the log')
+        raise MissionConfigError(log, 'channels', f'a gyro (sensor_msgs/Imu) {purpose}', 'none in the log')
     orbit, orbit_why = _orbit_table(log, channels)
     doc = first_mission(channels, orbit)
     with tempfile.TemporaryDirectory(prefix='marmotte-draft-') as tmp:
         inputs = _load_first(log, doc, Path(tmp))
-    return estimate_and_render(log, channels, doc, inputs, orbit_why, decisions)
+    return channels, doc, inputs, orbit_why
+
+
+def draft_mission(log: Path | str) -> Draft:
+    """The mission file for ``log`` (module steps 1–5)."""
+    log = Path(log)
+    channels, doc, inputs, orbit_why = _read_as_drafted(log, 'for the filter')
+    return estimate_and_render(log, channels, doc, inputs, orbit_why, [])
 
 
 def log_conventions(log: Path | str) -> list[tuple[str, str, Any]]:
     """(topic, stream name, ``StreamConvention``) of every attitude stream of a log, from the
     log alone (``marmotte inspect --conventions``): as ``draft-mission`` decides them."""
-    log = Path(log)
-    channels = channel_roles(log)
-    if not any(c.role == 'gyro' for c in channels):
-        from ingest.errors import MissionConfigError
-
-        raise MissionConfigError(log, 'channels', 'a gyro (sensor_msgs/Imu) to read attitudes against', 'none in the log')
-    orbit, _ = _orbit_table(log, channels)
-    doc = first_mission(channels, orbit)
-    with tempfile.TemporaryDirectory(prefix='marmotte-inspect-') as tmp:
-        inputs = _load_first(log, doc, Path(tmp))
+    channels, _, inputs, _ = _read_as_drafted(Path(log), 'to read attitudes against')
     topics = {c.name: c.topic for c in channels}
     return [(topics[n], n, conv) for n, conv in inputs.conventions.items()]
 
