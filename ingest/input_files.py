@@ -46,8 +46,10 @@ def _kind_of(mode: int) -> str:
 
 
 def check_input_file(path: Path | str, what: str, *, directory_ok: bool = False) -> Path:
-    """``path`` if it is a regular file (or, with ``directory_ok``, a directory) within the
-    size limit of its kind (``LIMITS[what]``, none for a kind not listed).
+    """``path``, checked: a regular file within its kind's size limit.
+
+    With ``directory_ok`` a directory passes too; the limit is ``LIMITS[what]`` (none for a
+    kind not listed).
 
     Raises:
         FileNotFoundError: It does not exist.

@@ -78,7 +78,9 @@ def _transform(path: Path, item: dict, k: int) -> StaticTransform:
         tr = item['transform']['translation']
         translation = (float(tr['x']), float(tr['y']), float(tr['z']))
     except (KeyError, TypeError, ValueError) as err:
-        raise FormatError(path, None, 'a geometry_msgs/TransformStamped', f'message {k}: {err}') from err
+        raise FormatError(
+            path, None, 'a geometry_msgs/TransformStamped', f'message {k}: {err}'
+        ) from err
     norm = float(np.linalg.norm(q))
     if not np.isfinite(norm) or abs(norm - 1.0) > 1e-3:
         raise FormatError(

@@ -430,9 +430,11 @@ def most_precise_sensor(measurements: list[Measurement]) -> int | None:
 def first_lockout(
     decision: NDArray[np.int8], t_ns: NDArray[np.int64], start: int, lockout_ns: int
 ) -> tuple[int, int] | None:
-    """The first epoch k ≥ ``start`` where a sensor's readings have all been rejected for
-    more than ``lockout_ns`` since its last accepted one (epoch j), at least
-    ``LOCKOUT_READINGS`` of them: (k, j), or None."""
+    """The first lock-out of a sensor at or after ``start``: (k, j), or None.
+
+    Epoch k is where its readings have all been rejected for more than ``lockout_ns`` since
+    its last accepted one (epoch j), at least ``LOCKOUT_READINGS`` of them.
+    """
     accepted = np.flatnonzero(decision == REASON_ACCEPTED)
     rejected = np.flatnonzero(decision == REASON_GATED)
     candidates = rejected[rejected >= start]
@@ -440,7 +442,9 @@ def first_lockout(
         return None
     pos = np.searchsorted(accepted, candidates) - 1
     last = np.where(pos >= 0, accepted[np.maximum(pos, 0)], 0)
-    count = np.searchsorted(rejected, candidates, 'right') - np.searchsorted(rejected, last, 'right')
+    count = np.searchsorted(rejected, candidates, 'right') - np.searchsorted(
+        rejected, last, 'right'
+    )
     hit = np.flatnonzero((t_ns[candidates] - t_ns[last] > lockout_ns) & (count >= LOCKOUT_READINGS))
     if hit.size == 0:
         return None

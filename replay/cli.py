@@ -86,7 +86,9 @@ def _inspect_conventions(args: argparse.Namespace) -> int:
         sys.stdout.write('no attitude stream (QuaternionStamped, PoseStamped, Float64MultiArray)\n')
     for topic, _, conv in found:
         frame = f' of frame {conv.sensor_frame}' if conv.sensor_frame else ''
-        sys.stdout.write(f'{topic}{frame}: {conv.direction}, scalar {conv.scalar} ({conv.source})\n')
+        sys.stdout.write(
+            f'{topic}{frame}: {conv.direction}, scalar {conv.scalar} ({conv.source})\n'
+        )
         sys.stdout.write(f'  {conv.detection.reason}\n')
         for e in conv.detection.evidence:
             sys.stdout.write(
@@ -522,10 +524,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser(
-        'draft-mission', help='a mission file for a log, from the log alone (roles, conventions, noise, orbit)'
+        'draft-mission',
+        help='a mission file for a log, from the log alone (roles, conventions, noise, orbit)',
     )
     p.add_argument('file', help='the recorded pass')
-    p.add_argument('-o', '--output', '--out', dest='mission_out', required=True, help='mission file to write')
+    p.add_argument(
+        '-o', '--output', '--out', dest='mission_out', required=True, help='mission file to write'
+    )
     p.add_argument('--force', action='store_true', help='replace the mission file if it exists')
     p.add_argument('--quiet', action='store_true', help='print only the file written')
     p.set_defaults(func=cmd_draft_mission)

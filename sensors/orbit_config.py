@@ -124,7 +124,9 @@ def _stream_orbit(table: dict[str, Any], streams: StreamValues | None, fail) -> 
         t_v, vel = streams(table['velocity_stream'])
         vel = np.asarray(vel, dtype=np.float64)
         if vel.shape[1] != 3 or values.shape[1] != 3:
-            raise fail('velocity_stream', 'two streams of three components', (values.shape, vel.shape))
+            raise fail(
+                'velocity_stream', 'two streams of three components', (values.shape, vel.shape)
+            )
         # the two messages of one fix share its epoch; others are not paired
         common, i, j = np.intersect1d(t, t_v, return_indices=True)
         t, values = common, np.hstack([values[i], vel[j]])

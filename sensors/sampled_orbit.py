@@ -130,7 +130,8 @@ class SampledOrbit:
         t = np.atleast_1d(np.asarray(t_ns, dtype=np.int64))
         bad = self.uncovered(t)
         if bad.any():
-            raise OutOfRangeError('orbit samples', bad, f'{self.span_ns} ns')
+            what = 'orbit samples'
+            raise OutOfRangeError(what, bad, f'{self.span_ns} ns')
         r = np.full((t.size, 3), np.nan)
         v = np.full((t.size, 3), np.nan)
         inside = (t >= self.t_ns[0]) & (t <= self.t_ns[-1])

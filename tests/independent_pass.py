@@ -40,6 +40,10 @@ R_E = 6378137.0
 AU = 1.495978707e11
 
 
+#: body_from_tracker of the tracker's own frame, when it reports that frame's attitude
+TRACKER_MOUNTING = Rotation.from_euler('zyx', [30.0, -20.0, 110.0], degrees=True)
+
+
 @dataclass
 class IndependentPass:
     """The generator's settings (SI; angles rad)."""
@@ -67,7 +71,7 @@ class IndependentPass:
     onboard_sigma: float = 1e-4
     gnss_gap_s: tuple[float, float] | None = None  # no GNSS fix over this span (s from t0)
     tracker_frame: str | None = None  # publish the tracker's own frame on /tf_static
-    tracker_mounting: Rotation = Rotation.from_euler('zyx', [30.0, -20.0, 110.0], degrees=True)
+    tracker_mounting: Rotation = TRACKER_MOUNTING
     seed: int = 7
 
     @property
@@ -133,7 +137,11 @@ def true_attitude(g: IndependentPass, t_ns: np.ndarray) -> Rotation:
     x = np.cross(y, z)
     lvlh_from_gcrf = Rotation.from_matrix(np.stack([x, y, z], axis=1))
     wobble = np.radians(0.3) * np.column_stack(
-        [np.sin(2 * np.pi * t / 230 + 0.4), np.sin(2 * np.pi * t / 370 + 1.3), np.sin(2 * np.pi * t / 510)]
+        [
+            np.sin(2 * np.pi * t / 230 + 0.4),
+            np.sin(2 * np.pi * t / 370 + 1.3),
+            np.sin(2 * np.pi * t / 510),
+        ]
     )
     return Rotation.from_rotvec(wobble) * lvlh_from_gcrf
 
@@ -151,7 +159,9 @@ def _noisy(rot: Rotation, sigma_xyz: np.ndarray, rng: np.random.Generator) -> Ro
 
 
 def _stamp(t_ns: int):
-    return STORE.types['builtin_interfaces/msg/Time'](sec=int(t_ns // 10**9), nanosec=int(t_ns % 10**9))
+    return STORE.types['builtin_interfaces/msg/Time'](
+        sec=int(t_ns // 10**9), nanosec=int(t_ns % 10**9)
+    )
 
 
 def _header(t_ns: int, frame: str):
@@ -171,7 +181,9 @@ class _Log:
     def write(self, topic: str, msgtype: str, msg, t_ns: int) -> None:
         if topic not in self.channels:
             text, _ = STORE.generate_msgdef(msgtype, ros_version=2)
-            sid = self.writer.register_schema(msgtype.replace('/msg/', '/msg/'), 'ros2msg', text.encode())
+            sid = self.writer.register_schema(
+                msgtype.replace('/msg/', '/msg/'), 'ros2msg', text.encode()
+            )
             self.channels[topic] = self.writer.register_channel(topic, 'cdr', sid)
             self.types[topic] = msgtype
         data = bytes(STORE.serialize_cdr(msg, msgtype))
@@ -233,7 +245,12 @@ def write_independent_pass(path: Path, g: IndependentPass | None = None) -> dict
                 rotation=T['geometry_msgs/msg/Quaternion'](x=q[0], y=q[1], z=q[2], w=q[3]),
             ),
         )  # fmt: skip
-        log.write('/tf_static', 'tf2_msgs/msg/TFMessage', T['tf2_msgs/msg/TFMessage'](transforms=[tf]), g.t0_ns)
+        log.write(
+            '/tf_static',
+            'tf2_msgs/msg/TFMessage',
+            T['tf2_msgs/msg/TFMessage'](transforms=[tf]),
+            g.t0_ns,
+        )
     events = [(int(t), 0, k) for k, t in enumerate(t_g)]
     events += [(int(t), 1, k) for k, t in enumerate(t_1)]
     events += [(int(t), 2, k) for k, t in enumerate(t_2)]
@@ -251,7 +268,7 @@ def write_independent_pass(path: Path, g: IndependentPass | None = None) -> dict
                 linear_acceleration=vec3(x=0.0, y=0.0, z=0.0), linear_acceleration_covariance=cov9,
             ), t)  # fmt: skip
         elif kind == 2:
-            q = star[k].inv().as_quat() if g.tracker_frame is None else star[k].inv().as_quat()
+            q = star[k].inv().as_quat()  # the ROS reading: the body's (or tracker's) orientation
             frame_id = star_frame if g.tracker_frame is None else 'gcrf'
             log.write('/star_tracker', 'geometry_msgs/msg/QuaternionStamped',
                       T['geometry_msgs/msg/QuaternionStamped'](
@@ -288,8 +305,14 @@ def write_independent_pass(path: Path, g: IndependentPass | None = None) -> dict
                 twist=T['geometry_msgs/msg/Twist'](
                     linear=vec3(x=vv[0], y=vv[1], z=vv[2]), angular=vec3(x=0.0, y=0.0, z=0.0)),
                 covariance=np.zeros(36))  # fmt: skip
-            log.write('/gnss', 'nav_msgs/msg/Odometry', T['nav_msgs/msg/Odometry'](
-                header=_header(t, 'ecef'), child_frame_id='ecef', pose=pose, twist=twist), t)
+            log.write(
+                '/gnss',
+                'nav_msgs/msg/Odometry',
+                T['nav_msgs/msg/Odometry'](
+                    header=_header(t, 'ecef'), child_frame_id='ecef', pose=pose, twist=twist
+                ),
+                t,
+            )
     log.close()
     return {
         't_ns': t_g,

@@ -36,10 +36,9 @@ from reconstruct.attitude_conventions import (
     detect_convention,
     fit_bound,
 )
-from sensors.quaternions import rotate_xyzw
-
 from replay.analysis.sensor_frames import BODY_FRAMES as _BODY_FRAMES
 from replay.analysis.sensor_frames import GCRF_FRAMES as _GCRF_FRAMES
+from sensors.quaternions import rotate_xyzw
 
 
 @dataclass(frozen=True)

@@ -70,7 +70,9 @@ def _gyro(doc, inputs: ReplayInputs, comments) -> tuple[float, str]:
         f'of {t.size} readings'
     )
     f['bias_walk'] = BIAS_WALK
-    comments['filter', 'bias_walk'] = 'not estimated from one pass: a navigation-grade gyro (MEMS: 1e-5)'
+    comments['filter', 'bias_walk'] = (
+        'not estimated from one pass: a navigation-grade gyro (MEMS: 1e-5)'
+    )
     f['initial_bias_sigma'] = INITIAL_BIAS_SIGMA
     comments['filter', 'initial_bias_sigma'] = 'stated default, above any flight gyro bias'
     f['reinit_after_s'] = REINIT_AFTER_S
@@ -137,8 +139,10 @@ def _vectors(doc, inputs: ReplayInputs, tracker: str | None, comments) -> list[s
 
 
 def guess_prediction(inputs: ReplayInputs, tracker: str | None) -> tuple[dict | None, str, float]:
-    """The law the attitude follows best (lvlh, qsw with an offset; inertial), why, and the
-    largest angle between the attitude and that law over the pass (rad)."""
+    """The law the attitude follows best, why, and the largest angle to it (rad).
+
+    The laws tried: lvlh and qsw (each with its best constant offset), and inertial.
+    """
     if inputs.orbit is None or tracker is None:
         return None, 'no prediction: no orbit or no attitude to guess it from', 0.0
     t, q = inputs.values(tracker)
@@ -146,7 +150,10 @@ def guess_prediction(inputs: ReplayInputs, tracker: str | None) -> tuple[dict | 
     rows = ok[np.linspace(0, ok.size - 1, min(500, ok.size)).astype(int)]
     t = t[rows]
     # no orbit in a gap of its samples: the laws are judged where there is one
-    laws = {law: LocalOrbitalLaw(inputs.orbit, law).attitude(t).body_from_gcrf_xyzw for law in ('lvlh', 'qsw')}
+    laws = {
+        law: LocalOrbitalLaw(inputs.orbit, law).attitude(t).body_from_gcrf_xyzw
+        for law in ('lvlh', 'qsw')
+    }
     known = np.all(np.isfinite(laws['lvlh']), axis=1)
     t, att = t[known], Rotation.from_quat(q[rows[known], :4])
     fits = [(law, att * Rotation.from_quat(laws[law][known]).inv()) for law in laws]
@@ -196,7 +203,9 @@ def estimate_and_render(
     decisions += _vectors(doc, inputs, tracker, comments)
     if 'orbit' in doc:
         comments['orbit', 'frame'] = orbit_why
-        decisions.append(f'orbit: [streams.{doc["orbit"]["stream"]}] in {doc["orbit"]["frame"]} ({orbit_why})')
+        decisions.append(
+            f'orbit: [streams.{doc["orbit"]["stream"]}] in {doc["orbit"]["frame"]} ({orbit_why})'
+        )
     prediction, why, largest = guess_prediction(inputs, tracker)
     decisions.append(f'prediction: {prediction["law"] if prediction else "none"} ({why})')
     if prediction:

@@ -20,8 +20,10 @@ class Draft:
 
 
 def toml_value(value: Any) -> str:
-    """A TOML literal: strings quoted, floats to 4 significant digits (an estimate's worth), list
-    components to 10, lists inline."""
+    """A TOML literal: strings quoted, lists inline.
+
+    Floats to 4 significant digits (an estimate's worth), list components to 10.
+    """
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, str):
@@ -33,7 +35,14 @@ def toml_value(value: Any) -> str:
         return text if any(ch in text for ch in '.en') else text + '.0'
     if isinstance(value, list | tuple):
         # components of unit vectors and quaternions: enough digits to keep the unit norm
-        return '[' + ', '.join(f'{float(v):.10g}' if not isinstance(v, str | list | tuple) else toml_value(v) for v in value) + ']'
+        return (
+            '['
+            + ', '.join(
+                f'{float(v):.10g}' if not isinstance(v, str | list | tuple) else toml_value(v)
+                for v in value
+            )
+            + ']'
+        )
     msg = f'draft-mission: cannot write {value!r} as TOML'
     raise TypeError(msg)
 
@@ -53,7 +62,11 @@ def dump_toml(doc: dict[str, Any], comments: dict[tuple[str, str], str] | None =
             schema = table_schema(name)
             for key, value in scalars.items():
                 spec = schema.key(key)
-                doc = spec.doc + (f' ({spec.unit})' if spec and spec.unit != '-' else '') if spec else ''
+                doc = (
+                    spec.doc + (f' ({spec.unit})' if spec and spec.unit != '-' else '')
+                    if spec
+                    else ''
+                )
                 extra = comments.get((name, key))
                 lines.append(f'# {doc}' + (f'. {extra}' if extra else ''))
                 lines.append(f'{key} = {toml_value(value)}')

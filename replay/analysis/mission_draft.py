@@ -31,9 +31,9 @@ from ingest.inspection import inspect_log
 from ingest.mission import load_mission, read_mission_pass
 from ingest.read import read_pass
 from ingest.static_transforms import read_static_transforms
-from replay.analysis.mission_orbit import mission_orbit
 from replay.analysis.draft_estimates import estimate_and_render
 from replay.analysis.draft_toml import Draft, dump_toml
+from replay.analysis.mission_orbit import mission_orbit
 from replay.analysis.mission_tables import sensor_specs
 from replay.analysis.pass_events import event_settings
 from replay.analysis.replay_types import ReplayInputs
@@ -88,8 +88,11 @@ def _role(topic: str, msgtype: str) -> tuple[str, list[str], str | None, str] | 
     if t == 'std_msgs/Float64MultiArray':
         return 'attitude', ['data'], None, f'{t}: four numbers, read as a quaternion'
     if t == 'nav_msgs/Odometry':
-        return 'orbit', ['pose.pose.position', 'twist.twist.linear'], 'm', (
-            f'{t}: position (m) and velocity (m/s)'
+        return (
+            'orbit',
+            ['pose.pose.position', 'twist.twist.linear'],
+            'm',
+            (f'{t}: position (m) and velocity (m/s)'),
         )
     if t == 'geometry_msgs/Vector3Stamped' and 'sun' in name:
         return 'sun', ['vector'], None, f'{t} on a topic naming the Sun: a direction to it'
@@ -181,7 +184,9 @@ def _field_unit(norm: float) -> str:
     return 'T'
 
 
-def orbit_frame(t_ns: np.ndarray, values: np.ndarray, frame_ids: tuple[str, ...]) -> tuple[str, str]:
+def orbit_frame(
+    t_ns: np.ndarray, values: np.ndarray, frame_ids: tuple[str, ...]
+) -> tuple[str, str]:
     """(``gcrf`` or ``itrf``, why) for a position/velocity stream (module step 2)."""
     ok = np.all(np.isfinite(values[:, :6]), axis=1)
     t, v = t_ns[ok], values[ok]
@@ -274,7 +279,9 @@ def _read_as_drafted(log: Path, purpose: str):
     if not any(c.role == 'gyro' for c in channels):
         from ingest.errors import MissionConfigError
 
-        raise MissionConfigError(log, 'channels', f'a gyro (sensor_msgs/Imu) {purpose}', 'none in the log')
+        raise MissionConfigError(
+            log, 'channels', f'a gyro (sensor_msgs/Imu) {purpose}', 'none in the log'
+        )
     orbit, orbit_why = _orbit_table(log, channels)
     doc = first_mission(channels, orbit)
     with tempfile.TemporaryDirectory(prefix='marmotte-draft-') as tmp:
@@ -290,8 +297,10 @@ def draft_mission(log: Path | str) -> Draft:
 
 
 def log_conventions(log: Path | str) -> list[tuple[str, str, Any]]:
-    """(topic, stream name, ``StreamConvention``) of every attitude stream of a log, from the
-    log alone (``marmotte inspect --conventions``): as ``draft-mission`` decides them."""
+    """(topic, stream name, ``StreamConvention``) of every attitude stream of a log.
+
+    From the log alone (``marmotte inspect --conventions``), as ``draft-mission`` decides.
+    """
     channels, _, inputs, _ = _read_as_drafted(Path(log), 'to read attitudes against')
     topics = {c.name: c.topic for c in channels}
     return [(topics[n], n, conv) for n, conv in inputs.conventions.items()]

@@ -122,173 +122,496 @@ TARGETS = ('sun', 'magnetic_field', 'nadir', 'direction')
 LAWS = ('nadir', 'lvlh', 'qsw', 'inertial', 'bois')
 
 TABLES: tuple[Table, ...] = (
-    Table('mission', 'The pass as a whole.', (
-        _k('name', 'string', "The mission's name (the outputs' OBJECT_NAME without object_name)",
-           'the file name'),
-        _c('time_basis', 'Default time basis of every stream: the log time, the publish time '
-           'or the message header', TIME_BASES, 'log'),
-        _k('description', 'string', 'One line on the pass (the report prints it)'),
-        _k('object_name', 'string', "The spacecraft's name in the AEM header",
-           'the name, upper case'),
-        _k('object_id', 'string', "The spacecraft's international designator in the AEM header",
-           'UNKNOWN'),
-        _k('body_frame', 'string', "The body frame's name in the log's /tf_static (sensor frames "
-           'are turned into it)', 'base_link, else the tree\'s root'),
-    )),
+    Table(
+        'mission',
+        'The pass as a whole.',
+        (
+            _k(
+                'name',
+                'string',
+                "The mission's name (the outputs' OBJECT_NAME without object_name)",
+                'the file name',
+            ),
+            _c(
+                'time_basis',
+                'Default time basis of every stream: the log time, the publish time '
+                'or the message header',
+                TIME_BASES,
+                'log',
+            ),
+            _k('description', 'string', 'One line on the pass (the report prints it)'),
+            _k(
+                'object_name',
+                'string',
+                "The spacecraft's name in the AEM header",
+                'the name, upper case',
+            ),
+            _k(
+                'object_id',
+                'string',
+                "The spacecraft's international designator in the AEM header",
+                'UNKNOWN',
+            ),
+            _k(
+                'body_frame',
+                'string',
+                "The body frame's name in the log's /tf_static (sensor frames are turned into it)",
+                "base_link, else the tree's root",
+            ),
+        ),
+    ),
     Table('streams', 'The measurement streams, one table each.'),
-    Table('streams.*', 'One measurement stream: a topic and the fields it is read from, in SI '
-          'after the unit conversion.', (
-        _k('topic', 'string', 'The topic (channel) of the log', 'required'),
-        _k('field', 'field', 'A field (all its leaves) or a list of fields of the message',
-           'required'),
-        _c('unit', 'The unit the values are recorded in (converted to SI on read)', UNITS,
-           'SI as recorded'),
-        _k('frame', 'string', 'The frame the values are in', 'header.frame_id'),
-        _c('time_basis', 'Which recorded time indexes the stream', TIME_BASES,
-           '[mission] time_basis'),
-        _c('convention', 'An attitude stream: what its quaternion rotates (auto: decided from '
-           'the gyro)', ('auto', 'body_from_gcrf', 'gcrf_from_body'), 'auto'),
-        _c('scalar', 'A quaternion read as four array numbers: where the scalar is',
-           ('first', 'last'), 'named x, y, z, w, else auto'),
-    )),
-    Table('orbit', "Where the spacecraft is: exactly one of tle, oem, elements, stream.", (
-        _k('tle', 'lines2', 'Two TLE lines (SGP4, TEME to GCRF)'),
-        _f('oem', 'OEM', 'A CCSDS OEM (KVN) file, relative to the mission file'),
-        _k('stream', 'stream', 'A position/velocity stream of the log (6 columns: position, '
-           'velocity; or position only with velocity_stream)'),
-        _k('velocity_stream', 'stream', "The velocity stream, when the position's has 3 "
-           'columns'),
-        _c('frame', "The stream's frame: GCRF, or ITRF (Earth-fixed; velocity relative to "
-           'the Earth)', ('gcrf', 'itrf'), 'gcrf'),
-        _n('extrapolate_s', 'How far past the first and last samples (stream or OEM) the orbit '
-           'is propagated (two-body + J2)', 's', '60', 0.0, 86400.0),
-        _n('max_gap_s', 'A gap between samples longer than this has no orbit (an expected '
-           'outage of the sensors needing it)', 's', '120 (stream), none (OEM)', 0.0, 1e9,
-           lo_open=True),
-    )),
-    Table('orbit.elements', 'Osculating Keplerian elements in GCRF at an epoch, propagated with '
-          'J2.', (
-        _k('epoch', 'utc', 'The elements\' epoch, ISO-8601 UTC', 'required'),
-        _n('a_km', 'Semi-major axis', 'km', 'required', R_EARTH_KM, 1e7, lo_open=True),
-        _n('e', 'Eccentricity', '-', 'required', 0.0, 1.0, hi_open=True),
-        _n('i_deg', 'Inclination', 'deg', 'required', 0.0, 180.0),
-        _n('raan_deg', 'Right ascension of the ascending node', 'deg', 'required', -360.0, 360.0),
-        _n('argp_deg', 'Argument of perigee', 'deg', 'required', -360.0, 360.0),
-        _n('mean_anomaly_deg', 'Mean anomaly', 'deg', 'required', -360.0, 360.0),
-    )),
-    Table('filter', 'The MEKF: the gyro, its noise model, the gate.', (
-        _k('gyro', 'stream', 'The gyro stream (body rates, rad/s)', 'required'),
-        _n('gyro_noise', 'Angle random walk σ_g', 'rad/√s', '1e-3', 0.0, 1.0, lo_open=True),
-        _n('bias_walk', 'Bias random walk σ_b', 'rad/s/√s', '1e-5', 0.0, 1.0, lo_open=True),
-        _sigma('initial_attitude_sigma', '1σ of the initial attitude', '0.1'),
-        _n('initial_bias_sigma', '1σ of the initial gyro bias', 'rad/s', '0.01', 0.0, 1.0,
-           lo_open=True),
-        _n('gate_probability', 'χ² gate: a reading beyond this quantile of its innovation is '
-           'rejected', '-', '0.999', 0.0, 1.0, lo_open=True, hi_open=True),
-        _n('reinit_after_s', 'Restart from a deterministic attitude after this long with no '
-           'reading accepted', 's', 'never', 0.0, 1e9, lo_open=True),
-        _k('scale_factor', 'bool', "Also estimate the gyro's three scale-factor errors", 'false'),
-        _k('misalignment', 'bool', "Also estimate the gyro's six misalignments", 'false'),
-        _k('estimate_misalignment', 'bool', "Filter the pass again with each vector sensor's "
-           'estimated misalignment taken out (always estimated and reported)', 'false'),
-        _n('initial_scale_sigma', '1σ of the initial scale-factor errors', '-', '1e-3', 0.0,
-           1.0, lo_open=True),
-        _sigma('initial_misalignment_sigma', '1σ of the initial misalignments', '1e-3'),
-        _n('lockout_s', 'Test the drift hypothesis when the most precise sensor has been '
-           'rejected this long (a filter_lockout event)', 's', '30', 0.0, 1e9, lo_open=True),
-    )),
-    Table('filter.sensors', 'The sensors the filter reads, one table each, named as their '
-          'stream.'),
-    Table('filter.sensors.*', 'One sensor the filter reads: a direction, two dihedral angles '
-          'or a quaternion.', (
-        _c('kind', 'vector (a direction in body axes), dihedral_pair (two angles of one '
-           'target) or quaternion (an attitude)', ('vector', 'dihedral_pair', 'quaternion'),
-           'required'),
-        _c('target', 'What a vector or dihedral pair sees', TARGETS, 'required (not quaternion)'),
-        _sigma('sigma', '1σ of a reading (across the boresight for a quaternion)'),
-        _sigma('roll_sigma', 'A quaternion: 1σ about the boresight', 'sigma'),
-        _k('direction', 'unit_vector3', 'target = "direction": the GCRF direction seen'),
-        _k('eclipses', 'bool', 'No reading in eclipse is expected, not a dropout', 'false'),
-        _k('boresight', 'unit_vector3', 'Boresight in body axes (Sun exclusion, field of view, '
-           'roll_sigma)'),
-        _n('sun_exclusion_deg', 'Blinded with the Sun this close to the boresight', 'deg',
-           'none', 0.0, 180.0, lo_open=True),
-        _n('disturbance_threshold', "Reject readings whose norm departs this much from the "
-           "stream's median (relative)", '-', 'none', 0.0, 1e3, lo_open=True),
-        _k('sensitive_axes', 'vector3_pair', 'dihedral_pair: the two sensitive axes, body axes'),
-        _k('zero_references', 'vector3_pair', 'dihedral_pair: the two zero references, body '
-           'axes'),
-        _n('field_of_view_deg', 'Half-angle of the field about the boresight', 'deg', 'none',
-           0.0, 180.0, lo_open=True),
-    )),
-    Table('prediction', 'The attitude the mission predicts: a law, Bois\'s theory, or an AEM.', (
-        _c('law', 'The attitude law', LAWS, 'none (or aem)'),
-        _f('aem', 'AEM', 'A CCSDS AEM file of predicted attitude, relative to the mission '
-           'file'),
-        _k('body_from_gcrf', 'quaternion', 'law = "inertial": the fixed attitude (x, y, z, w)'),
-        _k('body_from_local', 'quaternion', 'law = "nadir", "lvlh" or "qsw": the body\'s constant '
-           'offset from the local orbital frame (x, y, z, w)', '[0, 0, 0, 1]'),
-        Key('order', 'integer', 'law = "bois": the order of the theory', '-', '1', 1, 2),
-        _c('torque', 'law = "bois": the torque model', ('hipparcos',), 'hipparcos'),
-        _k('inertia_kg_m2', 'positive_vector3', 'law = "bois": principal inertias A, B, C',
-           unit='kg.m^2'),
-        _n('spin_rate_rad_s', 'law = "bois": the spin rate', 'rad/s', 'none', -10.0, 10.0),
-        _k('epoch', 'utc', "law = \"bois\": the theory's epoch, ISO-8601 UTC"),
-        _n('gamma_bar_rad', 'law = "bois": γ̄', 'rad', '0', -2 * math.pi, 2 * math.pi),
-        _n('n_gamma1_rad_s', 'law = "bois": n_γ1', 'rad/s', '0', -10.0, 10.0),
-        _k('gcrf_from_oxyz', 'quaternion', 'law = "bois": the theory\'s frame in GCRF (x, y, '
-           'z, w)', '[0, 0, 0, 1]'),
-    )),
-    Table('events', 'Event thresholds.', (
-        _n('pointing_error_deg', 'Pointing error against the prediction reported above this',
-           'deg', '0.5', 0.0, 180.0, lo_open=True),
-        _n('bias_step_rad_s', 'Gyro bias steps reported above this', 'rad/s', '5e-5', 0.0, 1.0,
-           lo_open=True),
-        _n('bias_window_s', 'Window of the bias-step test', 's', '60', 0.0, 1e6, lo_open=True),
-        _n('dropout_factor', 'A stream silent this many nominal periods is a dropout', '-', '5',
-           1.0, 1e6, lo_open=True),
-        _n('time_jump_s', 'A jump of the log clock reported above this', 's', '0.2', 0.0, 1e6,
-           lo_open=True),
-        Key('stuck_samples', 'integer', 'This many identical readings are a stuck sensor', '-',
-            '10', 2, 1e9),
-        Key('burst_count', 'integer', 'This many rejected readings in burst_window_s are a '
-            'burst', '-', '5', 1, 1e9),
-        _n('burst_window_s', 'Window of the burst count', 's', '10', 0.0, 1e6, lo_open=True),
-        _n('rate_step_rad_s', 'Body-rate steps away from the prediction reported above this '
-           '(0: off)', 'rad/s', '0', 0.0, 10.0),
-        Key('ambiguity_samples', 'integer', 'Runs of this many ambiguous three-setpoint '
-            'solutions are reported', '-', '3', 1, 1e9),
-        _n('branch_change_deg', 'A three-setpoint solution jumping this much is a branch '
-           'change', 'deg', '5', 0.0, 180.0, lo_open=True),
-    )),
-    Table('compare', 'Attitude streams of the log compared with the smoothed attitude.', (
-        _k('truth', 'stream', 'A true attitude (a simulation\'s)'),
-        _k('onboard', 'stream', "The spacecraft's own estimate"),
-    )),
-    Table('plan', 'A rendezvous guidance plan and the relative navigation to compare with it.', (
-        _f('file', 'guidance plan', 'The plan (marmotte plan), relative to the mission file',
-           'required'),
-        _k('navigation', 'stream', 'Relative navigation: position, velocity in the target\'s '
-           'LVLH', 'required'),
-        _n('sigma_position_m', 'Navigation 1σ per position component', 'm', '1', 0.0, 1e7,
-           lo_open=True),
-        _n('sigma_velocity_m_s', 'Navigation 1σ per velocity component', 'm/s', '0.01', 0.0,
-           1e4, lo_open=True),
-        _n('misexecution_fraction', 'Relative Δv error reported as a mis-executed impulse', '-',
-           '0.02', 0.0, 10.0, lo_open=True),
-        _n('misexecution_angle_deg', 'Δv direction error reported as a mis-executed impulse',
-           'deg', '2', 0.0, 180.0, lo_open=True),
-    )),
-    Table('reconstruct', 'The MARMOTTES three-setpoint resolution.', (
-        _k('control', 'names3', 'The three control sensors, from [sensors.*]', 'required'),
-        _k('initial_attitude_xyzw', 'quaternion', 'body_from_gcrf before the first epoch'),
-        _k('remove_filter_bias', 'bool', "In a replay: subtract the filter's gyro bias from "
-           'rate-gyro controls', 'true'),
-    )),
-    Table('environment', 'Models of the environment.', (
-        _f('magnetic_model', 'magnetic model', 'A magnetic model (.COF), relative to the mission '
-           'file', 'the bundled WMM'),
-    )),
+    Table(
+        'streams.*',
+        'One measurement stream: a topic and the fields it is read from, in SI '
+        'after the unit conversion.',
+        (
+            _k('topic', 'string', 'The topic (channel) of the log', 'required'),
+            _k(
+                'field',
+                'field',
+                'A field (all its leaves) or a list of fields of the message',
+                'required',
+            ),
+            _c(
+                'unit',
+                'The unit the values are recorded in (converted to SI on read)',
+                UNITS,
+                'SI as recorded',
+            ),
+            _k('frame', 'string', 'The frame the values are in', 'header.frame_id'),
+            _c(
+                'time_basis',
+                'Which recorded time indexes the stream',
+                TIME_BASES,
+                '[mission] time_basis',
+            ),
+            _c(
+                'convention',
+                'An attitude stream: what its quaternion rotates (auto: decided from the gyro)',
+                ('auto', 'body_from_gcrf', 'gcrf_from_body'),
+                'auto',
+            ),
+            _c(
+                'scalar',
+                'A quaternion read as four array numbers: where the scalar is',
+                ('first', 'last'),
+                'named x, y, z, w, else auto',
+            ),
+        ),
+    ),
+    Table(
+        'orbit',
+        'Where the spacecraft is: exactly one of tle, oem, elements, stream.',
+        (
+            _k('tle', 'lines2', 'Two TLE lines (SGP4, TEME to GCRF)'),
+            _f('oem', 'OEM', 'A CCSDS OEM (KVN) file, relative to the mission file'),
+            _k(
+                'stream',
+                'stream',
+                'A position/velocity stream of the log (6 columns: position, '
+                'velocity; or position only with velocity_stream)',
+            ),
+            _k(
+                'velocity_stream',
+                'stream',
+                "The velocity stream, when the position's has 3 columns",
+            ),
+            _c(
+                'frame',
+                "The stream's frame: GCRF, or ITRF (Earth-fixed; velocity relative to the Earth)",
+                ('gcrf', 'itrf'),
+                'gcrf',
+            ),
+            _n(
+                'extrapolate_s',
+                'How far past the first and last samples (stream or OEM) the orbit '
+                'is propagated (two-body + J2)',
+                's',
+                '60',
+                0.0,
+                86400.0,
+            ),
+            _n(
+                'max_gap_s',
+                'A gap between samples longer than this has no orbit (an expected '
+                'outage of the sensors needing it)',
+                's',
+                '120 (stream), none (OEM)',
+                0.0,
+                1e9,
+                lo_open=True,
+            ),
+        ),
+    ),
+    Table(
+        'orbit.elements',
+        'Osculating Keplerian elements in GCRF at an epoch, propagated with J2.',
+        (
+            _k('epoch', 'utc', "The elements' epoch, ISO-8601 UTC", 'required'),
+            _n('a_km', 'Semi-major axis', 'km', 'required', R_EARTH_KM, 1e7, lo_open=True),
+            _n('e', 'Eccentricity', '-', 'required', 0.0, 1.0, hi_open=True),
+            _n('i_deg', 'Inclination', 'deg', 'required', 0.0, 180.0),
+            _n(
+                'raan_deg',
+                'Right ascension of the ascending node',
+                'deg',
+                'required',
+                -360.0,
+                360.0,
+            ),
+            _n('argp_deg', 'Argument of perigee', 'deg', 'required', -360.0, 360.0),
+            _n('mean_anomaly_deg', 'Mean anomaly', 'deg', 'required', -360.0, 360.0),
+        ),
+    ),
+    Table(
+        'filter',
+        'The MEKF: the gyro, its noise model, the gate.',
+        (
+            _k('gyro', 'stream', 'The gyro stream (body rates, rad/s)', 'required'),
+            _n('gyro_noise', 'Angle random walk σ_g', 'rad/√s', '1e-3', 0.0, 1.0, lo_open=True),
+            _n('bias_walk', 'Bias random walk σ_b', 'rad/s/√s', '1e-5', 0.0, 1.0, lo_open=True),
+            _sigma('initial_attitude_sigma', '1σ of the initial attitude', '0.1'),
+            _n(
+                'initial_bias_sigma',
+                '1σ of the initial gyro bias',
+                'rad/s',
+                '0.01',
+                0.0,
+                1.0,
+                lo_open=True,
+            ),
+            _n(
+                'gate_probability',
+                'χ² gate: a reading beyond this quantile of its innovation is rejected',
+                '-',
+                '0.999',
+                0.0,
+                1.0,
+                lo_open=True,
+                hi_open=True,
+            ),
+            _n(
+                'reinit_after_s',
+                'Restart from a deterministic attitude after this long with no reading accepted',
+                's',
+                'never',
+                0.0,
+                1e9,
+                lo_open=True,
+            ),
+            _k(
+                'scale_factor',
+                'bool',
+                "Also estimate the gyro's three scale-factor errors",
+                'false',
+            ),
+            _k('misalignment', 'bool', "Also estimate the gyro's six misalignments", 'false'),
+            _k(
+                'estimate_misalignment',
+                'bool',
+                "Filter the pass again with each vector sensor's "
+                'estimated misalignment taken out (always estimated and reported)',
+                'false',
+            ),
+            _n(
+                'initial_scale_sigma',
+                '1σ of the initial scale-factor errors',
+                '-',
+                '1e-3',
+                0.0,
+                1.0,
+                lo_open=True,
+            ),
+            _sigma('initial_misalignment_sigma', '1σ of the initial misalignments', '1e-3'),
+            _n(
+                'lockout_s',
+                'Test the drift hypothesis when the most precise sensor has been '
+                'rejected this long (a filter_lockout event)',
+                's',
+                '30',
+                0.0,
+                1e9,
+                lo_open=True,
+            ),
+        ),
+    ),
+    Table('filter.sensors', 'The sensors the filter reads, one table each, named as their stream.'),
+    Table(
+        'filter.sensors.*',
+        'One sensor the filter reads: a direction, two dihedral angles or a quaternion.',
+        (
+            _c(
+                'kind',
+                'vector (a direction in body axes), dihedral_pair (two angles of one '
+                'target) or quaternion (an attitude)',
+                ('vector', 'dihedral_pair', 'quaternion'),
+                'required',
+            ),
+            _c(
+                'target',
+                'What a vector or dihedral pair sees',
+                TARGETS,
+                'required (not quaternion)',
+            ),
+            _sigma('sigma', '1σ of a reading (across the boresight for a quaternion)'),
+            _sigma('roll_sigma', 'A quaternion: 1σ about the boresight', 'sigma'),
+            _k('direction', 'unit_vector3', 'target = "direction": the GCRF direction seen'),
+            _k('eclipses', 'bool', 'No reading in eclipse is expected, not a dropout', 'false'),
+            _k(
+                'boresight',
+                'unit_vector3',
+                'Boresight in body axes (Sun exclusion, field of view, roll_sigma)',
+            ),
+            _n(
+                'sun_exclusion_deg',
+                'Blinded with the Sun this close to the boresight',
+                'deg',
+                'none',
+                0.0,
+                180.0,
+                lo_open=True,
+            ),
+            _n(
+                'disturbance_threshold',
+                "Reject readings whose norm departs this much from the stream's median (relative)",
+                '-',
+                'none',
+                0.0,
+                1e3,
+                lo_open=True,
+            ),
+            _k(
+                'sensitive_axes', 'vector3_pair', 'dihedral_pair: the two sensitive axes, body axes'
+            ),
+            _k(
+                'zero_references',
+                'vector3_pair',
+                'dihedral_pair: the two zero references, body axes',
+            ),
+            _n(
+                'field_of_view_deg',
+                'Half-angle of the field about the boresight',
+                'deg',
+                'none',
+                0.0,
+                180.0,
+                lo_open=True,
+            ),
+        ),
+    ),
+    Table(
+        'prediction',
+        "The attitude the mission predicts: a law, Bois's theory, or an AEM.",
+        (
+            _c('law', 'The attitude law', LAWS, 'none (or aem)'),
+            _f(
+                'aem', 'AEM', 'A CCSDS AEM file of predicted attitude, relative to the mission file'
+            ),
+            _k('body_from_gcrf', 'quaternion', 'law = "inertial": the fixed attitude (x, y, z, w)'),
+            _k(
+                'body_from_local',
+                'quaternion',
+                'law = "nadir", "lvlh" or "qsw": the body\'s constant '
+                'offset from the local orbital frame (x, y, z, w)',
+                '[0, 0, 0, 1]',
+            ),
+            Key('order', 'integer', 'law = "bois": the order of the theory', '-', '1', 1, 2),
+            _c('torque', 'law = "bois": the torque model', ('hipparcos',), 'hipparcos'),
+            _k(
+                'inertia_kg_m2',
+                'positive_vector3',
+                'law = "bois": principal inertias A, B, C',
+                unit='kg.m^2',
+            ),
+            _n('spin_rate_rad_s', 'law = "bois": the spin rate', 'rad/s', 'none', -10.0, 10.0),
+            _k('epoch', 'utc', 'law = "bois": the theory\'s epoch, ISO-8601 UTC'),
+            _n('gamma_bar_rad', 'law = "bois": γ̄', 'rad', '0', -2 * math.pi, 2 * math.pi),
+            _n('n_gamma1_rad_s', 'law = "bois": n_γ1', 'rad/s', '0', -10.0, 10.0),
+            _k(
+                'gcrf_from_oxyz',
+                'quaternion',
+                'law = "bois": the theory\'s frame in GCRF (x, y, z, w)',
+                '[0, 0, 0, 1]',
+            ),
+        ),
+    ),
+    Table(
+        'events',
+        'Event thresholds.',
+        (
+            _n(
+                'pointing_error_deg',
+                'Pointing error against the prediction reported above this',
+                'deg',
+                '0.5',
+                0.0,
+                180.0,
+                lo_open=True,
+            ),
+            _n(
+                'bias_step_rad_s',
+                'Gyro bias steps reported above this',
+                'rad/s',
+                '5e-5',
+                0.0,
+                1.0,
+                lo_open=True,
+            ),
+            _n('bias_window_s', 'Window of the bias-step test', 's', '60', 0.0, 1e6, lo_open=True),
+            _n(
+                'dropout_factor',
+                'A stream silent this many nominal periods is a dropout',
+                '-',
+                '5',
+                1.0,
+                1e6,
+                lo_open=True,
+            ),
+            _n(
+                'time_jump_s',
+                'A jump of the log clock reported above this',
+                's',
+                '0.2',
+                0.0,
+                1e6,
+                lo_open=True,
+            ),
+            Key(
+                'stuck_samples',
+                'integer',
+                'This many identical readings are a stuck sensor',
+                '-',
+                '10',
+                2,
+                1e9,
+            ),
+            Key(
+                'burst_count',
+                'integer',
+                'This many rejected readings in burst_window_s are a burst',
+                '-',
+                '5',
+                1,
+                1e9,
+            ),
+            _n('burst_window_s', 'Window of the burst count', 's', '10', 0.0, 1e6, lo_open=True),
+            _n(
+                'rate_step_rad_s',
+                'Body-rate steps away from the prediction reported above this (0: off)',
+                'rad/s',
+                '0',
+                0.0,
+                10.0,
+            ),
+            Key(
+                'ambiguity_samples',
+                'integer',
+                'Runs of this many ambiguous three-setpoint solutions are reported',
+                '-',
+                '3',
+                1,
+                1e9,
+            ),
+            _n(
+                'branch_change_deg',
+                'A three-setpoint solution jumping this much is a branch change',
+                'deg',
+                '5',
+                0.0,
+                180.0,
+                lo_open=True,
+            ),
+        ),
+    ),
+    Table(
+        'compare',
+        'Attitude streams of the log compared with the smoothed attitude.',
+        (
+            _k('truth', 'stream', "A true attitude (a simulation's)"),
+            _k('onboard', 'stream', "The spacecraft's own estimate"),
+        ),
+    ),
+    Table(
+        'plan',
+        'A rendezvous guidance plan and the relative navigation to compare with it.',
+        (
+            _f(
+                'file',
+                'guidance plan',
+                'The plan (marmotte plan), relative to the mission file',
+                'required',
+            ),
+            _k(
+                'navigation',
+                'stream',
+                "Relative navigation: position, velocity in the target's LVLH",
+                'required',
+            ),
+            _n(
+                'sigma_position_m',
+                'Navigation 1σ per position component',
+                'm',
+                '1',
+                0.0,
+                1e7,
+                lo_open=True,
+            ),
+            _n(
+                'sigma_velocity_m_s',
+                'Navigation 1σ per velocity component',
+                'm/s',
+                '0.01',
+                0.0,
+                1e4,
+                lo_open=True,
+            ),
+            _n(
+                'misexecution_fraction',
+                'Relative Δv error reported as a mis-executed impulse',
+                '-',
+                '0.02',
+                0.0,
+                10.0,
+                lo_open=True,
+            ),
+            _n(
+                'misexecution_angle_deg',
+                'Δv direction error reported as a mis-executed impulse',
+                'deg',
+                '2',
+                0.0,
+                180.0,
+                lo_open=True,
+            ),
+        ),
+    ),
+    Table(
+        'reconstruct',
+        'The MARMOTTES three-setpoint resolution.',
+        (
+            _k('control', 'names3', 'The three control sensors, from [sensors.*]', 'required'),
+            _k('initial_attitude_xyzw', 'quaternion', 'body_from_gcrf before the first epoch'),
+            _k(
+                'remove_filter_bias',
+                'bool',
+                "In a replay: subtract the filter's gyro bias from rate-gyro controls",
+                'true',
+            ),
+        ),
+    ),
+    Table(
+        'environment',
+        'Models of the environment.',
+        (
+            _f(
+                'magnetic_model',
+                'magnetic model',
+                'A magnetic model (.COF), relative to the mission file',
+                'the bundled WMM',
+            ),
+        ),
+    ),
     Table('sensors', 'The MARMOTTES sensor catalogue (docs/sensor-definitions.md).'),
     Table('sensors.*', 'One MARMOTTES sensor.', checked_by='sensors.catalogue'),
 )
@@ -367,7 +690,9 @@ def _problem(key: Key, value: Any, streams: list[str], base: Path) -> str | None
     if kind == 'string':
         return None if isinstance(value, str) and value.strip() else 'a non-empty string'
     if kind == 'choice':
-        return None if value in key.choices else 'one of ' + ', '.join(f'"{c}"' for c in key.choices)
+        return (
+            None if value in key.choices else 'one of ' + ', '.join(f'"{c}"' for c in key.choices)
+        )
     if kind == 'stream':
         ok = isinstance(value, str) and value in streams
         return None if ok else f'a stream among {sorted(streams)}'
@@ -434,7 +759,10 @@ def _check_table(mission: Mission, name: str, table: dict, streams: list[str]) -
     for spec in schema.keys:
         if spec.required and spec.name not in table:
             raise MissionConfigError(
-                mission.path, f'{where} {spec.name}', f'a value ({spec.doc[0].lower()}{spec.doc[1:]})', 'none'
+                mission.path,
+                f'{where} {spec.name}',
+                f'a value ({spec.doc[0].lower()}{spec.doc[1:]})',
+                'none',
             )
 
 
@@ -466,7 +794,9 @@ def reference_markdown() -> str:
     out = []
     for t in TABLES:
         out.append(f'### `[{t.name}]`\n')
-        more = ' Its keys are those of `docs/sensor-definitions.md`, checked by `sensors.catalogue`.'
+        more = (
+            ' Its keys are those of `docs/sensor-definitions.md`, checked by `sensors.catalogue`.'
+        )
         out.append(t.doc + (more if t.checked_by else '') + '\n')
         if not t.keys:
             continue

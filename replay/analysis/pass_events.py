@@ -165,8 +165,10 @@ def _explained(res: ReplayResult, spec, lo: int, hi: int) -> str | None:
 
 
 def orbit_gaps(res: ReplayResult) -> list[dict]:
-    """The gaps of an orbit stream longer than its ``max_gap_s``: no orbit there, so the
-    sensors whose reference needs one were not used (an expected outage, not an error)."""
+    """The gaps of an orbit stream longer than its ``max_gap_s``, as expected outages.
+
+    No orbit there, so the sensors whose reference needs one were not used: not an error.
+    """
     gaps = getattr(res.inputs.orbit, 'gaps_ns', None)
     if not gaps:
         return []
@@ -291,8 +293,10 @@ def filter_reinitializations(res: ReplayResult, cfg: dict) -> list[Event]:
 
 
 def filter_lockouts(res: ReplayResult, cfg: dict) -> list[Event]:
-    """The filter kept off its most precise sensor by its own gate, and recovered
-    (``FilterSettings.lockout_s``): the stretch, and the drift the recovery corrected."""
+    """The filter kept off its most precise sensor by its own gate, and recovered.
+
+    ``FilterSettings.lockout_s``: the stretch, and the drift the recovery corrected.
+    """
     del cfg
     rec = res.record
     events = []

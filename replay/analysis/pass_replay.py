@@ -53,9 +53,9 @@ from replay.analysis.mission_tables import (
     sensor_specs,
 )
 from replay.analysis.pass_events import event_settings
+from replay.analysis.replay_types import FilterInputs, ReplayInputs, ReplayResult, sorted_values
 from replay.analysis.sensor_alignment import corrected, sensor_misalignments
 from replay.analysis.sensor_frames import mounting_of, rotate_into_body
-from replay.analysis.replay_types import FilterInputs, ReplayInputs, ReplayResult, sorted_values
 from replay.guidance.plan_comparison import PlanComparison, compare_plan_to_flight
 from replay.prediction.attitude_provider import interpolate_attitude
 from sensors.magnetic_field import bundled_wmm
@@ -350,7 +350,9 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
     if inputs.settings.estimate_misalignment and misalignments:
         # the same pass again with each sensor's misalignment taken out of its readings
         fi = corrected(fi, misalignments)
-        rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
+        rec = run_mekf(
+            fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick
+        )
         sm = rts_smooth(rec)
     step('prediction and comparisons')
     pred = prediction_provider(inputs.mission, inputs.orbit)

@@ -31,10 +31,10 @@ from ingest.fixed_encoding import encode_stamped, member_columns
 from ingest.mcap_writer import open_mcap_writer
 from ingest.mission import Mission, load_mission, read_mission_pass
 from ingest.stream import Pass
-from replay.analysis.mission_orbit import mission_orbit
-from replay.analysis.mission_schema import check_mission
 from reconstruct.pass_resolution import AttitudeSeries, interpolate_values, resolve_pass
 from reconstruct.status import SolutionStatus
+from replay.analysis.mission_orbit import mission_orbit
+from replay.analysis.mission_schema import check_mission
 from sensors.catalogue import load_sensors
 from sensors.magnetic_field import MagneticModel
 from sensors.orbit import OrbitSource

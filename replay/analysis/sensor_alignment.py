@@ -13,16 +13,14 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from scipy.spatial.transform import Rotation
-
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from reconstruct.attitude_filter import FilterRecord, VectorMeasurements, most_precise_sensor
 from reconstruct.attitude_smoother import SmoothedPass
 from reconstruct.sensor_misalignment import Misalignment, estimate_misalignment
 from replay.analysis.replay_types import FilterInputs
 from sensors.quaternions import rotate_xyzw
-
 
 #: An epoch rests on the most precise sensor within this long of one of its accepted readings.
 ANCHOR_S = 2.0
@@ -38,7 +36,10 @@ def anchored_epochs(fi: FilterInputs, record: FilterRecord) -> NDArray[np.bool_]
     if accepted.size == 0:
         return np.zeros(fi.t_ns.size, dtype=bool)
     k = np.clip(np.searchsorted(accepted, fi.t_ns), 1, max(accepted.size - 1, 1))
-    near = np.minimum(np.abs(fi.t_ns - accepted[k - 1]), np.abs(fi.t_ns - accepted[np.minimum(k, accepted.size - 1)]))
+    near = np.minimum(
+        np.abs(fi.t_ns - accepted[k - 1]),
+        np.abs(fi.t_ns - accepted[np.minimum(k, accepted.size - 1)]),
+    )
     return near <= ANCHOR_S * 1e9
 
 

@@ -34,8 +34,10 @@ LEGACY_PROTOCOL = b'foxglove.websocket.v1'
 
 
 def rename_protocol(head: bytes, old: bytes, new: bytes) -> tuple[bytes, bool]:
-    """``head`` with ``old`` renamed ``new`` in its Sec-WebSocket-Protocol line, when that line
-    names ``old`` and not ``new``; and whether it did."""
+    """``head`` with ``old`` renamed ``new`` in its Sec-WebSocket-Protocol line; and whether.
+
+    Only when that line names ``old`` and not ``new``.
+    """
     lines = head.split(b'\r\n')
     for i, line in enumerate(lines):
         name, sep, value = line.partition(b':')
@@ -138,7 +140,9 @@ class ConnectionLimiter:
         head, legacy = rename_protocol(head, LEGACY_PROTOCOL, SDK_PROTOCOL)
         up_writer.write(head)
         if legacy:  # the answer names the protocol the client asked for
-            with contextlib.suppress(asyncio.IncompleteReadError, asyncio.LimitOverrunError, OSError):
+            with contextlib.suppress(
+                asyncio.IncompleteReadError, asyncio.LimitOverrunError, OSError
+            ):
                 answer = await up_reader.readuntil(b'\r\n\r\n')
                 writer.write(rename_protocol(answer, SDK_PROTOCOL, LEGACY_PROTOCOL)[0])
 

@@ -24,6 +24,7 @@ class RateLimit(logging.Filter):
         self.suppressed = 0
 
     def filter(self, record: logging.LogRecord) -> bool:
+        """Whether the record goes through (the burst of its window), counting the rest."""
         key = (record.name, record.levelno)
         now = time.monotonic()
         start, count, dropped = self._windows.get(key, (now, 0, 0))

@@ -439,7 +439,9 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
     readings_html = f'<h2>Attitude streams read as</h2><ul>{readings}</ul>' if readings else ''
     mis = ''.join(
         f'<tr><td class="l">{html.escape(k)}</td><td>{m["angle_deg"]:.3f}</td><td>'
-        + ', '.join(f'{x:+.3f} ± {sg:.3f}' for x, sg in zip(m['rotvec_deg'], m['sigma_deg'], strict=True))
+        + ', '.join(
+            f'{x:+.3f} ± {sg:.3f}' for x, sg in zip(m['rotvec_deg'], m['sigma_deg'], strict=True)
+        )
         + f'</td><td>{m["readings"]}</td><td>{"yes" if m["applied"] else "no"}</td></tr>'
         for k, m in doc.get('misalignments', {}).items()
     )
@@ -517,8 +519,10 @@ OUTPUT_STEPS = 5
 def write_outputs(
     res: ReplayResult, out: Path, progress: Callable[[str], None] | None = None
 ) -> dict[str, Path]:
-    """All outputs into ``out`` (created if needed), then their manifest
-    (``replay.outputs.output_set``); ``progress`` is told each step."""
+    """All outputs into ``out`` (created if needed), then their manifest.
+
+    The manifest: ``replay.outputs.output_set``; ``progress`` is told each step.
+    """
     step = progress or (lambda _msg: None)
     out.mkdir(parents=True, exist_ok=True)
     run_id = new_run_id()

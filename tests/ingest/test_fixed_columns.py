@@ -114,5 +114,7 @@ def test_the_fast_path_reports_the_frame_id_it_skips(tmp_path):
     from tests.builders import write_imu_mcap
 
     path = write_imu_mcap(tmp_path / 'imu.mcap', 500)
-    stream = read_pass(path, ['/imu/data'], {'/imu/data': ['angular_velocity']}).streams['/imu/data']
+    stream = read_pass(path, ['/imu/data'], {'/imu/data': ['angular_velocity']}).streams[
+        '/imu/data'
+    ]
     assert stream.frame_ids == ('imu_link',)

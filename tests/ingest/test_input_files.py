@@ -26,7 +26,7 @@ gyro = "gyro"
 
 
 def test_a_device_a_pipe_and_a_directory_are_named(tmp_path):
-    with pytest.raises(InputFileError, match='expected a regular file .*found a character device'):
+    with pytest.raises(InputFileError, match=r'expected a regular file .*found a character device'):
         check_input_file('/dev/zero', 'AEM')
     fifo = tmp_path / 'pipe'
     os.mkfifo(fifo)
@@ -41,7 +41,7 @@ def test_a_file_beyond_its_kind_s_limit_is_refused(tmp_path, monkeypatch):
     big = tmp_path / 'm.toml'
     big.write_text('#' * 2048)
     monkeypatch.setitem(LIMITS, 'mission file', 1024)
-    with pytest.raises(InputFileError, match='at most 0 MiB, found 0 MiB|at most'):
+    with pytest.raises(InputFileError, match=r'at most'):
         check_input_file(big, 'mission file')
 
 
@@ -56,7 +56,9 @@ def test_replay_refuses_a_device_in_the_mission_in_one_line(tmp_path, capsys, ta
     log = write_imu_mcap(tmp_path / 'imu.mcap', 200)
     text = MISSION
     if table == '[orbit]':
-        text = text.split('[orbit.elements]')[0] + '[orbit]\n' + value + '\n[filter]\ngyro = "gyro"\n'
+        text = (
+            text.split('[orbit.elements]')[0] + '[orbit]\n' + value + '\n[filter]\ngyro = "gyro"\n'
+        )
     else:
         text += f'{table}\n{value}\n'
     path = tmp_path / 'm.toml'
@@ -70,7 +72,12 @@ def test_a_mission_file_that_is_a_device_or_a_pipe(tmp_path, capsys):
     fifo = tmp_path / 'pipe.toml'
     os.mkfifo(fifo)
     for config in ('/dev/zero', str(fifo)):
-        assert main(['replay', str(tmp_path / 'x.mcap'), '--config', config, '-o', str(tmp_path / 'o')]) == 1
+        assert (
+            main(
+                ['replay', str(tmp_path / 'x.mcap'), '--config', config, '-o', str(tmp_path / 'o')]
+            )
+            == 1
+        )
         assert 'expected a regular file' in capsys.readouterr().err
 
 

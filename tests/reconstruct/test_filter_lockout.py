@@ -16,7 +16,10 @@ from reconstruct.attitude_smoother import rts_smooth
 CHI2_3_9973 = 14.156
 
 
-def tumbling_pass(step_rad_s=np.radians(0.02), outage=(900.0, 1500.0), seed=3):
+STEP_RAD_S = np.radians(0.02)
+
+
+def tumbling_pass(step_rad_s=STEP_RAD_S, outage=(900.0, 1500.0), seed=3):
     """10 Hz gyro, 2 Hz tracker (2e-5 rad), truth by exact steps of the held rate."""
     rng = np.random.default_rng(seed)
     dt, n = 0.1, 18_000
@@ -75,13 +78,15 @@ def test_never_stay_locked_out(run):
 def test_stay_inside_their_3_sigma(run):
     name, rec, sm, truth, _ = run
     filt, smooth = _inside(rec.q, rec.p, truth), _inside(sm.q, sm.p, truth)
-    print(f'\ngyro + tracker, bias step and outage, {name}: inside 3σ filter {filt:.4f}, '
-          f'smoother {smooth:.4f}; lockouts {[(lk["epoch"], round(lk["drift_rad"], 5)) for lk in rec.lockouts]}')
+    print(
+        f'\ngyro + tracker, bias step and outage, {name}: inside 3σ filter {filt:.4f}, '
+        f'smoother {smooth:.4f}; lockouts {[(lk["epoch"], round(lk["drift_rad"], 5)) for lk in rec.lockouts]}'
+    )
     assert filt >= 0.99 and smooth >= 0.99
 
 
 def test_the_lockout_is_recorded_with_its_drift():
-    t_ns, gyro, st, truth = tumbling_pass()
+    t_ns, gyro, st, _ = tumbling_pass()
     meas = [QuaternionMeasurements('star_tracker', st, np.eye(3) * 2e-5**2)]
     rec = run_mekf(t_ns, gyro, meas, st[0], settings=FilterSettings(**TUNED))
     assert len(rec.lockouts) >= 1

@@ -161,7 +161,10 @@ def test_a_diverged_filter_recovers_by_reinitializing(simulated):
     # neither re-initialization nor the lock-out test: the gate keeps the filter off for good
     stuck = run_mekf(t, gyro, meas, q0, settings=replace(SETTINGS, lockout_s=None))
     s = FilterSettings(
-        gyro_noise=GYRO_NOISE, bias_walk=BIAS_WALK, initial_bias_sigma=1e-3, reinit_after_s=20.0,
+        gyro_noise=GYRO_NOISE,
+        bias_walk=BIAS_WALK,
+        initial_bias_sigma=1e-3,
+        reinit_after_s=20.0,
         lockout_s=None,
     )
     recovered = run_mekf(t, gyro, meas, q0, settings=s)

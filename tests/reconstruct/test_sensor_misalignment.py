@@ -29,7 +29,9 @@ def test_against_nonlinear_least_squares_and_the_truth():
     exact = least_squares(residual, np.zeros(3), xtol=1e-15, ftol=1e-15).x
     # first order in m: the linearization error is ~|m|² ≈ 2e-4 rad of 1.7e-2
     assert np.all(np.abs(est.rotvec_rad - exact) < 0.02 * np.linalg.norm(m_true))
-    assert np.all(np.abs(est.rotvec_rad - m_true) < 3 * est.sigma_rad + 0.02 * np.linalg.norm(m_true))
+    assert np.all(
+        np.abs(est.rotvec_rad - m_true) < 3 * est.sigma_rad + 0.02 * np.linalg.norm(m_true)
+    )
     # its σ is the least-squares σ: σ / √(readings · 2/3) per axis for isotropic directions
     assert np.allclose(est.sigma_rad, sigma / np.sqrt(len(u) * 2 / 3), rtol=0.1)
 

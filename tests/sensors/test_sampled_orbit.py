@@ -67,8 +67,8 @@ def test_extrapolation_is_two_body_j2_for_extrapolate_s_then_refused(truth):
     after = np.array([t[-1] + 30_000_000_000, t[-1] + 60_000_000_000])
     before = np.array([t[0] - 60_000_000_000])
     for epochs in (after, before):
-        r_x, v_x = sampled.state_gcrf(epochs)
-        r_t, v_t = orbit.state_gcrf(epochs)  # the same force model: integration error only
+        r_x, _ = sampled.state_gcrf(epochs)
+        r_t, _ = orbit.state_gcrf(epochs)  # the same force model: integration error only
         assert np.max(np.linalg.norm(r_x - r_t, axis=1)) < 1e-2
     with pytest.raises(OutOfRangeError) as err:
         sampled.state_gcrf(np.array([t[-1], t[-1] + 61_000_000_000]))

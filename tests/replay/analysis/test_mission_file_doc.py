@@ -45,13 +45,13 @@ def test_the_reference_section_is_the_one_the_schema_prints():
 
 def test_the_checker_knows_every_key_the_readers_take():
     keys = lambda name: {k.name for k in table_schema(name).keys}  # noqa: E731
-    assert ingest_mission._STREAM_KEYS == keys('streams.*')
-    assert ingest_mission._MISSION_KEYS == keys('mission')
+    assert keys('streams.*') == ingest_mission._STREAM_KEYS
+    assert keys('mission') == ingest_mission._MISSION_KEYS
     assert set(orbit_config._ELEMENTS) == keys('orbit.elements')
     assert set(pass_events.DEFAULTS) == keys('events')
     assert {f.name for f in fields(FilterSettings)} | {'gyro'} == keys('filter')
-    assert mission_tables._SENSOR_KEYS == keys('filter.sensors.*')
-    assert mission_tables._BOIS_KEYS <= keys('prediction')
+    assert keys('filter.sensors.*') == mission_tables._SENSOR_KEYS
+    assert keys('prediction') >= mission_tables._BOIS_KEYS
     plan = {f.name for f in fields(mission_tables.PlanSettings)} - {'plan'} | {'file'}
     assert plan == keys('plan')
 

@@ -39,7 +39,9 @@ def _with_oem(tmp, mission, shortfall_s: float, name: str):
     t[-1] = end
     r, v = sc.orbit().state_gcrf(t)
     _oem(tmp / f'{name}.oem', t, r, v)
-    text = re.sub(r'\[orbit\.elements\][^\[]*', f'[orbit]\noem = "{name}.oem"\n\n', mission.read_text())
+    text = re.sub(
+        r'\[orbit\.elements\][^\[]*', f'[orbit]\noem = "{name}.oem"\n\n', mission.read_text()
+    )
     path = tmp / f'{name}.toml'
     path.write_text(text)
     return path
@@ -54,5 +56,7 @@ def test_an_oem_a_second_short_is_extrapolated(leo):
 
 def test_an_oem_minutes_short_names_the_key_and_the_epoch(leo):
     tmp, log, mission = leo
-    with pytest.raises(MissionConfigError, match=r'far\.toml: \[orbit\] oem: .*first uncovered epoch 20'):
+    with pytest.raises(
+        MissionConfigError, match=r'far\.toml: \[orbit\] oem: .*first uncovered epoch 20'
+    ):
         load_replay_inputs(log, _with_oem(tmp, mission, 120.0, 'far'))

@@ -41,7 +41,7 @@ def _good_value(key):
         return key.choices[0]
     if key.kind in ('number', 'integer') and key.low is not None:
         high = key.high if key.high is not None else key.low + 2
-        return (key.low + high) / 2 if key.kind == 'number' else int(math.ceil(key.low + 0.5))
+        return (key.low + high) / 2 if key.kind == 'number' else math.ceil(key.low + 0.5)
     return GOOD[key.kind]
 
 
@@ -62,7 +62,9 @@ def _bad_literals(key) -> dict[str, str]:
         if key.low is not None:
             out['below'] = repr(key.low - 1.0 if key.kind == 'number' else int(key.low) - 1)
             if key.low_open:
-                out['at the open bound'] = repr(float(key.low) if key.kind == 'number' else int(key.low))
+                out['at the open bound'] = repr(
+                    float(key.low) if key.kind == 'number' else int(key.low)
+                )
         if key.high is not None and key.high < 1e9:
             out['above'] = repr(key.high + 1.0 if key.kind == 'number' else int(key.high) + 1)
         if key.kind == 'integer':
@@ -71,8 +73,12 @@ def _bad_literals(key) -> dict[str, str]:
     if key.kind == 'bool':
         return {'string': '"yes"', 'number': '1'}
     if key.kind in ('quaternion', 'unit_vector3'):
-        return {'not unit': '[1.0, 1.0, 1.0' + (', 1.0]' if key.kind == 'quaternion' else ']'),
-                'short': '[1.0]', 'nan': '[nan, 0.0, 0.0, 1.0]', 'strings': '["a", "b", "c"]'}
+        return {
+            'not unit': '[1.0, 1.0, 1.0' + (', 1.0]' if key.kind == 'quaternion' else ']'),
+            'short': '[1.0]',
+            'nan': '[nan, 0.0, 0.0, 1.0]',
+            'strings': '["a", "b", "c"]',
+        }
     if key.kind == 'file':
         return {'number': '12.5', 'device': '"/dev/zero"', 'absent': '"nowhere.txt"', 'empty': '""'}
     return {'number': '12.5', 'empty list': '[]', 'table-like': '{ a = 1 }'}
@@ -123,7 +129,9 @@ def test_good_values_pass_and_a_misspelled_key_is_named_with_its_neighbour(tmp_p
         check_mission(load_mission(path))
 
 
-@pytest.mark.parametrize(('typo', 'right'), [('comparre', 'compare'), ('predictions', 'prediction'), ('event', 'events')])
+@pytest.mark.parametrize(
+    ('typo', 'right'), [('comparre', 'compare'), ('predictions', 'prediction'), ('event', 'events')]
+)
 def test_a_misspelled_table_is_named_with_its_neighbour(tmp_path, typo, right):
     path = tmp_path / 'm.toml'
     path.write_text(f'[{typo}]\na = 1\n')
@@ -133,7 +141,9 @@ def test_a_misspelled_table_is_named_with_its_neighbour(tmp_path, typo, right):
 
 def test_the_command_line_says_it_in_one_line_before_any_work(tmp_path, capsys):
     path = tmp_path / 'm.toml'
-    path.write_text('[streams.gyro]\ntopic = "/imu"\nfield = "w"\n[filter]\ngyro = "gyro"\ngyro_noise = nan\n')
+    path.write_text(
+        '[streams.gyro]\ntopic = "/imu"\nfield = "w"\n[filter]\ngyro = "gyro"\ngyro_noise = nan\n'
+    )
     log = tmp_path / 'absent.mcap'  # never opened: the mission is refused first
     assert main(['replay', str(log), '--config', str(path), '-o', str(tmp_path / 'o')]) == 1
     err = capsys.readouterr().err
@@ -155,8 +165,14 @@ def _filter_mission(tmp_path, sensor: str) -> Path:
     [
         ('kind = "quaternion"\nsigma = 1e-4\ndirection = [0.0, 0.0, 1.0]\n', 'direction'),
         ('kind = "quaternion"\nsigma = 1e-4\ntarget = "sun"\n', 'target'),
-        ('kind = "vector"\ntarget = "sun"\nsigma = 1e-3\ndirection = [0.0, 0.0, 1.0]\n', 'direction'),
-        ('kind = "vector"\ntarget = "sun"\nsigma = 1e-3\nsensitive_axes = [[1.0, 0, 0], [0, 1.0, 0]]\n', 'sensitive_axes'),
+        (
+            'kind = "vector"\ntarget = "sun"\nsigma = 1e-3\ndirection = [0.0, 0.0, 1.0]\n',
+            'direction',
+        ),
+        (
+            'kind = "vector"\ntarget = "sun"\nsigma = 1e-3\nsensitive_axes = [[1.0, 0, 0], [0, 1.0, 0]]\n',
+            'sensitive_axes',
+        ),
     ],
 )
 def test_a_key_the_sensor_kind_does_not_use_is_refused(tmp_path, sensor, key):
@@ -177,9 +193,18 @@ def test_a_key_the_sensor_kind_does_not_use_is_refused(tmp_path, sensor, key):
 def test_the_issues_overflows_are_range_errors_on_one_line(tmp_path, capsys, line):
     key = line.split(' = ')[0]
     table = '[filter]\ngyro = "gyro"\n' + (line + '\n' if key == 'reinit_after_s' else '')
-    sensor = '' if key == 'reinit_after_s' else f'[filter.sensors.gyro]\nkind = "vector"\ntarget = "sun"\nsigma = 0.1\n{line}\n'.replace('sigma = 0.1\nsigma', 'sigma')
+    sensor = (
+        ''
+        if key == 'reinit_after_s'
+        else f'[filter.sensors.gyro]\nkind = "vector"\ntarget = "sun"\nsigma = 0.1\n{line}\n'.replace(
+            'sigma = 0.1\nsigma', 'sigma'
+        )
+    )
     path = tmp_path / 'm.toml'
     path.write_text('[streams.gyro]\ntopic = "/imu"\nfield = "w"\n' + table + sensor)
-    assert main(['replay', str(tmp_path / 'x.mcap'), '--config', str(path), '-o', str(tmp_path / 'o')]) == 1
+    assert (
+        main(['replay', str(tmp_path / 'x.mcap'), '--config', str(path), '-o', str(tmp_path / 'o')])
+        == 1
+    )
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and f'] {key}: expected' in err, err

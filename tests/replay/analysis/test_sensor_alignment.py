@@ -30,8 +30,12 @@ def misaligned(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('misaligned')
     log, mission, _ = write_scenario(_scenario(), tmp / 'p.mcap')
     applied = tmp / 'applied.toml'
-    applied.write_text(mission.read_text().replace('[filter]\n', '[filter]\nestimate_misalignment = true\n'))
-    return run_replay(load_replay_inputs(log, mission)), run_replay(load_replay_inputs(log, applied))
+    applied.write_text(
+        mission.read_text().replace('[filter]\n', '[filter]\nestimate_misalignment = true\n')
+    )
+    return run_replay(load_replay_inputs(log, mission)), run_replay(
+        load_replay_inputs(log, applied)
+    )
 
 
 def _inside(res) -> float:
@@ -45,14 +49,18 @@ def test_the_estimates_are_within_3_sigma_of_the_planted(misaligned):
     for name, planted in (('sun', SUN), ('mag', MAG)):
         est = res.misalignments[name]
         z = (est.rotvec_rad - planted) / est.sigma_rad
-        print(f'\n{name}: {np.degrees(est.rotvec_rad).round(4)} ± {np.degrees(est.sigma_rad).round(4)} deg, planted {np.degrees(planted)}')
+        print(
+            f'\n{name}: {np.degrees(est.rotvec_rad).round(4)} ± {np.degrees(est.sigma_rad).round(4)} deg, planted {np.degrees(planted)}'
+        )
         assert np.all(np.abs(z) < 3), (name, z)
     assert np.all(np.degrees(res.misalignments['sun'].sigma_rad) < 0.02)
 
 
 def test_taken_out_the_smoother_stays_inside_its_3_sigma(misaligned):
     left_in, taken_out = misaligned
-    print(f'\ninside 3σ: misalignment left in {_inside(left_in):.4f}, taken out {_inside(taken_out):.4f}')
+    print(
+        f'\ninside 3σ: misalignment left in {_inside(left_in):.4f}, taken out {_inside(taken_out):.4f}'
+    )
     assert taken_out.misalignment_applied and _inside(taken_out) >= 0.99
     assert not any(e.kind == 'filter_lockout' for e in taken_out.events)
 
@@ -70,7 +78,12 @@ def test_left_in_the_lockout_is_dated_and_the_tracker_accepted_again(misaligned)
 
 
 def test_aligned_sensors_no_lockout(tmp_path):
-    log, mission, _ = write_scenario(_scenario(sun=np.zeros(3), mag=np.zeros(3)), tmp_path / 'p.mcap')
+    log, mission, _ = write_scenario(
+        _scenario(sun=np.zeros(3), mag=np.zeros(3)), tmp_path / 'p.mcap'
+    )
     res = run_replay(load_replay_inputs(log, mission))
     assert not any(e.kind == 'filter_lockout' for e in res.events)
-    assert all(np.degrees(m.rotvec_rad) @ np.degrees(m.rotvec_rad) < 0.05**2 for m in res.misalignments.values())
+    assert all(
+        np.degrees(m.rotvec_rad) @ np.degrees(m.rotvec_rad) < 0.05**2
+        for m in res.misalignments.values()
+    )

@@ -53,7 +53,10 @@ def test_the_draft_reads_the_log_right(drafted):
     assert (streams['star_tracker']['convention'], streams['star_tracker'].get('scalar', 'last')) == (
         'gcrf_from_body', 'last',
     )  # fmt: skip
-    assert (streams['onboard']['convention'], streams['onboard']['scalar']) == ('body_from_gcrf', 'first')
+    assert (streams['onboard']['convention'], streams['onboard']['scalar']) == (
+        'body_from_gcrf',
+        'first',
+    )
     assert doc['orbit'] == {'stream': 'gnss', 'frame': 'itrf'}
     assert doc['filter']['gyro'] == 'gyro' and doc['compare'] == {'onboard': 'onboard'}
     tracker = doc['filter']['sensors']['star_tracker']
@@ -106,7 +109,9 @@ def test_conventions_declared_wrong_raise_the_warning(drafted, tmp_path):
     wrong = tmp_path / 'wrong.toml'
     wrong.write_text(text)
     doc = _replay(log, wrong, tmp_path / 'out')
-    flagged = {s for e in doc['events'] if e['kind'] == 'convention_mismatch' for s in e['channels']}
+    flagged = {
+        s for e in doc['events'] if e['kind'] == 'convention_mismatch' for s in e['channels']
+    }
     assert len(flagged) == 2, flagged
 
 
@@ -140,7 +145,7 @@ def test_a_frame_the_tree_does_not_know_is_named(drafted, tmp_path, capsys):
     mission.write_text(mission.read_text().replace('frame = "st_link"', 'frame = "st_lnk"'))
     assert main(['replay', str(log), '--config', str(mission), '-o', str(tmp_path / 'o')]) == 1
     err = capsys.readouterr().err
-    assert "[streams.star_tracker] frame" in err and "'st_lnk'" in err and 'st_link' in err
+    assert '[streams.star_tracker] frame' in err and "'st_lnk'" in err and 'st_link' in err
 
 
 def test_inspect_conventions_on_the_log_alone(drafted, capsys):
@@ -148,22 +153,35 @@ def test_inspect_conventions_on_the_log_alone(drafted, capsys):
     assert main(['inspect', str(log), '--conventions', '--json']) == 0
     doc = json.loads(capsys.readouterr().out)
     got = {v['topic']: (v['direction'], v['scalar']) for v in doc.values()}
-    assert got == {'/star_tracker': ('gcrf_from_body', 'last'), '/attitude_estimate': ('body_from_gcrf', 'first')}
+    assert got == {
+        '/star_tracker': ('gcrf_from_body', 'last'),
+        '/attitude_estimate': ('body_from_gcrf', 'first'),
+    }
     assert main(['inspect', str(log), '--conventions']) == 0
     text = capsys.readouterr().out
     assert 'rate scatter' in text and '/attitude_estimate: body_from_gcrf, scalar first' in text
 
 
-def test_an_orbit_that_does_not_cover_the_pass_names_the_key_and_the_epoch(drafted, tmp_path, capsys):
+def test_an_orbit_that_does_not_cover_the_pass_names_the_key_and_the_epoch(
+    drafted, tmp_path, capsys
+):
     log, mission, _ = drafted
     short = tmp_path / 'short.toml'
     # the GNSS ends at 2399 s, the gyro at 2399.9 s: without extrapolation, uncovered
-    short.write_text(mission.read_text().replace('frame = "itrf"', 'frame = "itrf"\nextrapolate_s = 0.0'))
+    short.write_text(
+        mission.read_text().replace('frame = "itrf"', 'frame = "itrf"\nextrapolate_s = 0.0')
+    )
     assert main(['replay', str(log), '--config', str(short), '-o', str(tmp_path / 'o')]) == 1
     err = capsys.readouterr().err
-    assert 'short.toml: [orbit] stream' in err and 'first uncovered epoch 2025-03-10T10:39:59.100Z' in err
+    assert (
+        'short.toml: [orbit] stream' in err
+        and 'first uncovered epoch 2025-03-10T10:39:59.100Z' in err
+    )
     # with its 60 s default the same stream covers the pass
-    assert main(['replay', str(log), '--config', str(mission), '-o', str(tmp_path / 'o2'), '--quiet']) == 0
+    assert (
+        main(['replay', str(log), '--config', str(mission), '-o', str(tmp_path / 'o2'), '--quiet'])
+        == 0
+    )
 
 
 def test_a_gnss_outage_is_an_expected_outage_not_an_error(tmp_path):

@@ -195,7 +195,16 @@ def test_a_salvaged_replay_says_what_it_lost_on_stderr_and_in_the_report(short_p
         '--strict',
     )  # fmt: skip
     assert strict.returncode == 5 and (tmp_path / 's' / 'report.html').exists()
-    clean = run('replay', str(path), '--config', str(mission), '--out', str(tmp_path / 'c'), '--quiet', '--strict')
+    clean = run(
+        'replay',
+        str(path),
+        '--config',
+        str(mission),
+        '--out',
+        str(tmp_path / 'c'),
+        '--quiet',
+        '--strict',
+    )
     assert clean.returncode == 0, clean.stderr
 
 

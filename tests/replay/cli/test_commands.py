@@ -269,5 +269,7 @@ def test_plan_command_counts_significant_impulses_only(tmp_path, capsys):
     assert sum(line.startswith('  t = ') for line in out.splitlines()) == n
     assert len(json.loads((tmp_path / 'p.json').read_text())['impulse']) == n
     # a vanishing impulse (Carter-C's 2.2e-9) is not one
-    tiny = ImpulsePlan(np.array([0.0, 1.0, 2.0]), np.array([[1.0, 0, 0], [2.2e-9, 0, 0], [0, 0, 1.0]]), 'x', {})
+    tiny = ImpulsePlan(
+        np.array([0.0, 1.0, 2.0]), np.array([[1.0, 0, 0], [2.2e-9, 0, 0], [0, 0, 1.0]]), 'x', {}
+    )
     assert tiny.significant().t_s.tolist() == [0.0, 2.0]

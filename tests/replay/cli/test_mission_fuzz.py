@@ -15,8 +15,14 @@ from hypothesis import strategies as st
 from replay.analysis.mission_schema import TABLES
 from replay.cli import main
 
-TABLE_NAMES = [t.name.replace('*', 'gyro') for t in TABLES] + ['comparre', 'predictions', 'event', 'x']
-KEYS = sorted({k.name for t in TABLES for k in t.keys}) + ['sigmaa', 'foo', '']
+TABLE_NAMES = [
+    *(t.name.replace('*', 'gyro') for t in TABLES),
+    'comparre',
+    'predictions',
+    'event',
+    'x',
+]
+KEYS = [*sorted({k.name for t in TABLES for k in t.keys}), 'sigmaa', 'foo', '']
 
 scalars = st.one_of(
     st.integers(min_value=-(2**63), max_value=2**63 - 1),
@@ -25,14 +31,22 @@ scalars = st.one_of(
     st.text(max_size=12),
     st.sampled_from(['gyro', 'sun', 'quaternion', 'vector', 'lvlh', 'itrf', '/dev/zero', 'm.toml']),
 )
-values = st.one_of(scalars, st.lists(scalars, max_size=5), st.lists(st.lists(st.floats(-2, 2), max_size=4), max_size=3))
+values = st.one_of(
+    scalars,
+    st.lists(scalars, max_size=5),
+    st.lists(st.lists(st.floats(-2, 2), max_size=4), max_size=3),
+)
 
 
 def _literal(v) -> str:
     if isinstance(v, bool):
         return 'true' if v else 'false'
     if isinstance(v, float):
-        return 'nan' if v != v else ('inf' if v == float('inf') else '-inf' if v == float('-inf') else repr(v))
+        return (
+            'nan'
+            if v != v
+            else ('inf' if v == float('inf') else '-inf' if v == float('-inf') else repr(v))
+        )
     if isinstance(v, int):
         return str(v)
     if isinstance(v, str):
@@ -41,7 +55,9 @@ def _literal(v) -> str:
 
 
 documents = st.dictionaries(
-    st.sampled_from(TABLE_NAMES), st.dictionaries(st.sampled_from(KEYS), values, max_size=6), max_size=6
+    st.sampled_from(TABLE_NAMES),
+    st.dictionaries(st.sampled_from(KEYS), values, max_size=6),
+    max_size=6,
 )
 
 BASE = '[streams.gyro]\ntopic = "/imu/data"\nfield = "angular_velocity"\n'
@@ -63,7 +79,9 @@ def test_random_mission_files_end_in_an_exit_code_and_one_line(doc, with_base):
         mission.write_text('\n'.join(lines))
         err = io.StringIO()
         with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-            code = main(['replay', str(log), '--config', str(mission), '-o', str(tmp / 'out'), '--quiet'])
+            code = main(
+                ['replay', str(log), '--config', str(mission), '-o', str(tmp / 'out'), '--quiet']
+            )
         text = err.getvalue()
         assert code in (0, 1, 2, 3, 4), (code, text)
         assert 'Traceback' not in text
@@ -99,11 +117,15 @@ def _typed(spec):
         return st.booleans()
     if spec.kind in ('unit_vector3', 'quaternion'):
         n = 3 if spec.kind == 'unit_vector3' else 4
-        return st.lists(st.floats(-1, 1), min_size=n, max_size=n).filter(
-            lambda v: sum(x * x for x in v) > 0.01
-        ).map(lambda v: [x / sum(y * y for y in v) ** 0.5 for x in v])
+        return (
+            st.lists(st.floats(-1, 1), min_size=n, max_size=n)
+            .filter(lambda v: sum(x * x for x in v) > 0.01)
+            .map(lambda v: [x / sum(y * y for y in v) ** 0.5 for x in v])
+        )
     if spec.kind == 'stream':
-        return st.sampled_from(['gyro', 'star_tracker', 'onboard', 'sun_sensor', 'magnetometer', 'gnss'])
+        return st.sampled_from(
+            ['gyro', 'star_tracker', 'onboard', 'sun_sensor', 'magnetometer', 'gnss']
+        )
     return values
 
 
@@ -113,7 +135,7 @@ def _typed(spec):
     data=st.data(),
     value=values,
 )
-def test_one_key_of_a_working_mission_set_at_random(table, data, value):  # noqa: PLR0914
+def test_one_key_of_a_working_mission_set_at_random(table, data, value):
     """A drafted mission that replays, with one key of one table given a random value: the
     replay runs or refuses in one line, never a traceback (values that pass the checks reach
     the filter, the prediction and the outputs)."""
@@ -126,7 +148,9 @@ def test_one_key_of_a_working_mission_set_at_random(table, data, value):  # noqa
     key = spec.name
     if data.draw(st.booleans()):  # half the time a value of the key's own type and range
         value = data.draw(_typed(spec))
-    name = table.name.replace('*', 'star_tracker' if table.name.startswith('filter.sensors') else 'gyro')
+    name = table.name.replace(
+        '*', 'star_tracker' if table.name.startswith('filter.sensors') else 'gyro'
+    )
     doc = tomllib.loads(_DRAFT['text'])
     where = doc
     for part in name.split('.'):
@@ -136,7 +160,9 @@ def test_one_key_of_a_working_mission_set_at_random(table, data, value):  # noqa
 
     def emit(prefix, body):
         scalars = {k: v for k, v in body.items() if not isinstance(v, dict)}
-        lines.append(f'[{prefix}]\n' + ''.join(f'{k} = {_literal(v)}\n' for k, v in scalars.items()))
+        lines.append(
+            f'[{prefix}]\n' + ''.join(f'{k} = {_literal(v)}\n' for k, v in scalars.items())
+        )
         for k, v in body.items():
             if isinstance(v, dict):
                 emit(f'{prefix}.{k}', v)
@@ -148,7 +174,17 @@ def test_one_key_of_a_working_mission_set_at_random(table, data, value):  # noqa
     mission.write_text('\n'.join(lines))
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        code = main(['replay', str(_DRAFT['log']), '--config', str(mission), '-o', str(tmp / 'out'), '--quiet'])
+        code = main(
+            [
+                'replay',
+                str(_DRAFT['log']),
+                '--config',
+                str(mission),
+                '-o',
+                str(tmp / 'out'),
+                '--quiet',
+            ]
+        )
     text = err.getvalue()
     assert code in (0, 1, 2, 3, 4), (code, text)
     assert 'Traceback' not in text and 'please report it' not in text, text

@@ -124,7 +124,9 @@ def test_too_many_pending_connections_evict_the_oldest(echo_port):
     from replay.console.connection_limit import PENDING_PER_CLIENT
 
     front = ConnectionLimiter('127.0.0.1', 0, echo_port, max_clients=1, max_buffer_bytes=1 << 20)
-    idle = [socket.create_connection(('127.0.0.1', front.port)) for _ in range(PENDING_PER_CLIENT + 4)]
+    idle = [
+        socket.create_connection(('127.0.0.1', front.port)) for _ in range(PENDING_PER_CLIENT + 4)
+    ]
     try:
         idle[0].settimeout(5)
         assert idle[0].recv(16) == b''  # the oldest, evicted without waiting for its timeout
@@ -138,13 +140,19 @@ def test_too_many_pending_connections_evict_the_oldest(echo_port):
 
 
 def test_the_former_protocol_name_is_accepted(sdk_echo_port):
-    front = ConnectionLimiter('127.0.0.1', 0, sdk_echo_port, max_clients=2, max_buffer_bytes=1 << 20)
+    front = ConnectionLimiter(
+        '127.0.0.1', 0, sdk_echo_port, max_clients=2, max_buffer_bytes=1 << 20
+    )
     try:
-        with connect(f'ws://127.0.0.1:{front.port}', subprotocols=['foxglove.websocket.v1'], open_timeout=5) as ws:
+        with connect(
+            f'ws://127.0.0.1:{front.port}', subprotocols=['foxglove.websocket.v1'], open_timeout=5
+        ) as ws:
             assert ws.subprotocol == 'foxglove.websocket.v1'
             ws.send('old name')
             assert ws.recv(timeout=5) == 'old name'
-        with connect(f'ws://127.0.0.1:{front.port}', subprotocols=['foxglove.sdk.v1'], open_timeout=5) as ws:
+        with connect(
+            f'ws://127.0.0.1:{front.port}', subprotocols=['foxglove.sdk.v1'], open_timeout=5
+        ) as ws:
             assert ws.subprotocol == 'foxglove.sdk.v1'
     finally:
         front.close()
