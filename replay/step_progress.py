@@ -30,6 +30,7 @@ class StepProgress:
         self._since = 0.0
         self._bar = None
         self._task = None
+        self._console = None
 
     def __enter__(self) -> StepProgress:
         if self.enabled:
@@ -44,29 +45,32 @@ class StepProgress:
             )
 
             # no source location after each line (log_path); the bar only on a terminal, where
-            # it redraws: on a captured stderr it would leave its last frame among the logs
-            console = Console(stderr=True, log_path=False)
-            self._bar = Progress(
-                SpinnerColumn(),
-                TextColumn('[bold]{task.description}'),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TimeElapsedColumn(),
-                console=console,
-                disable=not console.is_terminal,
-            )
-            self._bar.start()
-            self._task = self._bar.add_task(self.title, total=self.total)
+            # it redraws: on a captured stderr it would leave its last frame among the logs (and
+            # older rich writes a blank line when even a disabled bar stops)
+            self._console = console = Console(stderr=True, log_path=False)
+            if console.is_terminal:
+                self._bar = Progress(
+                    SpinnerColumn(),
+                    TextColumn('[bold]{task.description}'),
+                    BarColumn(),
+                    MofNCompleteColumn(),
+                    TimeElapsedColumn(),
+                    console=console,
+                )
+                self._bar.start()
+                self._task = self._bar.add_task(self.title, total=self.total)
         return self
 
     def __call__(self, step: str) -> None:
         """Begin ``step`` (the previous step, if any, is done)."""
         self._finish_current()
         self._current, self._since = step, time.perf_counter()
+        done = len(self.durations)
+        grown = self.enabled and done >= self.total
+        if grown:
+            self.total = done + 1
         if self._bar is not None:
-            done = len(self.durations)
-            if done >= self.total:
-                self.total = done + 1
+            if grown:
                 self._bar.update(self._task, total=self.total)
             self._bar.update(self._task, description=f'{self.title}: {step}')
 
@@ -75,8 +79,9 @@ class StepProgress:
             return
         dt = time.perf_counter() - self._since
         self.durations[self._current] = self.durations.get(self._current, 0.0) + dt
+        if self._console is not None:
+            self._console.log(f'{self._current}: {dt:.2f} s')
         if self._bar is not None:
-            self._bar.console.log(f'{self._current}: {dt:.2f} s')
             self._bar.advance(self._task)
         self._current = None
 
@@ -94,10 +99,9 @@ class StepProgress:
                     self._task, total=len(self.durations), completed=len(self.durations),
                     description=f'{self.title}: done',
                 )  # fmt: skip
-                if not self._bar.console.is_terminal:  # no bar drawn: the end as a log line
-                    total = sum(self.durations.values())
-                    self._bar.console.log(f'{self.title}: done, {total:.2f} s')
             self._bar.stop()
+        elif self._console is not None and exc_type is None:  # no bar: the end as a log line
+            self._console.log(f'{self.title}: done, {sum(self.durations.values()):.2f} s')
 
 
 __all__ = ['StepProgress']

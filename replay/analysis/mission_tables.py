@@ -170,9 +170,10 @@ def sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterS
             raise MissionConfigError(
                 path, f'[filter] {key}', f'one of {sorted(known | {"gyro", "sensors"})}', repr(key)
             )
-    settings = FilterSettings(
-        **{k: table[k] if k in switches else float(table[k]) for k in known if k in table}
-    )
+    values = {k: table[k] if k in switches else float(table[k]) for k in known if k in table}
+    if values.get('lockout_s') == 0.0:
+        values['lockout_s'] = None  # 0: no lock-out test
+    settings = FilterSettings(**values)
     specs = []
     for name, t in (table.get('sensors') or {}).items():
         where = f'[filter.sensors.{name}]'

@@ -102,3 +102,26 @@ def test_kepler_from_the_last_sample_is_what_extrapolation_uses(truth):
     epoch = np.array([t[-1] + 45_000_000_000])
     direct = KeplerJ2Orbit.from_state(int(t[-1]), r[-1], v[-1]).state_gcrf(epoch)
     np.testing.assert_allclose(sampled.state_gcrf(epoch)[0], direct[0], atol=1e-9)
+
+
+def test_position_and_velocity_from_two_streams(truth):
+    """``[orbit] stream`` + ``velocity_stream`` (PoseStamped and TwistStamped, or two
+    Vector3Stamped): paired by epoch, a fix whose other half is missing left out."""
+    from sensors.orbit_config import orbit_from_table
+
+    orbit, t, r, v = truth
+    streams = {'pos': (t, r / 1e3), 'vel': (np.delete(t, 5), np.delete(v, 5, axis=0) / 1e3)}
+    got = orbit_from_table(
+        {'stream': 'pos', 'velocity_stream': 'vel'},
+        None,
+        lambda n: (streams[n][0], streams[n][1] * 1e3),
+    )
+    assert got.t_ns.size == t.size - 1
+    mid = t[10:20] + 500_000_000
+    assert np.max(np.linalg.norm(got.state_gcrf(mid)[0] - orbit.state_gcrf(mid)[0], axis=1)) < 1.0
+    from sensors.errors import SensorConfigError
+
+    with pytest.raises(
+        SensorConfigError, match=r'\[orbit\] stream: expected position and velocity'
+    ):
+        orbit_from_table({'stream': 'pos'}, None, lambda n: streams[n])

@@ -91,3 +91,17 @@ def test_plan_table_names_a_stream_and_a_plan(leo, tmp_path):
     with pytest.raises(MissionConfigError) as err:
         load_replay_inputs(path, mission)
     assert err.value.key == '[plan] navigation'
+
+
+def test_lockout_zero_switches_the_test_off(tmp_path):
+    from ingest.mission import load_mission
+    from replay.analysis.mission_tables import sensor_specs
+
+    path = tmp_path / 'm.toml'
+    base = '[streams.gyro]\ntopic = "/imu"\nfield = "w"\n[filter]\ngyro = "gyro"\n'
+    path.write_text(base + 'lockout_s = 0\n')
+    assert sensor_specs(load_mission(path))[2].lockout_s is None
+    path.write_text(base + 'lockout_s = 45.0\n')
+    assert sensor_specs(load_mission(path))[2].lockout_s == 45.0
+    path.write_text(base)
+    assert sensor_specs(load_mission(path))[2].lockout_s == 30.0
