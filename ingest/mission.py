@@ -105,7 +105,8 @@ class Mission:
     raw: dict
 
 
-def _suggest(word: str, options: set[str]) -> str:
+def suggest(word: str, options: Collection[str]) -> str:
+    """``" (did you mean X?)"`` for the closest of ``options``, or nothing."""
     close = difflib.get_close_matches(word, sorted(options), n=1)
     return f' (did you mean {close[0]!r}?)' if close else ''
 
@@ -146,7 +147,7 @@ def load_mission(path: Path | str) -> Mission:
                 path,
                 f'[mission] {key}',
                 f'one of {sorted(_MISSION_KEYS)}',
-                repr(key) + _suggest(key, _MISSION_KEYS),
+                repr(key) + suggest(key, _MISSION_KEYS),
             )
     for key in ('name', 'description', 'object_name', 'object_id', 'body_frame'):
         if key in mission and not (isinstance(mission[key], str) and mission[key].strip()):
@@ -168,7 +169,7 @@ def load_mission(path: Path | str) -> Mission:
                     path,
                     f'{where} {key}',
                     f'one of {sorted(_STREAM_KEYS)}',
-                    repr(key) + _suggest(key, _STREAM_KEYS),
+                    repr(key) + suggest(key, _STREAM_KEYS),
                 )
         topic = table.get('topic')
         if not isinstance(topic, str) or not topic:
@@ -191,7 +192,7 @@ def load_mission(path: Path | str) -> Mission:
                 path,
                 f'{where} unit',
                 f'one of {sorted(known)}',
-                repr(unit) + (_suggest(unit, known) if isinstance(unit, str) else ''),
+                repr(unit) + (suggest(unit, known) if isinstance(unit, str) else ''),
             )
         frame = table.get('frame')
         if frame is not None and not isinstance(frame, str):
@@ -205,7 +206,7 @@ def load_mission(path: Path | str) -> Mission:
         if convention not in CONVENTIONS:
             raise MissionConfigError(
                 path, f'{where} convention', ' or '.join(f'"{c}"' for c in CONVENTIONS),
-                repr(convention) + (_suggest(convention, set(CONVENTIONS)) if isinstance(convention, str) else ''),
+                repr(convention) + (suggest(convention, set(CONVENTIONS)) if isinstance(convention, str) else ''),
             )  # fmt: skip
         scalar = table.get('scalar')
         if scalar is not None and scalar not in SCALAR_ORDERS:
@@ -294,4 +295,5 @@ __all__ = [
     'StreamSpec',
     'load_mission',
     'read_mission_pass',
+    'suggest',
 ]

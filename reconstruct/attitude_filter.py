@@ -49,6 +49,12 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.stats import chi2
 
+from reconstruct.filter_lockout import (
+    REASON_ACCEPTED,
+    REASON_GATED,
+    first_lockout,
+    most_precise_sensor,
+)
 from reconstruct.filter_measurements import (
     KIND_DIHEDRAL_PAIR,
     KIND_QUATERNION,
@@ -69,15 +75,11 @@ from sensors.quaternions import compose_xyzw, rotate_xyzw, rotvec_from_xyzw, xyz
 
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 
-REASON_ACCEPTED = 0
-REASON_GATED = 1
 REASON_DISTURBED = 2
 REASON_REINIT = 3
 
 #: Directions closer than this sine to parallel do not make a deterministic attitude.
 MIN_DIRECTION_SINE = 0.05
-#: A lock-out needs at least this many rejected readings in a row (one outlier is not one).
-LOCKOUT_READINGS = 5
 
 
 @dataclass(frozen=True)
@@ -414,41 +416,6 @@ def _reset(out, k: int, solution, s: FilterSettings) -> None:
     p[:3, 3:] = p[3:, :3] = 0.0
     p[3:6, 3:6] = np.maximum(p[3:6, 3:6], np.eye(3) * s.initial_bias_sigma**2)
     q_out[k], b_out[k], p_out[k] = q, bp_out[k], p
-
-
-def most_precise_sensor(measurements: list[Measurement]) -> int | None:
-    """The index of the quaternion sensor of smallest covariance trace (None without one)."""
-    best = None
-    for i, m in enumerate(measurements):
-        if isinstance(m, QuaternionMeasurements):
-            trace = float(np.trace(np.atleast_3d(m.covariance).reshape(-1, 3, 3)[0]))
-            if best is None or trace < best[0]:
-                best = (trace, i)
-    return None if best is None else best[1]
-
-
-def first_lockout(
-    decision: NDArray[np.int8], t_ns: NDArray[np.int64], start: int, lockout_ns: int
-) -> tuple[int, int] | None:
-    """The first lock-out of a sensor at or after ``start``: (k, j), or None.
-
-    Epoch k is where its readings have all been rejected for more than ``lockout_ns`` since
-    its last accepted one (epoch j), at least ``LOCKOUT_READINGS`` of them.
-    """
-    accepted = np.flatnonzero(decision == REASON_ACCEPTED)
-    rejected = np.flatnonzero(decision == REASON_GATED)
-    candidates = rejected[rejected >= start]
-    if candidates.size == 0:
-        return None
-    pos = np.searchsorted(accepted, candidates) - 1
-    last = np.where(pos >= 0, accepted[np.maximum(pos, 0)], 0)
-    count = np.searchsorted(rejected, candidates, 'right') - np.searchsorted(
-        rejected, last, 'right'
-    )
-    hit = np.flatnonzero((t_ns[candidates] - t_ns[last] > lockout_ns) & (count >= LOCKOUT_READINGS))
-    if hit.size == 0:
-        return None
-    return int(candidates[hit[0]]), int(last[hit[0]])
 
 
 def first_deterministic_attitude(
