@@ -336,7 +336,7 @@ def _directions_at(measurements: list[Measurement], packed: PackedMeasurements, 
             continue
         if packed.kind[i] == KIND_VECTOR:
             body.append(packed.z[i, k, :3])
-            sig.append(m.sigma)
+            sig.append(float(np.sqrt(packed.covariance[i, k, 0, 0])))
         elif packed.kind[i] == KIND_DIHEDRAL_PAIR:
             angles = packed.z[i, k, :2][None]
             d = m.pair.direction_body(angles)[0]

@@ -49,7 +49,8 @@ class VectorMeasurements:
         name: Sensor name.
         reference: Reference direction(s) in the reference frame, (3,) or (N, 3), unit.
         body: Measured directions in body axes, (N, 3) (normalized here; NaN rows: no reading).
-        sigma: 1σ of each component of the unit vector (≈ angle noise, rad).
+        sigma: 1σ of each component of the unit vector (≈ angle noise, rad): one for every
+            reading, or (N,) per reading (an adaptive noise, ``reconstruct.imu_orientation``).
         disturbance_threshold: Optional: readings whose norm departs from the median by more
             than this fraction are flagged as disturbed and not used (a magnetometer near
             iron, an accelerometer under linear acceleration).
@@ -57,15 +58,18 @@ class VectorMeasurements:
             magnetometer: its errors then cannot tilt the estimate; the vertical comes from
             the accelerometer).
         vertical: The reference frame's vertical, for ``heading_only``.
+        disturbed: Optional (N,) mask of readings the caller found disturbed (kept in the
+            record as disturbed, not used).
     """
 
     name: str
     reference: NDArray[np.float64]
     body: NDArray[np.float64]
-    sigma: float
+    sigma: float | NDArray[np.float64]
     disturbance_threshold: float | None = None
     heading_only: bool = False
     vertical: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    disturbed: NDArray[np.bool_] | None = None
 
 
 @dataclass(frozen=True)
@@ -234,11 +238,14 @@ def pack(measurements: list[Measurement], n: int) -> PackedMeasurements:
             unit, norm, have = _normalized(m.name, m.body, n, 'body directions')
             z[i, have, :3] = unit[have]
             ref[i] = _references(m.reference, n)
-            cov[i, :, :3, :3] = np.eye(3) * m.sigma**2
+            sigma = np.broadcast_to(np.asarray(m.sigma, dtype=np.float64), (n,))
+            cov[i, :, :3, :3] = np.eye(3) * (sigma**2)[:, None, None]
             usable[i, have] = 0
             if m.disturbance_threshold is not None:
                 med = np.nanmedian(norm[have]) if have.any() else np.nan
                 usable[i, have & (np.abs(norm / med - 1) > m.disturbance_threshold)] = 2
+            if m.disturbed is not None:
+                usable[i, have & np.asarray(m.disturbed, dtype=np.bool_)] = 2
             kind[i], dim[i] = KIND_VECTOR, 3
             heading[i] = m.heading_only
             if m.heading_only:
