@@ -72,6 +72,8 @@ class IndependentPass:
     gnss_gap_s: tuple[float, float] | None = None  # no GNSS fix over this span (s from t0)
     tracker_frame: str | None = None  # publish the tracker's own frame on /tf_static
     tracker_mounting: Rotation = TRACKER_MOUNTING
+    star_outage_s: tuple[float, float] | None = None  # no tracker reading over this span
+    vector_sensors: bool = True  # write the Sun sensor and the magnetometer
     seed: int = 7
 
     @property
@@ -222,15 +224,8 @@ def write_independent_pass(path: Path, g: IndependentPass | None = None) -> dict
     b_body = att_1.apply(b_gcrf) + rng.normal(0, g.mag_sigma_t, (t_1.size, 3))
     onboard = _noisy(att_1, np.full(3, g.onboard_sigma), rng).as_quat()
 
-    bore = np.asarray(g.star_boresight) / np.linalg.norm(g.star_boresight)
     att_2 = true_attitude(g, t_2)
-    # errors in a frame whose z is the boresight: small across it, larger about it
-    e = rng.normal(0, 1, (t_2.size, 3)) * [g.star_sigma, g.star_sigma, g.star_roll_sigma]
-    z = bore
-    x = np.cross([1.0, 0, 0], z) if abs(z[0]) < 0.9 else np.cross([0, 1.0, 0], z)
-    x /= np.linalg.norm(x)
-    frame = np.column_stack([x, np.cross(z, x), z])  # body_from_bore
-    star = Rotation.from_rotvec(e @ frame.T) * att_2  # body_from_gcrf, measured
+    star = Rotation.from_rotvec(star_tracker_errors(g, t_2.size, rng)) * att_2  # body_from_gcrf
     star_frame = 'gcrf'
     if g.tracker_frame is not None:
         star = g.tracker_mounting.inv() * star  # tracker_from_gcrf: the tracker's own frame
@@ -268,6 +263,9 @@ def write_independent_pass(path: Path, g: IndependentPass | None = None) -> dict
                 linear_acceleration=vec3(x=0.0, y=0.0, z=0.0), linear_acceleration_covariance=cov9,
             ), t)  # fmt: skip
         elif kind == 2:
+            since = (t - g.t0_ns) * 1e-9
+            if g.star_outage_s is not None and g.star_outage_s[0] <= since < g.star_outage_s[1]:
+                continue
             q = star[k].inv().as_quat()  # the ROS reading: the body's (or tracker's) orientation
             frame_id = star_frame if g.tracker_frame is None else 'gcrf'
             log.write('/star_tracker', 'geometry_msgs/msg/QuaternionStamped',
@@ -275,14 +273,15 @@ def write_independent_pass(path: Path, g: IndependentPass | None = None) -> dict
                           header=_header(t, frame_id), quaternion=quat(x=q[0], y=q[1], z=q[2], w=q[3])),
                       t)  # fmt: skip
         else:
-            if lit[k]:
+            if lit[k] and g.vector_sensors:
                 s = sun_body[k]
                 log.write('/sun_sensor', 'geometry_msgs/msg/Vector3Stamped',
                           T['geometry_msgs/msg/Vector3Stamped'](
                               header=_header(t, 'base_link'), vector=vec3(x=s[0], y=s[1], z=s[2])),
                           t)  # fmt: skip
             b = b_body[k]
-            log.write('/magnetometer', 'sensor_msgs/msg/MagneticField',
+            if g.vector_sensors:
+                log.write('/magnetometer', 'sensor_msgs/msg/MagneticField',
                       T['sensor_msgs/msg/MagneticField'](
                           header=_header(t, 'base_link'), magnetic_field=vec3(x=b[0], y=b[1], z=b[2]),
                           magnetic_field_covariance=cov9), t)  # fmt: skip
@@ -320,3 +319,44 @@ def write_independent_pass(path: Path, g: IndependentPass | None = None) -> dict
         'bias_step_ns': step_ns,
         'r_gcrf': (t_1, r, v),
     }
+
+
+def star_tracker_errors(g: IndependentPass, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Rotation-vector errors in body axes, (n, 3): σ across the boresight, larger about it."""
+    z = np.asarray(g.star_boresight) / np.linalg.norm(g.star_boresight)
+    x = np.cross([1.0, 0, 0], z) if abs(z[0]) < 0.9 else np.cross([0, 1.0, 0], z)
+    x /= np.linalg.norm(x)
+    body_from_bore = np.column_stack([x, np.cross(z, x), z])
+    e = rng.normal(0, 1, (n, 3)) * [g.star_sigma, g.star_sigma, g.star_roll_sigma]
+    return e @ body_from_bore.T
+
+
+def star_tracker_covariance(g: IndependentPass) -> np.ndarray:
+    """The tracker's error covariance in body axes, rad² (3, 3), as ``star_tracker_errors``."""
+    z = np.asarray(g.star_boresight) / np.linalg.norm(g.star_boresight)
+    return g.star_sigma**2 * np.eye(3) + (g.star_roll_sigma**2 - g.star_sigma**2) * np.outer(z, z)
+
+
+def gyro_and_tracker(
+    g: IndependentPass, outage_s: tuple[float, float] | None = None
+) -> dict[str, np.ndarray]:
+    """The gyro (10 Hz) and star tracker (2 Hz, NaN rows between readings and in the outage)
+    of the pass as arrays at the gyro epochs, with the truth ``body_from_gcrf`` (scalar last).
+
+    The gyro's rate of row k is the body rate at its epoch (plus bias and noise); the tracker's
+    rows are ``body_from_gcrf`` as measured, scalar last.
+    """
+    rng = np.random.default_rng(g.seed)
+    t = g.t0_ns + np.round(np.arange(0, g.duration_s, 1 / g.gyro_hz) * 1e9).astype(np.int64)
+    truth = true_attitude(g, t)
+    step_ns = g.t0_ns + round(g.bias_step_s * 1e9)
+    bias = np.where((t >= step_ns)[:, None], np.add(g.bias0, g.bias_step), g.bias0)
+    gyro = body_rate(g, t) + bias + rng.normal(0, g.arw * np.sqrt(g.gyro_hz), (t.size, 3))
+    star = np.full((t.size, 4), np.nan)
+    rows = np.arange(0, t.size, int(g.gyro_hz // 2))
+    if outage_s is not None:
+        since = (t[rows] - g.t0_ns) * 1e-9
+        rows = rows[(since < outage_s[0]) | (since >= outage_s[1])]
+    err = star_tracker_errors(g, rows.size, rng)
+    star[rows] = (Rotation.from_rotvec(err) * truth[rows]).as_quat()
+    return {'t_ns': t, 'gyro': gyro, 'star': star, 'truth': truth.as_quat(), 'bias': bias}
