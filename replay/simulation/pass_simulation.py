@@ -86,6 +86,7 @@ class LeoScenario:
     # axes and the body axes the mission file states (0: perfectly aligned)
     sun_misalignment_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mag_misalignment_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the same, magnetometer
+    earth_misalignment_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the same, Earth sensor
     earth_rate_hz: float = 2.0
     earth_noise: float = 1.5e-3  # rad
     star_rate_hz: float = 2.0
@@ -294,7 +295,9 @@ def simulate_attitude_sensors(
         if sc.sun_sensor_output == 'angles':
             # a two-axis sun sensor, boresight +z: its dihedral angles, within its field
             pair = two_axis_pair(SunTarget())
-            angles = pair.measure(scene_s, Rotation.from_quat(q_s))
+            # a misaligned sensor sees the direction turned by its misalignment
+            seen_from = Rotation.from_rotvec(sc.sun_misalignment_rad) * Rotation.from_quat(q_s)
+            angles = pair.measure(scene_s, seen_from)
             angles += rng.normal(0.0, sc.sun_noise, angles.shape)
             seen = lit & (u[:, 2] > np.cos(np.radians(sc.sun_fov_deg)))
             add(
@@ -312,7 +315,8 @@ def simulate_attitude_sensors(
         # Earth sensor, boresight +z: roll and pitch of the Earth's centre
         t_e = sample_grid(t0, sc.duration_s, sc.earth_rate_hz)
         q_e, scene_e = truth_at(t_e)
-        angles = two_axis_pair(EarthTarget()).measure(scene_e, Rotation.from_quat(q_e))
+        seen_from = Rotation.from_rotvec(sc.earth_misalignment_rad) * Rotation.from_quat(q_e)
+        angles = two_axis_pair(EarthTarget()).measure(scene_e, seen_from)
         angles += rng.normal(0.0, sc.earth_noise, angles.shape)
         add(
             '/earth_sensor', EARTH_SENSOR_ANGLES, t_e,

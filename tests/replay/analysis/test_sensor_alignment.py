@@ -87,3 +87,34 @@ def test_aligned_sensors_no_lockout(tmp_path):
         np.degrees(m.rotvec_rad) @ np.degrees(m.rotvec_rad) < 0.05**2
         for m in res.misalignments.values()
     )
+
+
+def test_earth_sensor_and_the_range_of_misalignments(tmp_path):
+    """An Earth sensor (two angles) 1° off, the Sun sensor 0.05°, the magnetometer 0.5°, on a
+    pass with the star tracker throughout: each estimate within 3σ of what was planted (the
+    Earth sensor's rotation about its boresight, nadir, is not observed in nadir pointing:
+    its σ says so), and taken out the smoother stays inside its 3σ."""
+    earth = np.radians([0.6, -0.8, 0.0])
+    sun = np.radians([0.05, 0.0, 0.0])
+    mag = np.radians([0.0, 0.3, 0.4])
+    sc = LeoScenario(
+        duration_s=3000.0, sun_misalignment_rad=tuple(sun), mag_misalignment_rad=tuple(mag),
+        earth_misalignment_rad=tuple(earth),
+    )  # fmt: skip
+    log, mission, _ = write_scenario(sc, tmp_path / 'p.mcap')
+    res = run_replay(load_replay_inputs(log, mission))
+    for name, planted in (('earth', earth), ('sun', sun), ('mag', mag)):
+        est = res.misalignments[name]
+        z = (est.rotvec_rad - planted) / est.sigma_rad
+        print(
+            f'\n{name}: {np.degrees(est.rotvec_rad).round(4)} ± {np.degrees(est.sigma_rad).round(4)} deg, planted {np.degrees(planted)}'
+        )
+        assert np.all(np.abs(z) < 3), (name, z)
+    across = np.degrees(res.misalignments['earth'].sigma_rad[:2])
+    assert np.all(across < 0.02), across
+    applied = tmp_path / 'applied.toml'
+    applied.write_text(
+        mission.read_text().replace('[filter]\n', '[filter]\nestimate_misalignment = true\n')
+    )
+    taken_out = run_replay(load_replay_inputs(log, applied))
+    assert taken_out.misalignment_applied and _inside(taken_out) >= 0.99
