@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from reconstruct.attitude_filter import FilterRecord, FilterSettings, VectorMeasurements, run_mekf
 from reconstruct.gyro_rest import RestTest, rest_bias, rest_epochs
+from reconstruct.gyro_sampling import gyro_over_steps
 from reconstruct.magnetic_disturbance import MagneticTest, field_norm_and_dip, magnetic_disturbance
 from reconstruct.quasi_inertial import gravity_direction
 from reconstruct.sensor_lag import reading_lag, shifted_readings
@@ -39,7 +40,6 @@ from reconstruct.wahba import triad
 
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 _UP = np.array([0.0, 0.0, 1.0])
-GYRO_SAMPLINGS = ('interval_end', 'interval_start', 'instant')
 
 
 def _default_filter() -> FilterSettings:
@@ -59,8 +59,9 @@ class OrientationSettings:
     """How ``estimate_orientation`` treats its inputs.
 
     Attributes:
-        gyro_sample: What a gyro sample is: ``interval_end`` (the mean rate over the interval
-            ending at its epoch), ``interval_start`` or ``instant``.
+        gyro_sample: What a gyro sample is (``reconstruct.gyro_sampling``): ``interval_end``
+            (the mean rate over the interval ending at its epoch), ``interval_start`` or
+            ``instant``.
         acc_tau_s: The accelerometer's low-pass time constant in the strapdown frame, s.
         acc_sigma: 1σ of the low-passed gravity direction, per sample (rad).
         mag_sigma: 1σ of the magnetometer's direction, per sample (rad), heading only.
@@ -110,19 +111,6 @@ def _checked(name: str, x, n: int | None) -> NDArray[np.float64]:
         msg = f'estimate_orientation: expected {name} of shape {want}, found {a.shape}'
         raise ValueError(msg)
     return a
-
-
-def gyro_over_steps(gyr: NDArray[np.float64], sample: str) -> NDArray[np.float64]:
-    """The rate to apply over [t_k, t_k+1) for each k, from samples of the given convention."""
-    if sample == 'interval_start':
-        return gyr
-    later = np.concatenate([gyr[1:], gyr[-1:]])
-    if sample == 'interval_end':
-        return later
-    if sample == 'instant':
-        return 0.5 * (gyr + later)
-    msg = f'estimate_orientation: expected gyro_sample in {GYRO_SAMPLINGS}, found {sample!r}'
-    raise ValueError(msg)
 
 
 def _north(mag_unit, up_unit, usable, first: int) -> tuple[NDArray[np.float64], float]:
@@ -230,11 +218,4 @@ def estimate_orientation(
     return orientation_run(gyr, acc, mag, rate_hz, smooth=smooth, settings=settings).enu_from_imu
 
 
-__all__ = [
-    'GYRO_SAMPLINGS',
-    'OrientationRun',
-    'OrientationSettings',
-    'estimate_orientation',
-    'gyro_over_steps',
-    'orientation_run',
-]
+__all__ = ['OrientationRun', 'OrientationSettings', 'estimate_orientation', 'orientation_run']

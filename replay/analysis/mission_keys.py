@@ -253,6 +253,13 @@ TABLES: tuple[Table, ...] = (
         'The MEKF: the gyro, its noise model, the gate.',
         (
             _k('gyro', 'stream', 'The gyro stream (body rates, rad/s)', 'required'),
+            _c(
+                'gyro_sample',
+                'What a gyro sample is: the mean rate over the interval that starts at its '
+                'epoch, the one that ends there (most IMUs), or the rate at its epoch',
+                ('interval_start', 'interval_end', 'instant'),
+                'interval_start',
+            ),
             _n('gyro_noise', 'Angle random walk σ_g', 'rad/√s', '1e-3', 0.0, 1.0, lo_open=True),
             _n('bias_walk', 'Bias random walk σ_b', 'rad/s/√s', '1e-5', 0.0, 1.0, lo_open=True),
             _sigma('initial_attitude_sigma', '1σ of the initial attitude', '0.1'),

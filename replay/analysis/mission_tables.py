@@ -165,10 +165,12 @@ def sensor_specs(mission: Mission) -> tuple[str, tuple[SensorSpec, ...], FilterS
         if not isinstance(table[key], bool):
             raise MissionConfigError(path, f'[filter] {key}', 'true or false', repr(table[key]))
     known |= switches
+    # read by the replay's filter inputs, not by the filter (``reconstruct.gyro_sampling``)
+    outside = {'gyro', 'gyro_sample', 'sensors'}
     for key in table:
-        if key not in known | {'gyro', 'sensors'}:
+        if key not in known | outside:
             raise MissionConfigError(
-                path, f'[filter] {key}', f'one of {sorted(known | {"gyro", "sensors"})}', repr(key)
+                path, f'[filter] {key}', f'one of {sorted(known | outside)}', repr(key)
             )
     values = {k: table[k] if k in switches else float(table[k]) for k in known if k in table}
     if values.get('lockout_s') == 0.0:

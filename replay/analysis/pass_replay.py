@@ -37,6 +37,7 @@ from reconstruct.attitude_filter import (
     run_mekf,
 )
 from reconstruct.attitude_smoother import rts_smooth
+from reconstruct.gyro_sampling import rates_on_grid
 from replay.analysis.attitude_comparison import Comparison, attitude_error
 from replay.analysis.attitude_streams import (
     attitude_stream_names,
@@ -181,7 +182,8 @@ def filter_inputs(inputs: ReplayInputs) -> FilterInputs:
     grid = np.unique(
         np.concatenate([t_g, *[t[(t >= lo) & (t <= hi)] for t, _ in readings.values()]])
     )
-    gyro = w_g[np.searchsorted(t_g, grid, side='right') - 1]
+    sample = (inputs.config.get('filter') or {}).get('gyro_sample', 'interval_start')
+    gyro = rates_on_grid(t_g, w_g, grid, sample)
     n = grid.size
     rows = {
         name: np.searchsorted(grid, t[(t >= lo) & (t <= hi)]) for name, (t, _) in readings.items()

@@ -13,7 +13,8 @@ from scipy.spatial.transform import Rotation
 from reconstruct.attitude_filter import VectorMeasurements
 from reconstruct.filter_measurements import pack
 from reconstruct.gyro_rest import rest_bias, rest_epochs
-from reconstruct.imu_orientation import estimate_orientation, gyro_over_steps, orientation_run
+from reconstruct.gyro_sampling import gyro_over_steps, rates_on_grid
+from reconstruct.imu_orientation import estimate_orientation, orientation_run
 from reconstruct.magnetic_disturbance import magnetic_disturbance
 from reconstruct.quasi_inertial import gravity_direction, strapdown, strapdown_numpy
 from reconstruct.sensor_lag import reading_lag
@@ -124,8 +125,13 @@ def test_gyro_sampling_conventions():
     assert np.array_equal(gyro_over_steps(g, 'interval_start'), g)
     assert np.array_equal(gyro_over_steps(g, 'interval_end')[:3], g[1:])
     assert np.allclose(gyro_over_steps(g, 'instant')[0], 0.5 * (g[0] + g[1]))
-    with pytest.raises(ValueError, match='gyro_sample'):
+    with pytest.raises(ValueError, match='gyro sampling'):
         gyro_over_steps(g, 'middle')
+    # on a grid twice as fine: both half-steps of the gyro interval [t_0, t_1) take its rate
+    t = np.array([0, 10, 20, 30])
+    grid = np.array([0, 5, 10, 15, 20])
+    assert np.array_equal(rates_on_grid(t, g, grid, 'interval_start')[:, 0], [0, 0, 3, 3, 6])
+    assert np.array_equal(rates_on_grid(t, g, grid, 'interval_end')[:, 0], [3, 3, 6, 6, 9])
 
 
 def test_orientation_on_a_synthetic_tumble():

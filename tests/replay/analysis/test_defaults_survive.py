@@ -88,3 +88,20 @@ def test_the_drafted_replay_survives(tmp_path):
     assert not [e for e in res.events if e.kind == 'filter_lockout']
     assert np.array_equal(res.fi.t_ns, truth['t_ns'])
     assert _inside(truth['body_from_gcrf_xyzw'], res.smoothed.q, res.smoothed.p) >= 0.99
+
+
+def test_the_declared_gyro_sampling_reaches_the_filter(tmp_path):
+    """``[filter] gyro_sample``: each step takes the sample of its own epoch, or the next."""
+    from replay.analysis.pass_replay import filter_inputs
+
+    log, mission = tmp_path / 'pass.mcap', tmp_path / 'mission.toml'
+    write_independent_pass(log, IndependentPass(duration_s=120.0, vector_sensors=False))
+    assert main(['draft-mission', str(log), '-o', str(mission), '--quiet']) == 0
+    text = mission.read_text()
+    start = filter_inputs(load_replay_inputs(log, mission))
+    declared = tmp_path / 'end.toml'
+    declared.write_text(text.replace('[filter]\n', '[filter]\ngyro_sample = "interval_end"\n'))
+    end = filter_inputs(load_replay_inputs(log, declared))
+    # the tracker's epochs are gyro epochs: the grid is the gyro's
+    assert np.array_equal(start.t_ns, end.t_ns)
+    assert np.array_equal(end.gyro[:-1], start.gyro[1:])

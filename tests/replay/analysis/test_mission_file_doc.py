@@ -49,7 +49,7 @@ def test_the_checker_knows_every_key_the_readers_take():
     assert keys('mission') == ingest_mission._MISSION_KEYS
     assert set(orbit_config._ELEMENTS) == keys('orbit.elements')
     assert set(pass_events.DEFAULTS) == keys('events')
-    assert {f.name for f in fields(FilterSettings)} | {'gyro'} == keys('filter')
+    assert {f.name for f in fields(FilterSettings)} | {'gyro', 'gyro_sample'} == keys('filter')
     assert keys('filter.sensors.*') == mission_tables._SENSOR_KEYS
     assert keys('prediction') >= mission_tables._BOIS_KEYS
     plan = {f.name for f in fields(mission_tables.PlanSettings)} - {'plan'} | {'file'}
