@@ -4,7 +4,15 @@ Ours: the MEKF (compiled loop, compiled once and cached beforehand) and the RTS 
 54,000 steps. Peer, same data: a straightforward filterpy ``UnscentedKalmanFilter`` loop
 (rotation-vector state, additive), timed on the first 3,000 steps, as steps per second.
 
-Run: python tests/bench/bench_filter.py [--runs 5]
+Second part, gyro + star tracker only, on the pass of ``tests/replay/analysis/
+test_defaults_survive.py`` (written apart from the simulator: 100 minutes, the attitude from
+GCRF passing 180°, a 0.02°/s bias step at 2000 s, a 600 s tracker outage from 3000 s): our
+MEKF with its defaults and with a noise model matched to the gyro, against Basilisk's
+``inertialUKF`` (``pip install bsk``, benchmark-only; ``basilisk_peer``) with its process
+noise tuned on this pass (the best of a small grid, printed). Accuracy against the truth
+(RMS over the pass, RMS outside the outage, largest error) and steps per second.
+
+Run: python tests/bench/bench_filter.py [--runs 5] [--skip-basilisk]
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument('--runs', type=int, default=5)
+    parser.add_argument('--skip-basilisk', action='store_true')
     args = parser.parse_args()
     from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
@@ -98,6 +107,65 @@ def main() -> None:
     )
     print(
         f'filterpy UnscentedKalmanFilter loop, same data: {peer_rate:,.0f} steps/s (filter only); ratio {n / ours / peer_rate:.0f}x'
+    )
+    tracker_pass(args.skip_basilisk)
+
+
+def _accuracy(truth, q, t_s, outage) -> str:
+    e = np.degrees((Rotation.from_quat(truth) * Rotation.from_quat(q).inv()).magnitude()) * 3600
+    e, t_s = e[10:], t_s[10:]  # Basilisk's first outputs precede its first update
+    out = (t_s < outage[0]) | (t_s > outage[1] + 60)
+    rms = lambda x: float(np.sqrt(np.mean(x**2)))  # noqa: E731
+    return f'RMS {rms(e):9.1f}″, outside the outage {rms(e[out]):7.1f}″, max {e.max() / 3600:7.3f}°'
+
+
+def tracker_pass(skip_basilisk: bool) -> None:
+    """Gyro + star tracker: ours (two noise models) and Basilisk's inertialUKF."""
+    from reconstruct.attitude_filter import FilterSettings, run_mekf
+    from reconstruct.attitude_smoother import rts_smooth
+    from reconstruct.filter_measurements import QuaternionMeasurements
+    from tests.independent_pass import gyro_and_tracker, star_tracker_covariance
+    from tests.replay.analysis.test_defaults_survive import PASS
+
+    d = gyro_and_tracker(PASS, outage_s=PASS.star_outage_s)
+    t_s = (d['t_ns'] - d['t_ns'][0]) * 1e-9
+    cov = star_tracker_covariance(PASS)
+    tracker = [QuaternionMeasurements('star_tracker', d['star'], cov)]
+    n = len(t_s)
+    print(f'\ngyro + star tracker, {n:,} steps (bias step, 600 s outage, 180° crossing):')
+    for label, settings in (
+        ('ours, defaults', FilterSettings()),
+        ('ours, gyro noise matched', FilterSettings(gyro_noise=3e-5, bias_walk=1e-6)),
+    ):
+        a = time.perf_counter()
+        rec = run_mekf(d['t_ns'], d['gyro'], tracker, d['star'][0], settings=settings)
+        filt_s = time.perf_counter() - a
+        smooth = rts_smooth(rec)
+        print(
+            f'  {label:<44} filter   {_accuracy(d["truth"], rec.q, t_s, PASS.star_outage_s)}  {n / filt_s:>9,.0f} steps/s'
+        )
+        print(f'  {"":<44} smoother {_accuracy(d["truth"], smooth.q, t_s, PASS.star_outage_s)}')
+    if skip_basilisk:
+        return
+    try:
+        from tests.bench.basilisk_peer import run_inertial_ukf
+
+        best = None
+        for q_sigma, q_rate in ((1e-10, 1e-9), (1e-10, 1e-7), (1e-8, 1e-7)):
+            q, wall = run_inertial_ukf(
+                d['t_ns'], d['gyro'], d['star'], cov, q_sigma=q_sigma, q_rate=q_rate
+            )
+            e = (Rotation.from_quat(d['truth'][10:]) * Rotation.from_quat(q[10:]).inv()).magnitude()
+            score = float(np.sqrt(np.mean(e**2)))
+            if best is None or score < best[0]:
+                best = (score, q, wall, q_sigma, q_rate)
+    except ImportError:
+        print('  Basilisk inertialUKF: not installed (pip install bsk)')
+        return
+    _, q, wall, q_sigma, q_rate = best
+    label = f'Basilisk inertialUKF (qNoise {q_sigma:g}, {q_rate:g})'
+    print(
+        f'  {label:<44} filter   {_accuracy(d["truth"], q, t_s, PASS.star_outage_s)}  {n / wall:>9,.0f} steps/s'
     )
 
 
