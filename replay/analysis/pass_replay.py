@@ -21,6 +21,7 @@ vectors in body axes, rad.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +46,7 @@ from replay.analysis.attitude_streams import (
     read_attitude_stream,
 )
 from replay.analysis.gyro_bias_steps import BiasStep, detect_bias_steps, rate_residuals
+from replay.analysis.misalignment_budget import misalignment_covariance
 from replay.analysis.mission_orbit import mission_orbit
 from replay.analysis.mission_schema import check_mission
 from replay.analysis.mission_tables import (
@@ -356,6 +358,13 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
             fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick
         )
         sm = rts_smooth(rec)
+    applied = bool(inputs.settings.estimate_misalignment and misalignments)
+    budget = misalignment_covariance(fi, sm, rec, misalignments, applied=applied)
+    if budget is not None:
+        # where only the vector sensors hold the attitude, their misalignment is in its error
+        p = sm.p.copy()
+        p[:, :3, :3] += budget
+        sm = replace(sm, p=p)
     step('prediction and comparisons')
     pred = prediction_provider(inputs.mission, inputs.orbit)
     pred_q = None
@@ -363,7 +372,7 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
         pred_q = pred[1].attitude(fi.t_ns).body_from_gcrf_xyzw
     res = ReplayResult(inputs, fi, rec, sm, pred[0] if pred else None, pred_q, steps)
     res.misalignments = misalignments
-    res.misalignment_applied = bool(inputs.settings.estimate_misalignment and misalignments)
+    res.misalignment_applied = applied
     res.predictor = pred[1] if pred else None
     cov = sm.p[:, :3, :3]
     if pred_q is not None:

@@ -47,7 +47,7 @@ def anchored_epochs(fi: FilterInputs, record: FilterRecord) -> NDArray[np.bool_]
     return near <= ANCHOR_S * 1e9
 
 
-def _directions(m) -> tuple[NDArray[np.float64], float] | None:
+def sensor_directions(m) -> tuple[NDArray[np.float64], float] | None:
     """A sensor's readings as directions in body axes, with their σ (rad); None: not a direction."""
     if isinstance(m, VectorMeasurements):
         return m.body, float(np.median(m.sigma))
@@ -68,7 +68,7 @@ def sensor_misalignments(
     out = {}
     anchored = anchored_epochs(fi, record)
     for m in fi.measurements:
-        readings = _directions(m)
+        readings = sensor_directions(m)
         if readings is None:
             continue
         body, sigma = readings
@@ -93,7 +93,7 @@ def corrected(fi: FilterInputs, estimates: dict[str, Misalignment]) -> FilterInp
     measurements = []
     for m in fi.measurements:
         est = estimates.get(m.name)
-        readings = _directions(m) if est is not None else None
+        readings = sensor_directions(m) if est is not None else None
         if readings is None:
             measurements.append(m)
             continue
@@ -109,4 +109,4 @@ def corrected(fi: FilterInputs, estimates: dict[str, Misalignment]) -> FilterInp
     return FilterInputs(fi.t_ns, fi.gyro, measurements)
 
 
-__all__ = ['ANCHOR_S', 'anchored_epochs', 'corrected', 'sensor_misalignments']
+__all__ = ['ANCHOR_S', 'anchored_epochs', 'corrected', 'sensor_directions', 'sensor_misalignments']

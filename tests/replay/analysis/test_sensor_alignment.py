@@ -1,8 +1,9 @@
 """Misaligned sensors on a pass whose star tracker is away for 1100 s (blinded by the Sun,
 then a 600 s outage), without an Earth sensor: the misalignments are estimated against the
 tracker, within 3σ of what was planted; taken out, the smoother stays inside its 3σ; left
-in, the filter drifts with them, its gate locks the tracker out after the outage, and the
-lock-out recovery says so (a dated ``filter_lockout``)."""
+in, the filter drifts with them, its gate locks the tracker out after the outage, the
+lock-out recovery says so (a dated ``filter_lockout``), and the smoother stays inside its 3σ
+too, the misalignments' share being in its covariance where the tracker is away."""
 
 import numpy as np
 import pytest
@@ -63,6 +64,9 @@ def test_taken_out_the_smoother_stays_inside_its_3_sigma(misaligned):
     )
     assert taken_out.misalignment_applied and _inside(taken_out) >= 0.99
     assert not any(e.kind == 'filter_lockout' for e in taken_out.events)
+    # left in, the misalignments' share of the attitude error is in the covariance where the
+    # tracker is away (replay.analysis.misalignment_budget)
+    assert _inside(left_in) >= 0.99
 
 
 def test_left_in_the_lockout_is_dated_and_the_tracker_accepted_again(misaligned):
