@@ -264,6 +264,13 @@ def cmd_archive(args: argparse.Namespace) -> int:
     for name, error in report.errors.items():
         sys.stdout.write(f'failed: {name}: {error}\n')
     sys.stdout.write(f'{Path(args.out) / "passes.parquet"}\n')
+    if report.errors:
+        # the failure on stderr too, in one line: stdout is the batch's report
+        name, error = next(iter(report.errors.items()))
+        sys.stderr.write(
+            f'marmotte: {args.passes}: {len(report.errors)} of {len(report.outcomes)} passes '
+            f'failed, the first: {name}: {error}\n'
+        )
     return EXIT_BAD_INPUT if report.errors else EXIT_OK
 
 

@@ -236,7 +236,8 @@ def write_catalog(catalog: Path, rows: list[dict[str, Any]], events: list[dict[s
     import pyarrow.parquet as pq
 
     catalog.mkdir(parents=True, exist_ok=True)
-    columns = list(dict.fromkeys(k for r in rows for k in r))
+    # start_ns always: the catalog is indexed on it, even when no pass could be replayed
+    columns = list(dict.fromkeys([*(k for r in rows for k in r), 'start_ns']))
     passes = pa.Table.from_pylist([{k: r.get(k) for k in columns} for r in rows])
     event_columns = ['pass', 'kind', 'start_ns', 'end_ns', 'severity', 'channels', 'message']
     ev = (
