@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from ingest.atomic import atomic_output
+from ingest.errors import IngestError
 
 STATUSES = ('replayed', 'skipped', 'failed')
 
@@ -110,7 +111,9 @@ def replay_pass(pass_path: str, mission: str, out_dir: str, digest: str) -> dict
         res = run_replay(load_replay_inputs(Path(pass_path), Path(mission)))
         written = write_outputs(res, Path(out_dir))
     except Exception as err:  # a failed pass is a result for the catalog, not a crash
-        error = f'{type(err).__name__}: {err}'
+        # our own refusals are sentences; anything else is a defect, named by its class
+        expected = isinstance(err, (IngestError, ValueError))
+        error = str(err) if expected else f'{type(err).__name__}: {err}'
         # remembered with its inputs' digest: an unchanged bad pass is not tried again
         with atomic_output(Path(out_dir) / 'failure.json', 'w') as handle:
             json.dump({'digest': digest, 'error': error}, handle)
