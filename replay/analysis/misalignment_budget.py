@@ -10,10 +10,12 @@ A_i = (I − u_i u_iᵀ) r_i/σ_i² (r_i readings per second), is off by δθ = 
 rotation about a lone direction, which the readings do not see, is left to the gyro: J is
 pseudo-inverted). How the filter blends the sensors over time (through the gyro, from
 epochs of another geometry) moves that error within each sensor's plane, so each
-misalignment is spread over every direction of it, with its size and its estimate's
-uncertainty, |m_i|² + tr C_i (only tr C_i once taken out of the readings):
+misalignment is spread over every direction of it, with the size of its part that moves the
+direction and of its estimate's uncertainty there, s_i = |P_i m_i|² + tr(P_i C_i P_i),
+P_i = I − u_i u_iᵀ (only the second term once taken out of the readings, or when no axis of
+m_i is beyond ``SIGNIFICANT`` σ: an aligned sensor's estimate is noise of that size):
 
-    C_sys = J⁺ (Σ_i A_i A_iᵀ (|m_i|² + tr C_i)) J⁺,
+    C_sys = J⁺ (Σ_i A_i A_iᵀ s_i) J⁺,
 
 added to the smoothed attitude covariance at the epochs not anchored on the precise sensor
 where the sensor holds the attitude (within ``HOLD_S`` of one of its readings). On the
@@ -37,6 +39,9 @@ from sensors.quaternions import rotate_xyzw
 
 #: a sensor holds the attitude up to this long from one of its readings
 HOLD_S = 10.0
+#: a misalignment beyond this many σ on an axis is one the data show; below, only its
+#: estimate's uncertainty is added (an aligned sensor's estimate is noise of that size)
+SIGNIFICANT = 3.0
 
 
 def misalignment_covariance(
@@ -71,12 +76,16 @@ def misalignment_covariance(
         share = _share(m.name, readings, m.reference, fi, smoothed, record, free)
         if share is None:
             continue
-        at, a = share
-        size = float(np.trace(est.covariance))
-        if not applied:
-            size += float(est.rotvec_rad @ est.rotvec_rad)
+        at, u, a = share
+        # only the part that moves the direction counts (a turn about u leaves it): the
+        # estimate's uncertainty there, tr(C) − uᵀCu, and, left in the readings and shown
+        # by the data, the misalignment itself, |m|² − (u·m)²
+        size = np.trace(est.covariance) - np.einsum('ni,ij,nj->n', u, est.covariance, u)
+        m = est.rotvec_rad
+        if not applied and np.any(np.abs(m) > SIGNIFICANT * est.sigma_rad):
+            size = size + m @ m - (u @ m) ** 2
         info[at] += a
-        spread[at] += a @ a * size
+        spread[at] += a @ a * size[:, None, None]
     have = np.abs(info).sum(axis=(1, 2)) > 0
     if not have.any():
         return None
@@ -107,7 +116,7 @@ def _share(name, readings, reference, fi, smoothed, record, free):
         return None
     ref = np.broadcast_to(np.asarray(reference, dtype=np.float64), body.shape)
     u = rotate_xyzw(smoothed.q[at], ref[near[at]])
-    return at, (np.eye(3) - np.einsum('ni,nj->nij', u, u)) * (rate / sigma**2)
+    return at, u, (np.eye(3) - np.einsum('ni,nj->nij', u, u)) * (rate / sigma**2)
 
 
-__all__ = ['HOLD_S', 'misalignment_covariance']
+__all__ = ['HOLD_S', 'SIGNIFICANT', 'misalignment_covariance']
