@@ -24,7 +24,7 @@ or more directions with Shuster's covariance. It filters the gap again from the 
 with an accepted reading, adding over the gap, as random walks, a bias variance of
 ``initial_bias_sigma``² (an unmodelled bias change, at an unknown time, is a common cause) and
 the attitude variance that makes the jump from its prediction to the solution a typical 3-D
-error (``recovery_variance``); epoch k's readings are then ordinary measurements. The gap's
+error (``deterministic_attitude.recovery_variance``); epoch k's readings are then ordinary measurements. The gap's
 covariance is thus honest about what went unseen, and the smoother can cross it. Should
 epoch k's readings still be rejected, the state restarts there from the solution (its
 readings recorded as ``REASON_REINIT``).
@@ -49,6 +49,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.stats import chi2
 
+from reconstruct.deterministic_attitude import (
+    MIN_DIRECTION_SINE,
+    deterministic_attitude,
+    first_deterministic_attitude,
+    recovery_variance,
+    solvable_epochs,
+)
 from reconstruct.filter_lockout import (
     REASON_ACCEPTED,
     REASON_GATED,
@@ -56,12 +63,8 @@ from reconstruct.filter_lockout import (
     most_precise_sensor,
 )
 from reconstruct.filter_measurements import (
-    KIND_DIHEDRAL_PAIR,
-    KIND_QUATERNION,
-    KIND_VECTOR,
     DihedralPairMeasurements,
     Measurement,
-    PackedMeasurements,
     QuaternionMeasurements,
     VectorMeasurements,
     model,
@@ -77,9 +80,6 @@ _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
 
 REASON_DISTURBED = 2
 REASON_REINIT = 3
-
-#: Directions closer than this sine to parallel do not make a deterministic attitude.
-MIN_DIRECTION_SINE = 0.05
 
 
 @dataclass(frozen=True)
@@ -328,85 +328,6 @@ def _segment_numpy(k0, k_end, t_ns, dts, gyro, packed, gates, s, bias_kick, atti
     return k_end, t_last_ns
 
 
-def _directions_at(measurements: list[Measurement], packed: PackedMeasurements, k: int):
-    """The usable directions at epoch k: (body (M, 3), reference (M, 3), σ (M,), sensors)."""
-    body, ref, sig, used = [], [], [], []
-    for i, m in enumerate(measurements):
-        if packed.usable[i, k] != 0:
-            continue
-        if packed.kind[i] == KIND_VECTOR:
-            body.append(packed.z[i, k, :3])
-            sig.append(float(np.sqrt(packed.covariance[i, k, 0, 0])))
-        elif packed.kind[i] == KIND_DIHEDRAL_PAIR:
-            angles = packed.z[i, k, :2][None]
-            d = m.pair.direction_body(angles)[0]
-            if not np.all(np.isfinite(d)):
-                continue
-            body.append(d)
-            # the angles' σ times the direction's largest sensitivity there (conservative)
-            sig.append(m.sigma * max(1.0, float(m.pair.sensitivity(angles)[0])))
-        else:
-            continue
-        ref.append(packed.reference[i, k])
-        used.append(i)
-    return np.array(body), np.array(ref), np.array(sig), used
-
-
-def deterministic_attitude(
-    measurements: list[Measurement], packed: PackedMeasurements, k: int
-) -> tuple[NDArray[np.float64], NDArray[np.float64], list[int]] | None:
-    """A deterministic ``body_from_ref`` at epoch k with its error covariance, and the sensors used.
-
-    The most precise measured quaternion if there is one, otherwise the SVD solution of Wahba's
-    problem for the usable directions (two or more, not all parallel), weighted by 1/σ², with
-    Shuster's covariance. None when the epoch has neither.
-    """
-    from reconstruct.wahba import shuster_covariance, svd_wahba
-
-    quats = [
-        i for i in range(len(measurements))
-        if packed.kind[i] == KIND_QUATERNION and packed.usable[i, k] == 0
-    ]  # fmt: skip
-    if quats:
-        i = min(quats, key=lambda j: float(np.trace(packed.covariance[j, k])))
-        return packed.z[i, k].copy(), packed.covariance[i, k].copy(), [i]
-    body, ref, sig, used = _directions_at(measurements, packed, k)
-    if len(used) < 2:
-        return None
-    sines = np.linalg.norm(np.cross(body[:, None], body[None, :]), axis=2)
-    if sines.max() < MIN_DIRECTION_SINE:
-        return None
-    q = np.asarray(svd_wahba(body, ref, sig**-2).as_quat()).reshape(4)
-    return q, shuster_covariance(body[None], sig[None])[0], used
-
-
-def solvable_epochs(packed: PackedMeasurements) -> NDArray[np.bool_]:
-    """Epochs that may have a deterministic attitude: a quaternion, or two or more directions."""
-    ok = packed.usable == 0
-    quat = (ok & (packed.kind == KIND_QUATERNION)[:, None]).any(axis=0)
-    directions = (ok & (packed.kind != KIND_QUATERNION)[:, None]).sum(axis=0)
-    return quat | (directions >= 2)
-
-
-def recovery_variance(jump: NDArray[np.float64], covariance: NDArray[np.float64]) -> float:
-    """The isotropic variance V (rad²) that makes ``jump`` a typical 3-D error.
-
-    The smallest V ≥ 0 with jumpᵀ (covariance + V I)⁻¹ jump ≤ 3, the mean of a χ² with 3
-    degrees of freedom (bisection; 0 when the covariance already covers the jump).
-    """
-
-    def nis(v: float) -> float:
-        return float(jump @ np.linalg.solve(covariance + np.eye(3) * v, jump))
-
-    if nis(0.0) <= 3.0:
-        return 0.0
-    lo, hi = 0.0, float(jump @ jump)  # nis(|jump|²) < 1
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if nis(mid) > 3.0 else (lo, mid)
-    return hi
-
-
 def _reset(out, k: int, solution, s: FilterSettings) -> None:
     """Restart epoch k's state from a deterministic solution (the fall-back of a recovery)."""
     q_out, b_out, p_out, _, bp_out, pp_out = out[:6]
@@ -416,21 +337,6 @@ def _reset(out, k: int, solution, s: FilterSettings) -> None:
     p[:3, 3:] = p[3:, :3] = 0.0
     p[3:6, 3:6] = np.maximum(p[3:6, 3:6], np.eye(3) * s.initial_bias_sigma**2)
     q_out[k], b_out[k], p_out[k] = q, bp_out[k], p
-
-
-def first_deterministic_attitude(
-    measurements: list[Measurement], n: int
-) -> tuple[int, NDArray[np.float64], NDArray[np.float64]] | None:
-    """The first of ``n`` epochs with a deterministic attitude (``deterministic_attitude``).
-
-    Returns (epoch, ``body_from_ref``, covariance), or None.
-    """
-    packed = pack(measurements, n)
-    for k in np.flatnonzero(solvable_epochs(packed)):
-        solution = deterministic_attitude(measurements, packed, int(k))
-        if solution is not None:
-            return int(k), solution[0], solution[1]
-    return None
 
 
 def run_mekf(
