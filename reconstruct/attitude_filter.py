@@ -24,10 +24,10 @@ or more directions with Shuster's covariance. It filters the gap again from the 
 with an accepted reading, adding over the gap, as random walks, a bias variance of
 ``initial_bias_sigma``² (an unmodelled bias change, at an unknown time, is a common cause) and
 the attitude variance that makes the jump from its prediction to the solution a typical 3-D
-error (``deterministic_attitude.recovery_variance``); epoch k's readings are then ordinary measurements. The gap's
-covariance is thus honest about what went unseen, and the smoother can cross it. Should
-epoch k's readings still be rejected, the state restarts there from the solution (its
-readings recorded as ``REASON_REINIT``).
+error (``deterministic_attitude.recovery_variance``); epoch k's readings are then ordinary
+measurements. The gap's covariance is thus honest about what went unseen, and the smoother
+can cross it. Should epoch k's readings still be rejected, the state restarts there from the
+solution (its readings recorded as ``REASON_REINIT``).
 
 Lock-out (``lockout_s``, on by default): the other sensors may still be accepted while the
 most precise one is rejected reading after reading (a gyro bias step, a drift across a long
