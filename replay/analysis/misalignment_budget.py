@@ -34,7 +34,7 @@ from reconstruct.attitude_filter import FilterRecord
 from reconstruct.attitude_smoother import SmoothedPass
 from reconstruct.sensor_misalignment import Misalignment
 from replay.analysis.replay_types import FilterInputs
-from replay.analysis.sensor_alignment import anchored_epochs, sensor_directions
+from replay.analysis.sensor_alignment import anchored_epochs, nearest_reading, sensor_directions
 from sensors.quaternions import rotate_xyzw
 
 #: a sensor holds the attitude up to this long from one of its readings
@@ -108,9 +108,7 @@ def _share(name, readings, reference, fi, smoothed, record, free):
         return None
     t = fi.t_ns
     rate = (accepted.size - 1) / ((t[accepted[-1]] - t[accepted[0]]) * 1e-9)
-    k = np.clip(np.searchsorted(t[accepted], t), 1, accepted.size - 1)
-    before, after = accepted[k - 1], accepted[k]
-    near = np.where(np.abs(t - t[before]) <= np.abs(t[after] - t), before, after)
+    near = nearest_reading(t, accepted)
     at = free & (np.abs(t - t[near]) <= HOLD_S * 1e9)
     if not at.any():
         return None

@@ -30,21 +30,23 @@ from sensors.quaternions import rotate_xyzw
 ANCHOR_S = 2.0
 
 
+def nearest_reading(t_ns: NDArray[np.int64], rows: NDArray[np.intp]) -> NDArray[np.intp]:
+    """For each epoch, the nearest of the epochs ``rows`` (indices into ``t_ns``, increasing, ≥ 1)."""
+    k = np.clip(np.searchsorted(t_ns[rows], t_ns), 1, max(rows.size - 1, 1))
+    before, after = rows[k - 1], rows[np.minimum(k, rows.size - 1)]
+    return np.where(np.abs(t_ns - t_ns[before]) <= np.abs(t_ns[after] - t_ns), before, after)
+
+
 def anchored_epochs(fi: FilterInputs, record: FilterRecord) -> NDArray[np.bool_] | None:
     """The epochs within ``ANCHOR_S`` of an accepted reading of the most precise sensor."""
     best = most_precise_sensor(fi.measurements)
     if best is None:
         return None
-    name = fi.measurements[best].name
-    accepted = fi.t_ns[record.decision[name] == 0]
+    accepted = np.flatnonzero(record.decision[fi.measurements[best].name] == 0)
     if accepted.size == 0:
         return np.zeros(fi.t_ns.size, dtype=bool)
-    k = np.clip(np.searchsorted(accepted, fi.t_ns), 1, max(accepted.size - 1, 1))
-    near = np.minimum(
-        np.abs(fi.t_ns - accepted[k - 1]),
-        np.abs(fi.t_ns - accepted[np.minimum(k, accepted.size - 1)]),
-    )
-    return near <= ANCHOR_S * 1e9
+    near = nearest_reading(fi.t_ns, accepted)
+    return np.abs(fi.t_ns - fi.t_ns[near]) <= ANCHOR_S * 1e9
 
 
 def sensor_directions(m) -> tuple[NDArray[np.float64], float] | None:
@@ -109,4 +111,11 @@ def corrected(fi: FilterInputs, estimates: dict[str, Misalignment]) -> FilterInp
     return FilterInputs(fi.t_ns, fi.gyro, measurements)
 
 
-__all__ = ['ANCHOR_S', 'anchored_epochs', 'corrected', 'sensor_directions', 'sensor_misalignments']
+__all__ = [
+    'ANCHOR_S',
+    'anchored_epochs',
+    'corrected',
+    'nearest_reading',
+    'sensor_directions',
+    'sensor_misalignments',
+]
