@@ -132,6 +132,12 @@ def tracker_pass(skip_basilisk: bool) -> None:
     cov = star_tracker_covariance(PASS)
     tracker = [QuaternionMeasurements('star_tracker', d['star'], cov)]
     n = len(t_s)
+
+    def rms_arcsec(q) -> float:
+        e = (Rotation.from_quat(d['truth'][10:]) * Rotation.from_quat(q[10:]).inv()).magnitude()
+        return float(np.degrees(np.sqrt(np.mean(e**2))) * 3600)
+
+    figures = {}
     print(f'\ngyro + star tracker, {n:,} steps (bias step, 600 s outage, 180° crossing):')
     for label, settings in (
         ('ours, defaults', FilterSettings()),
@@ -141,6 +147,7 @@ def tracker_pass(skip_basilisk: bool) -> None:
         rec = run_mekf(d['t_ns'], d['gyro'], tracker, d['star'][0], settings=settings)
         filt_s = time.perf_counter() - a
         smooth = rts_smooth(rec)
+        figures[label] = (rms_arcsec(rec.q), n / filt_s)
         print(
             f'  {label:<44} filter   {_accuracy(d["truth"], rec.q, t_s, PASS.star_outage_s)}  {n / filt_s:>9,.0f} steps/s'
         )
@@ -155,8 +162,7 @@ def tracker_pass(skip_basilisk: bool) -> None:
             q, wall = run_inertial_ukf(
                 d['t_ns'], d['gyro'], d['star'], cov, q_sigma=q_sigma, q_rate=q_rate
             )
-            e = (Rotation.from_quat(d['truth'][10:]) * Rotation.from_quat(q[10:]).inv()).magnitude()
-            score = float(np.sqrt(np.mean(e**2)))
+            score = rms_arcsec(q)
             if best is None or score < best[0]:
                 best = (score, q, wall, q_sigma, q_rate)
     except ImportError:
@@ -166,6 +172,11 @@ def tracker_pass(skip_basilisk: bool) -> None:
     label = f'Basilisk inertialUKF (qNoise {q_sigma:g}, {q_rate:g})'
     print(
         f'  {label:<44} filter   {_accuracy(d["truth"], q, t_s, PASS.star_outage_s)}  {n / wall:>9,.0f} steps/s'
+    )
+    error, speed = figures['ours, defaults']
+    print(
+        f'  ours (defaults) against Basilisk, same run: RMS error {error / best[0]:.3f}×, '
+        f'steps/s {speed / (n / wall):.0f}×'
     )
 
 
