@@ -18,15 +18,19 @@ class Damage:
         offset: Byte offset where the damage starts (or the record that holds it).
         what: What is wrong, in words ("file ends inside a Chunk record").
         lost: What was lost because of it ("17 messages", "the rest of the file").
+        unit: What ``offset`` counts: ``byte``, or ``row`` for a table (0-based, data rows).
     """
 
     path: Path
     offset: int
     what: str
     lost: str
+    unit: str = 'byte'
 
     def __str__(self) -> str:
-        return f'{self.path.name}: byte {self.offset}: {self.what}; lost {self.lost}'
+        if self.unit == 'row':  # the message carries the row as a reader counts it
+            return f'{self.path.name}: {self.what}; lost {self.lost}'
+        return f'{self.path.name}: {self.unit} {self.offset}: {self.what}; lost {self.lost}'
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,8 @@ from rosbags.interfaces import Nodetype
 from ingest.errors import FieldError, FormatError, MissingTypeError, UnsupportedEncodingError
 from ingest.fixed_columns import LayoutMismatch, decode_fixed
 from ingest.fixed_layout import FixedLayout, Leaf, NotFixed, Serialization, plan_layout
+from ingest.packet_decode import PacketDecoder
+from ingest.packet_layout import ApidLayout
 from ingest.raw_messages import ChannelInfo, RawBatch
 from ingest.typesystem import TypeRegistry
 
@@ -85,6 +87,7 @@ class ChannelDecoder:
         self.msgtype = channel.schema_name
         self._paths: list[str] | None = None
         self._proto: Any = None
+        self._packets: PacketDecoder | None = None
         enc = channel.encoding
         if enc in ('cdr', 'ros1'):
             self.msgtype = registry.msgtype(channel)
@@ -104,6 +107,9 @@ class ChannelDecoder:
         elif enc == 'protobuf':
             self.serialization = None
             self._proto = _protobuf_decoder(path, channel)
+        elif enc == 'ccsds':
+            self.serialization = None
+            self._packets = PacketDecoder(path, ApidLayout.from_json(channel.schema_data)[0])
         else:
             raise UnsupportedEncodingError(path, channel.topic, enc)
 
@@ -116,7 +122,9 @@ class ChannelDecoder:
         """The dotted paths this channel's messages flatten to."""
         if self._paths is not None:
             return self._paths
-        if self.layout is not None:
+        if self._packets is not None:
+            paths = self._packets.leaf_paths
+        elif self.layout is not None:
             paths = [leaf.path for leaf in self.layout.leaves]
             if self.layout.string_path:
                 paths.append(self.layout.string_path)
@@ -146,6 +154,9 @@ class ChannelDecoder:
             FormatError: If a message does not decode.
         """
         paths = select_paths(self.leaf_paths(batch), fields, self.msgtype)
+        if self._packets is not None:
+            # the secondary header's time code is the packet's time of validity: its stamp
+            return DecodedBatch(self._packets.decode(batch, paths), batch.log_time_ns, ())
         if self.layout is not None:
             try:
                 return self._decode_fixed(batch, paths)

@@ -73,6 +73,21 @@ class UnsupportedEncodingError(IngestError, ValueError):
         )
 
 
+class ConversionError(IngestError, ValueError):
+    """A channel whose messages the target format cannot hold."""
+
+    def __init__(
+        self, path: Path | str, topic: str, encoding: str, schema: str, target: str
+    ) -> None:
+        self.path = Path(path)
+        self.topic = topic
+        holds = 'ROS 1 or CDR messages' if target != 'mcap' else 'messages of a log'
+        super().__init__(
+            f'{self.path.name}: channel {topic!r} ({schema}, {encoding}): expected {holds} '
+            f'to write into {target}, found {encoding}; nothing written'
+        )
+
+
 class FieldError(IngestError, KeyError):
     """A requested field path does not exist in a message type."""
 

@@ -18,6 +18,7 @@ MiB = 1 << 20
 #: largest real one (a day of 10 Hz attitude in AEM is ~90 MiB).
 LIMITS = {
     'mission file': 16 * MiB,
+    'packet layout': 16 * MiB,
     'sensor catalogue': 16 * MiB,
     'AEM': 1024 * MiB,
     'APM': 16 * MiB,

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ingest.log_layout import Layout
 from ingest.quality import StreamQuality, assess
 from ingest.sniff import open_log
 
@@ -54,19 +55,20 @@ class LogReport:
         return out
 
 
-def inspect_log(path: Path | str) -> LogReport:
+def inspect_log(path: Path | str, layouts: Layout | None = None) -> LogReport:
     """Read every message's log time (no decoding) and summarize the log.
 
     ``backwards_in_file`` counts messages whose log time is earlier than the previous one of
     the same channel in file order (an out-of-order recording, or a clock jump).
 
     Args:
-        path: An MCAP file, a ROS 1 bag, or a ROS 2 bag.
+        path: An MCAP file, a ROS 1 bag, or a ROS 2 bag (or packets, with ``layouts``).
+        layouts: The layout of a file of CCSDS space packets or of a parameter table.
 
     Returns:
         The report; damage and count mismatches are in ``warnings``.
     """
-    with open_log(path) as reader:
+    with open_log(path, layouts=layouts) as reader:
         times: dict[int, list[np.ndarray]] = {}
         for batch in reader.iter_batches():
             times.setdefault(batch.channel.id, []).append(batch.log_time_ns)

@@ -27,7 +27,7 @@ from ingest.mcap_records import (
     RecordError,
     parse_record,
 )
-from ingest.raw_messages import RawBatch
+from ingest.raw_messages import RawBatch, in_window
 
 RECORD_HEAD = struct.Struct('<BQ')
 
@@ -103,12 +103,7 @@ def record_name(opcode: int) -> str:
 def window(batch: RawBatch, start_ns: int | None, stop_ns: int | None) -> Iterator[RawBatch]:
     """The batch's rows in ``[start_ns, stop_ns)``; nothing when none is left."""
     if start_ns is not None or stop_ns is not None:
-        t = batch.log_time_ns
-        keep = np.ones(t.shape[0], dtype=bool)
-        if start_ns is not None:
-            keep &= t >= start_ns
-        if stop_ns is not None:
-            keep &= t < stop_ns
+        keep = in_window(batch.log_time_ns, start_ns, stop_ns)
         if not keep.all():
             batch = batch.select(keep)
     if len(batch):

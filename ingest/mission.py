@@ -37,8 +37,10 @@ import numpy as np
 from ingest.damage import Notice
 from ingest.errors import FieldError, MissionConfigError
 from ingest.input_files import check_input_file
+from ingest.log_layout import Layout, read_layout
 from ingest.read import read_pass
-from ingest.stream import Pass, TimeBasis
+from ingest.stream import Pass, Stream, TimeBasis
+from ingest.stream_pairing import pair_streams
 
 #: Non-SI unit → (SI unit, factor to multiply by).
 UNIT_TO_SI: dict[str, tuple[str, float]] = {
@@ -55,7 +57,10 @@ UNIT_TO_SI: dict[str, tuple[str, float]] = {
 }
 SI_UNITS = {'rad', 'rad/s', 'T', 'm', 'm/s', 'm/s^2', 's', '1', 'K', 'N.m', 'W', 'A', 'V'}
 
-_STREAM_KEYS = {'topic', 'field', 'unit', 'frame', 'time_basis', 'convention', 'scalar'}
+_STREAM_KEYS = {
+    'topic', 'field', 'unit', 'frame', 'time_basis', 'convention', 'scalar',
+    'pair_within_s', 'interpolate',
+}  # fmt: skip
 CONVENTIONS = ('auto', 'body_from_gcrf', 'gcrf_from_body')
 SCALAR_ORDERS = ('first', 'last')
 _MISSION_KEYS = {'name', 'time_basis', 'description', 'object_name', 'object_id', 'body_frame'}
@@ -86,6 +91,9 @@ class StreamSpec:
     time_basis: TimeBasis
     convention: str = 'auto'
     scalar: str | None = None
+    topics: tuple[str, ...] = ()
+    pair_within_s: float = 0.0
+    interpolate: bool = False
 
 
 @dataclass(frozen=True)
@@ -118,6 +126,17 @@ def _basis(path: Path, key: str, value: object) -> TimeBasis:
         raise MissionConfigError(
             path, key, 'one of "log", "publish", "header"', repr(value)
         ) from None
+
+
+def _pairing(path: Path, where: str, table: dict) -> tuple[float, bool]:
+    """``pair_within_s`` and ``interpolate``, checked (they mean nothing for a single topic)."""
+    tol = table.get('pair_within_s', 0.0)
+    interp = table.get('interpolate', False)
+    if isinstance(tol, bool) or not isinstance(tol, int | float) or not 0 <= tol <= 3600:
+        raise MissionConfigError(path, f'{where} pair_within_s', 'seconds, 0 to 3600', repr(tol))
+    if not isinstance(interp, bool):
+        raise MissionConfigError(path, f'{where} interpolate', 'true or false', repr(interp))
+    return float(tol), interp
 
 
 def load_mission(path: Path | str) -> Mission:
@@ -172,8 +191,18 @@ def load_mission(path: Path | str) -> Mission:
                     repr(key) + suggest(key, _STREAM_KEYS),
                 )
         topic = table.get('topic')
-        if not isinstance(topic, str) or not topic:
-            raise MissionConfigError(path, f'{where} topic', 'a topic name (string)', repr(topic))
+        topics = tuple(topic) if isinstance(topic, list) else ()
+        if (
+            topics
+            and all(isinstance(t, str) and t for t in topics)
+            and len(set(topics)) == len(topics)
+        ):
+            topic = topics[0]
+        elif topics or not isinstance(topic, str) or not topic:
+            raise MissionConfigError(
+                path, f'{where} topic', 'a topic name, or a list of distinct topics', repr(topic)
+            )
+        pairing = _pairing(path, where, table)
         field = table.get('field')
         if isinstance(field, str):
             fields: tuple[str, ...] = (field,)
@@ -211,8 +240,66 @@ def load_mission(path: Path | str) -> Mission:
         scalar = table.get('scalar')
         if scalar is not None and scalar not in SCALAR_ORDERS:
             raise MissionConfigError(path, f'{where} scalar', '"first" or "last"', repr(scalar))
-        streams[name] = StreamSpec(name, topic, fields, unit, frame, basis, convention, scalar)
+        streams[name] = StreamSpec(
+            name, topic, fields, unit, frame, basis, convention, scalar, topics, *pairing
+        )
     return Mission(path, str(mission.get('name', path.stem)), streams, doc)
+
+
+def mission_layouts(mission: Mission) -> Layout | None:
+    """The layout of ``[log] layout`` (packets or a table, relative to the mission file), or ``None``."""
+    log = mission.raw.get('log')
+    if not isinstance(log, dict) or 'layout' not in log:
+        return None
+    name = log['layout']
+    if not isinstance(name, str) or not name.strip():
+        raise MissionConfigError(mission.path, '[log] layout', 'a layout file name', repr(name))
+    return read_layout(mission.path.parent / name)
+
+
+def _recorded_unit(parts: list[tuple[Stream, list[str]]]) -> str | None:
+    """The unit the log itself gives every chosen column (a parameter table's), if one."""
+    units = {s.units.get(c) for s, cols in parts for c in cols}
+    unit = units.pop() if len(units) == 1 else None
+    return unit if unit in UNIT_TO_SI or unit in SI_UNITS else None
+
+
+def _paired_stream(
+    log: Path | str, mission: Mission, spec: StreamSpec, raw: Pass, warnings: list
+) -> Stream | None:
+    """The stream of a spec of several topics, paired (``ingest.stream_pairing``), in SI."""
+    missing = [t for t in spec.topics if t not in raw.streams]
+    if missing:
+        raise MissionConfigError(
+            mission.path, f'[streams.{spec.name}] topic', f'topics present in {Path(log).name}',
+            repr(missing[0]),
+        )  # fmt: skip
+    parts = []
+    for t in spec.topics:
+        src = raw.streams[t].with_time_basis(spec.time_basis)
+        keep = [p for p in src.columns if any(p == f or p.startswith(f + '.') for f in spec.fields)]
+        parts.append((src, keep))
+    paired = pair_streams(
+        parts, tolerance_ns=round(spec.pair_within_s * 1e9), interpolate=spec.interpolate
+    )
+    if paired.dropped:
+        warnings.append(
+            Notice(
+                Path(log),
+                f'[streams.{spec.name}]: {paired.dropped} epochs of {spec.topic} without a sample '
+                f'of every other topic within {spec.pair_within_s:g} s: dropped',
+            )
+        )
+    columns = paired.columns
+    unit = spec.unit or _recorded_unit(parts)
+    if unit in UNIT_TO_SI:
+        unit, factor = UNIT_TO_SI[unit]
+        columns = {p: v * factor for p, v in columns.items()}
+    first = raw.streams[spec.topic]
+    return Stream.from_columns(
+        spec.name, paired.t_ns, columns, first.source, header_stamp_ns=paired.t_ns,
+        time_basis=spec.time_basis, units=dict.fromkeys(columns, unit) if unit else {}, frame=spec.frame,
+    )  # fmt: skip
 
 
 def read_mission_pass(
@@ -238,12 +325,14 @@ def read_mission_pass(
         MissionConfigError: If a stream's field is not in its topic's type, or the topic of a
             stream not in ``optional`` is absent from the log.
     """
-    topics = sorted({s.topic for s in mission.streams.values()})
+    topics = sorted({t for s in mission.streams.values() for t in (s.topics or (s.topic,))})
+    layouts = mission_layouts(mission)
     fields = {
-        t: [f for s in mission.streams.values() if s.topic == t for f in s.fields] for t in topics
+        t: [f for s in mission.streams.values() if t in (s.topics or (s.topic,)) for f in s.fields]
+        for t in topics
     }
     try:
-        raw = read_pass(log, topics, fields, types=types)
+        raw = read_pass(log, topics, fields, types=types, layouts=layouts)
     except FieldError as err:
         spec = next(s for s in mission.streams.values() if err.field in s.fields)
         raise MissionConfigError(
@@ -255,6 +344,11 @@ def read_mission_pass(
     streams = {}
     warnings = list(raw.warnings)
     for spec in mission.streams.values():
+        if spec.topics:
+            stream = _paired_stream(log, mission, spec, raw, warnings)
+            if stream is not None:
+                streams[spec.name] = stream
+            continue
         if spec.topic not in raw.streams and spec.name in optional:
             # a sensor that never reported (off, or its target hidden all pass): said, not fatal
             warnings.append(
@@ -271,7 +365,7 @@ def read_mission_pass(
         src = raw.streams[spec.topic]
         keep = [p for p in src.columns if any(p == f or p.startswith(f + '.') for f in spec.fields)]
         columns = {p: src.columns[p] for p in keep}
-        unit = spec.unit
+        unit = spec.unit or _recorded_unit([(src, keep)])
         if unit in UNIT_TO_SI:
             unit, factor = UNIT_TO_SI[unit]
             columns = {p: np.asarray(v, dtype=np.float64) * factor for p, v in columns.items()}
@@ -294,6 +388,7 @@ __all__ = [
     'Mission',
     'StreamSpec',
     'load_mission',
+    'mission_layouts',
     'read_mission_pass',
     'suggest',
 ]

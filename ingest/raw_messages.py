@@ -8,6 +8,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 
+def in_window(
+    t_ns: NDArray[np.int64], start_ns: int | None, stop_ns: int | None
+) -> NDArray[np.bool_]:
+    """Which of ``t_ns`` lie in ``[start_ns, stop_ns)`` (``None``: that side open)."""
+    keep = np.ones(t_ns.shape[0], dtype=bool)
+    if start_ns is not None:
+        keep &= t_ns >= start_ns
+    if stop_ns is not None:
+        keep &= t_ns < stop_ns
+    return keep
+
+
 @dataclass(frozen=True)
 class ChannelInfo:
     """One channel (topic) of a log, with what is needed to decode its messages.

@@ -8,6 +8,7 @@ from pathlib import Path
 from ingest.damage import Notice
 from ingest.decode import ChannelDecoder
 from ingest.errors import IngestError
+from ingest.log_layout import Layout
 from ingest.raw_messages import ChannelInfo
 from ingest.sniff import LogReader, open_log
 from ingest.stream import Pass, Stream, StreamSource, TimeBasis
@@ -68,6 +69,10 @@ def iter_stream_pieces(
         MissingTypeError: If a requested topic's type has no definition.
         FieldError: If a requested field does not exist.
     """
+    own = getattr(reader, 'iter_streams', None)
+    if own is not None:  # a reader that decodes as it reads (parameter tables)
+        yield from own(topics, fields, start_ns, stop_ns)
+        return
     decoders = _Decoders(reader, types)
     failed: set[int] = set()
     for batch in reader.iter_batches(topics, start_ns, stop_ns):
@@ -110,6 +115,7 @@ def read_pass(
     stop_ns: int | None = None,
     types: Iterable[Path | str] = (),
     strict: bool = False,
+    layouts: Layout | None = None,
 ) -> Pass:
     """Read a whole log into a ``Pass`` of streams, one per topic.
 
@@ -122,6 +128,7 @@ def read_pass(
         stop_ns: Exclusive end of the log-time window, integer ns.
         types: User-supplied ``.msg``/``.idl`` files or directories.
         strict: Raise on the first damage instead of salvaging it.
+        layouts: The layout of a file of CCSDS space packets or of a parameter table.
 
     Returns:
         The pass, with the reader's warnings (damage, count mismatches).
@@ -132,7 +139,7 @@ def read_pass(
         >>> p['/my_magnetic_field']['magnetic_field.x'][:2].tolist()
         [1.4, 1.4]
     """
-    with open_log(path, strict=strict) as reader:
+    with open_log(path, strict=strict, layouts=layouts) as reader:
         pieces: dict[str, list[Stream]] = {}
         for piece in iter_stream_pieces(
             reader,

@@ -6,11 +6,16 @@ from pathlib import Path
 
 from ingest.errors import FormatError
 from ingest.input_files import check_input_file
+from ingest.log_layout import Layout
 from ingest.log_reader import LogReader
 from ingest.mcap_reader import McapReader
+from ingest.packet_layout import PacketLayouts
+from ingest.packet_reader import PacketReader
+from ingest.parameter_table import PARQUET_MAGIC, TableReader
 from ingest.rosbag1_reader import MAGIC as ROSBAG1_MAGIC
 from ingest.rosbag1_reader import Rosbag1Reader
 from ingest.rosbag2_reader import SQLITE_MAGIC, Rosbag2Reader
+from ingest.table_layout import TableLayout
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 
@@ -44,17 +49,23 @@ def sniff_format(path: Path | str) -> str:
         return 'rosbag2'
     if ROSBAG1_MAGIC.startswith(head) or MCAP_MAGIC.startswith(head):
         raise FormatError(path, 0, 'a complete file header', f'only {len(head)} bytes')
-    raise FormatError(path, 0, 'the magic of MCAP, ROS 1 bag or SQLite', head.hex(' '))
+    found = head.hex(' ')
+    if head[0] >> 5 == 0:  # a CCSDS version-1 primary header could start so
+        found += ' (CCSDS space packets? give their layout with --layout)'
+    raise FormatError(path, 0, 'the magic of MCAP, ROS 1 bag or SQLite', found)
 
 
-def open_log(path: Path | str, *, strict: bool = False) -> LogReader:
+def open_log(path: Path | str, *, strict: bool = False, layouts: Layout | None = None) -> LogReader:
     """Open a log with the reader its format needs.
 
-    A bare ``.mcap`` file is read as MCAP; a directory or ``.db3`` file as a ROS 2 bag.
+    A bare ``.mcap`` file is read as MCAP; a directory or ``.db3`` file as a ROS 2 bag; a
+    Parquet file or a ``.csv`` file as a parameter table (its layout detected unless given);
+    with packet layouts, a file that is none of these as CCSDS space packets.
 
     Args:
         path: A file or a ROS 2 bag directory.
         strict: Raise on the first damage instead of salvaging.
+        layouts: The layout (``ingest.log_layout.read_layout``) of a packet file or a table.
 
     Returns:
         The reader (a context manager).
@@ -62,6 +73,21 @@ def open_log(path: Path | str, *, strict: bool = False) -> LogReader:
     Raises:
         FormatError: If the format is not recognised.
     """
+    if Path(path).is_dir() and isinstance(layouts, PacketLayouts):
+        return PacketReader(path, layouts, strict=strict)
+    if not Path(path).is_dir():
+        check_input_file(path, 'log')
+        with Path(path).open('rb') as f:
+            head = f.read(16)
+        table = head.startswith(PARQUET_MAGIC) or Path(path).suffix.lower() == '.csv'
+        if table or isinstance(layouts, TableLayout):
+            if isinstance(layouts, PacketLayouts):
+                raise FormatError(path, 0, 'packets for a packet layout', 'a parameter table')
+            return TableReader(path, layouts or TableLayout(), strict=strict)
+        if isinstance(layouts, PacketLayouts) and not head.startswith(
+            (MCAP_MAGIC, ROSBAG1_MAGIC, SQLITE_MAGIC)
+        ):
+            return PacketReader(path, layouts, strict=strict)
     fmt = sniff_format(path)
     if fmt == 'mcap':
         return McapReader(path, strict=strict)

@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from ingest.errors import FormatError
 from ingest.inspection import inspect_log
+from ingest.log_layout import Layout
 from ingest.read import read_pass
 
 TF_STATIC = '/tf_static'
@@ -89,8 +90,10 @@ def _transform(path: Path, item: dict, k: int) -> StaticTransform:
     return StaticTransform(parent, child, Rotation.from_quat(q), translation)
 
 
-def read_static_transforms(log: Path | str) -> FrameTree:
+def read_static_transforms(log: Path | str, layouts: Layout | None = None) -> FrameTree:
     """Every transform of the log's ``/tf_static`` (an empty tree without one).
+
+    ``layouts`` reads a file of CCSDS space packets (which has no ``/tf_static``).
 
     A child published twice keeps its last transform (``tf2`` does the same).
 
@@ -99,10 +102,12 @@ def read_static_transforms(log: Path | str) -> FrameTree:
             norm within 1e-3), naming the log and the frames.
     """
     path = Path(log)
-    channels = {c.topic: c.schema for c in inspect_log(path).channels}
+    channels = {c.topic: c.schema for c in inspect_log(path, layouts).channels}
     if channels.get(TF_STATIC) not in _TF_TYPES:
         return FrameTree()
-    stream = read_pass(path, [TF_STATIC], {TF_STATIC: ['transforms']}).streams.get(TF_STATIC)
+    stream = read_pass(path, [TF_STATIC], {TF_STATIC: ['transforms']}, layouts=layouts).streams.get(
+        TF_STATIC
+    )
     tree = FrameTree()
     if stream is None:
         return tree

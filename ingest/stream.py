@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from ingest.damage import Damage, Notice
 from ingest.quality import StreamQuality, assess
+from ingest.raw_messages import in_window
 
 
 class TimeBasis(Enum):
@@ -164,12 +165,7 @@ class Stream:
 
     def window(self, start_ns: int | None = None, stop_ns: int | None = None) -> Stream:
         """Return the rows with ``start_ns <= t_ns < stop_ns`` (half-open; ``None`` is open)."""
-        keep = np.ones(len(self), dtype=bool)
-        if start_ns is not None:
-            keep &= self.t_ns >= start_ns
-        if stop_ns is not None:
-            keep &= self.t_ns < stop_ns
-        return self._rows(keep)
+        return self._rows(in_window(self.t_ns, start_ns, stop_ns))
 
     def _rows(self, keep: NDArray) -> Stream:
         return replace(

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 import re
-from collections.abc import Iterable
+from collections.abc import Container, Iterable
 from pathlib import Path
 
 from rosbags.interfaces import Nodetype
@@ -70,6 +70,23 @@ def split_concatenated(text: str, main_name: str) -> list[tuple[str, str]]:
 @functools.cache
 def _bundled_store():
     return get_typestore(Stores.LATEST)
+
+
+def type_closure(fielddefs: dict, name: str, known: Container[str]) -> dict:
+    """``name``'s definition and those of the types it uses, but the ``known`` ones."""
+    types: dict = {}
+    todo = [name]
+    while todo:
+        item = todo.pop()
+        if item in types or item in known or item not in fielddefs:
+            continue
+        types[item] = fielddefs[item]
+        for _, (kind, detail) in fielddefs[item][1]:
+            if kind == Nodetype.NAME:
+                todo.append(detail)
+            elif kind in (Nodetype.ARRAY, Nodetype.SEQUENCE) and detail[0][0] == Nodetype.NAME:
+                todo.append(detail[0][1])
+    return types
 
 
 class TypeRegistry:
@@ -156,22 +173,9 @@ class TypeRegistry:
 
     def _from_bundled(self, name: str) -> None:
         """Take a standard type from rosbags' bundled ROS 2 store (bags that embed nothing)."""
-        bundled = _bundled_store()
-        if name not in bundled.fielddefs:
-            return
-        types: dict = {}
-        todo = [name]
-        while todo:
-            item = todo.pop()
-            if item in types or item in self.store.fielddefs or item not in bundled.fielddefs:
-                continue
-            types[item] = bundled.fielddefs[item]
-            for _, (kind, detail) in bundled.fielddefs[item][1]:
-                if kind == Nodetype.NAME:
-                    todo.append(detail)
-                elif kind in (Nodetype.ARRAY, Nodetype.SEQUENCE) and detail[0][0] == Nodetype.NAME:
-                    todo.append(detail[0][1])
-        self._register(types)
+        types = type_closure(_bundled_store().fielddefs, name, self.store.fielddefs)
+        if types:
+            self._register(types)
 
     def _parse(self, name: str, text: str, encoding: str) -> dict:
         if encoding == 'ros2idl':
@@ -206,4 +210,4 @@ class TypeRegistry:
         return types
 
 
-__all__ = ['TypeRegistry', 'normalize_msgtype', 'split_concatenated']
+__all__ = ['TypeRegistry', 'normalize_msgtype', 'split_concatenated', 'type_closure']

@@ -36,13 +36,20 @@ def _fmt_ns(t_ns: int) -> str:
     return datetime.fromtimestamp(sec, UTC).strftime('%Y-%m-%dT%H:%M:%S') + f'.{ns:09d}Z'
 
 
+def _layouts(args: argparse.Namespace):
+    """The packet layouts of ``--layout``, or ``None``."""
+    from ingest.log_layout import read_layout
+
+    return read_layout(args.layout) if getattr(args, 'layout', None) else None
+
+
 def cmd_inspect(args: argparse.Namespace) -> int:
     """Print what a log holds."""
     from ingest.inspection import inspect_log
 
     if args.conventions:
         return _inspect_conventions(args)
-    report = inspect_log(args.file)
+    report = inspect_log(args.file, _layouts(args))
     if args.json:
         json.dump(report.as_dict(), sys.stdout, indent=2)
         sys.stdout.write('\n')
@@ -76,7 +83,7 @@ def _inspect_conventions(args: argparse.Namespace) -> int:
     """Each attitude stream's quaternion reading, decided from the gyro (and its evidence)."""
     from replay.analysis.mission_draft import log_conventions
 
-    found = log_conventions(args.file)
+    found = log_conventions(args.file, getattr(args, 'layout', None))
     if args.json:
         doc = {name: {'topic': topic, **conv.as_dict()} for topic, name, conv in found}
         json.dump(doc, sys.stdout, indent=2)
@@ -107,14 +114,17 @@ def cmd_export(args: argparse.Namespace) -> int:
 
     refuse_overwrite_input(args.output, [args.file])
     fields = args.field or None
+    layouts = _layouts(args)
     p = read_pass(
-        args.file, args.topic, fields, time_basis=TimeBasis(args.time_basis), types=args.types or ()
-    )
+        args.file, args.topic, fields, time_basis=TimeBasis(args.time_basis),
+        types=args.types or (), layouts=layouts,
+    )  # fmt: skip
     missing = [t for t in args.topic if t not in p.streams]
     if missing:
         from ingest.inspection import inspect_log
 
-        topics = sorted({c['topic'] for c in inspect_log(args.file).as_dict()['channels']})
+        channels = inspect_log(args.file, layouts).as_dict()['channels']
+        topics = sorted({c['topic'] for c in channels})
         sys.stderr.write(
             f'marmotte: {Path(args.file).name}: topic {missing[0]!r} not found; the log has '
             f'{len(topics)} topics: {", ".join(topics) or "none"}\n'
@@ -125,6 +135,21 @@ def cmd_export(args: argparse.Namespace) -> int:
         sys.stderr.write(f'warning: {w}\n')
     for path in written:
         sys.stdout.write(f'{path}\n')
+    return EXIT_OK
+
+
+def cmd_convert(args: argparse.Namespace) -> int:
+    """Write a log in another format (MCAP, ROS 1 bag, ROS 2 bag), packets and tables into MCAP."""
+    from ingest.convert import convert_log
+
+    done = convert_log(
+        args.file, args.output, target=args.to, layouts=_layouts(args), types=args.types or ()
+    )
+    for w in done.warnings:
+        sys.stderr.write(f'warning: {w}\n')
+    sys.stdout.write(
+        f'{done.path} ({done.target}): {done.messages} messages on {done.channels} channels\n'
+    )
     return EXIT_OK
 
 
@@ -238,7 +263,7 @@ def cmd_draft_mission(args: argparse.Namespace) -> int:
     if out.parent != Path() and not out.parent.is_dir():
         msg = f'{out}: expected a file in an existing directory, found no {out.parent}'
         raise OutputPathError(msg)
-    draft = draft_mission(Path(args.file))
+    draft = draft_mission(Path(args.file), args.layout)
     with atomic_output(out, 'w') as fh:
         fh.write(draft.text)
     if not args.quiet:
@@ -416,6 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     commands = {
         'archive': cmd_archive,
+        'convert': cmd_convert,
         'demo': cmd_demo,
         'draft-mission': cmd_draft_mission,
         'export': cmd_export,

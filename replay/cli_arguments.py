@@ -21,8 +21,14 @@ def command_parser(
     sub = parser.add_subparsers(dest='command', required=True)
 
     p = sub.add_parser('inspect', help='format, span, channels, rates, gaps and warnings of a log')
-    p.add_argument('file', help='MCAP file, ROS 1 bag, or ROS 2 bag (directory or .db3/.mcap)')
+    p.add_argument(
+        'file', help='MCAP file, ROS 1 bag, ROS 2 bag (directory or .db3/.mcap), or CCSDS packets'
+    )
     p.add_argument('--json', action='store_true', help='print a JSON object')
+    p.add_argument(
+        '--layout', metavar='FILE',
+        help='packet layout (TOML, or ccsdspy CSV) to read a file of CCSDS space packets',
+    )  # fmt: skip
     p.add_argument(
         '--conventions', action='store_true',
         help="each attitude stream's quaternion order and direction, decided from the gyro",
@@ -45,6 +51,10 @@ def command_parser(
     )  # fmt: skip
     p.add_argument('--types', action='append', help='.msg/.idl file or directory of definitions')
     p.add_argument(
+        '--layout', metavar='FILE',
+        help='packet layout (TOML, or ccsdspy CSV) to read a file of CCSDS space packets',
+    )  # fmt: skip
+    p.add_argument(
         '-o',
         '--output',
         '--out',
@@ -53,6 +63,25 @@ def command_parser(
         help='output file (one topic) or directory',
     )
     p.set_defaults(func=commands['export'])
+
+    p = sub.add_parser(
+        'convert', help='a log into MCAP, a ROS 1 bag or a ROS 2 bag; packets and tables into MCAP'
+    )
+    p.add_argument('file', help='MCAP, ROS 1 bag, ROS 2 bag, CCSDS packets or a parameter table')
+    p.add_argument(
+        '-o', '--output', '--out', dest='output', required=True,
+        help='the new log: .mcap, .bag, or a ROS 2 bag directory (must not exist)',
+    )  # fmt: skip
+    p.add_argument(
+        '--to', choices=('mcap', 'rosbag1', 'rosbag2', 'rosbag2-mcap'), default=None,
+        help="the output's format (default: from its name: .mcap, .bag, else a ROS 2 sqlite3 bag)",
+    )  # fmt: skip
+    p.add_argument('--types', action='append', help='.msg/.idl file or directory of definitions')
+    p.add_argument(
+        '--layout', metavar='FILE',
+        help='packet layout (TOML, or ccsdspy CSV) or table layout ([table]) of the input',
+    )  # fmt: skip
+    p.set_defaults(func=commands['convert'])
 
     p = sub.add_parser(
         'reconstruct', help='attitude over a pass: three-setpoint resolution, or --filter'
@@ -141,6 +170,10 @@ def command_parser(
     )
     p.add_argument('--force', action='store_true', help='replace the mission file if it exists')
     p.add_argument('--quiet', action='store_true', help='print only the file written')
+    p.add_argument(
+        '--layout', metavar='FILE',
+        help='packet layout (TOML, or ccsdspy CSV) or table layout of the log; the draft names it',
+    )  # fmt: skip
     p.set_defaults(func=commands['draft-mission'])
 
     p = sub.add_parser('archive', help='replay every pass of a directory on Dask, into a catalog')

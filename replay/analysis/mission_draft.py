@@ -28,13 +28,15 @@ from typing import Any
 import numpy as np
 
 from ingest.inspection import inspect_log
-from ingest.mission import load_mission, read_mission_pass
+from ingest.log_layout import Layout, read_layout
+from ingest.mission import load_mission, mission_layouts, read_mission_pass
 from ingest.read import read_pass
 from ingest.static_transforms import read_static_transforms
 from replay.analysis.draft_estimates import estimate_and_render
 from replay.analysis.draft_toml import Draft, dump_toml
 from replay.analysis.mission_orbit import mission_orbit
 from replay.analysis.mission_tables import sensor_specs
+from replay.analysis.named_roles import direction_of, pairing_tolerance_s, read_numbers, role_of
 from replay.analysis.pass_events import event_settings
 from replay.analysis.replay_types import ReplayInputs
 from replay.analysis.sensor_frames import BODY_FRAMES
@@ -104,9 +106,11 @@ def _role(topic: str, msgtype: str) -> tuple[str, list[str], str | None, str] | 
 _NAMES = {'gyro': 'gyro', 'magnetometer': 'magnetometer', 'sun': 'sun_sensor', 'orbit': 'gnss'}
 
 
-def channel_roles(log: Path) -> list[Channel]:
+def channel_roles(log: Path, layouts: Layout | None = None) -> list[Channel]:
     """The channels the replay can use, named and given a role (module step 1)."""
-    report = inspect_log(log)
+    report = inspect_log(log, layouts)
+    if report.format in ('ccsds', 'table'):
+        return named_channels(log, layouts)
     out: list[Channel] = []
     taken: set[str] = set()
     for c in report.channels:
@@ -123,6 +127,50 @@ def channel_roles(log: Path) -> list[Channel]:
         out.append(Channel(name, c.topic, c.schema, kind, fields, unit, basis, why))
     _read_frames_and_values(log, out)
     _sensor_frames(log, out)
+    return out
+
+
+def named_channels(log: Path, layouts: Layout | None) -> list[Channel]:
+    """Module step 1 for packets and tables: roles from names, checked on the data."""
+    p, found = read_numbers(log, layouts)
+    out: list[Channel] = []
+    taken: set[str] = set()
+    for g in found:
+        role = role_of(g)
+        topics = [m.topic for m in g.members]
+        if role is None or (p.format != 'table' and len(set(topics)) > 1):
+            continue
+        base = _NAMES.get(role) or _attitude_name(g.stem)
+        name, k = base, 2
+        while name in taken:
+            name, k = f'{base}_{k}', k + 1
+        taken.add(name)
+        fields = ['value'] if p.format == 'table' else [m.field for m in g.members]
+        units = {m.unit for m in g.members}
+        unit = units.pop() if len(units) == 1 else None
+        why = f'{", ".join(m.label for m in g.members)}: a {g.kind} named {g.stem!r}'
+        if role == 'magnetometer' and unit is None:
+            values = np.column_stack([m.values.reshape(m.values.shape[0], -1) for m in g.members])
+            unit = _field_unit(float(np.nanmedian(np.linalg.norm(values[:, :3], axis=1))))
+            why += f', {unit} by its field norm'
+        elif role == 'gyro' and unit is None:
+            unit, why = 'rad/s', why + ', rad/s assumed (the log gives no unit: check it)'
+        elif unit is not None:
+            why += f', {unit} by the log'
+        c = Channel(name, topics[0], g.stem, role, fields, unit, 'header', why)
+        if g.scalar is not None:
+            c.notes['scalar'] = g.scalar
+            c.why += f', scalar {g.scalar} by its names'
+        direction = direction_of(g) if g.kind == 'quaternion' else None
+        if direction is not None:
+            c.notes['convention'] = direction
+            c.why += f', {direction} by its name'
+        if p.format == 'table':
+            c.notes['topics'] = topics
+            tol = pairing_tolerance_s(g)
+            if tol > 0:
+                c.notes['pair_within_s'] = float(f'{tol:.3g}')
+        out.append(c)
     return out
 
 
@@ -213,12 +261,22 @@ def orbit_frame(
     return 'gcrf', 'nothing tells (a short pass, no frame_id): GCRF assumed, check it'
 
 
-def first_mission(channels: list[Channel], orbit: dict[str, Any] | None) -> dict[str, Any]:
+def first_mission(
+    channels: list[Channel], orbit: dict[str, Any] | None, layout: Path | None = None
+) -> dict[str, Any]:
     """A mission document with every attitude stream on ``auto`` (module step 3)."""
     doc: dict[str, Any] = {'mission': {'time_basis': 'header'}, 'streams': {}}
+    if layout is not None:
+        doc['log'] = {'layout': str(Path(layout).resolve())}
     for c in channels:
-        s: dict[str, Any] = {'topic': c.topic}
+        s: dict[str, Any] = {'topic': c.notes.get('topics', c.topic)}
         s['field'] = c.fields[0] if len(c.fields) == 1 else c.fields
+        if 'pair_within_s' in c.notes:
+            s['pair_within_s'] = c.notes['pair_within_s']
+        if 'scalar' in c.notes:
+            s['scalar'] = c.notes['scalar']
+        if 'convention' in c.notes:
+            s['convention'] = c.notes['convention']
         if c.unit:
             s['unit'] = c.unit
         if c.frame:
@@ -264,54 +322,61 @@ def _load_first(log: Path, doc: dict[str, Any], workdir: Path) -> ReplayInputs:
     inputs = ReplayInputs(
         mission, recorded, orbit, gyro, sensors, settings, mission.raw, event_settings(mission)
     )  # type: ignore[arg-type]
-    tree = read_static_transforms(log)
+    tree = read_static_transforms(log, mission_layouts(mission))
     mount_vector_streams(inputs, tree)
     read_attitude_streams(inputs, tree)
     return inputs
 
 
-def _read_as_drafted(log: Path, purpose: str):
+def _read_as_drafted(log: Path, purpose: str, layout: Path | None = None):
     """Module steps 1–3: roles, the orbit, and the first mission read as a replay reads it.
 
     Returns (channels, first mission, replay inputs, why the orbit frame).
     """
-    channels = channel_roles(log)
+    layouts = read_layout(layout) if layout is not None else None
+    channels = channel_roles(log, layouts)
     if not any(c.role == 'gyro' for c in channels):
         from ingest.errors import MissionConfigError
 
-        raise MissionConfigError(
-            log, 'channels', f'a gyro (sensor_msgs/Imu) {purpose}', 'none in the log'
-        )
-    orbit, orbit_why = _orbit_table(log, channels)
-    doc = first_mission(channels, orbit)
+        want = 'a gyro (sensor_msgs/Imu, or numbers named GYRO_X, _Y, _Z)'
+        raise MissionConfigError(log, 'channels', f'{want} {purpose}', 'none in the log')
+    orbit, orbit_why = _orbit_table(log, channels, layouts)
+    doc = first_mission(channels, orbit, layout)
     with tempfile.TemporaryDirectory(prefix='marmotte-draft-') as tmp:
         inputs = _load_first(log, doc, Path(tmp))
     return channels, doc, inputs, orbit_why
 
 
-def draft_mission(log: Path | str) -> Draft:
-    """The mission file for ``log`` (module steps 1–5)."""
+def draft_mission(log: Path | str, layout: Path | str | None = None) -> Draft:
+    """The mission file for ``log`` (module steps 1–5); ``layout`` for packets or a table."""
     log = Path(log)
-    channels, doc, inputs, orbit_why = _read_as_drafted(log, 'for the filter')
+    layout = None if layout is None else Path(layout)
+    channels, doc, inputs, orbit_why = _read_as_drafted(log, 'for the filter', layout)
     return estimate_and_render(log, channels, doc, inputs, orbit_why, [])
 
 
-def log_conventions(log: Path | str) -> list[tuple[str, str, Any]]:
+def log_conventions(
+    log: Path | str, layout: Path | str | None = None
+) -> list[tuple[str, str, Any]]:
     """(topic, stream name, ``StreamConvention``) of every attitude stream of a log.
 
     From the log alone (``marmotte inspect --conventions``), as ``draft-mission`` decides.
     """
-    channels, _, inputs, _ = _read_as_drafted(Path(log), 'to read attitudes against')
+    layout = None if layout is None else Path(layout)
+    channels, _, inputs, _ = _read_as_drafted(Path(log), 'to read attitudes against', layout)
     topics = {c.name: c.topic for c in channels}
     return [(topics[n], n, conv) for n, conv in inputs.conventions.items()]
 
 
-def _orbit_table(log: Path, channels: list[Channel]) -> tuple[dict[str, Any] | None, str]:
+def _orbit_table(
+    log: Path, channels: list[Channel], layouts: Layout | None = None
+) -> tuple[dict[str, Any] | None, str]:
     """``[orbit] stream`` from the first position/velocity channel, its frame decided."""
     gnss = next((c for c in channels if c.role == 'orbit'), None)
     if gnss is None:
         return None, 'the log has no position/velocity stream'
-    raw = read_pass(log, [gnss.topic], {gnss.topic: gnss.fields}).streams[gnss.topic]
+    fields = {gnss.topic: gnss.fields}
+    raw = read_pass(log, [gnss.topic], fields, layouts=layouts).streams[gnss.topic]
     cols = [np.asarray(v, dtype=float) for v in raw.columns.values()]
     values = np.column_stack(cols)
     order = np.argsort(raw.t_ns)

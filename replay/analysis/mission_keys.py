@@ -69,13 +69,32 @@ TABLES: tuple[Table, ...] = (
             ),
         ),
     ),
+    Table(
+        'log',
+        'A log that is not self-describing: CCSDS space packets, or a parameter table.',
+        (
+            file_key(
+                'layout',
+                'packet layout',
+                'Its layout: packets (TOML, or a ccsdspy CSV) or a table ([table]), relative '
+                'to the mission file (docs/packet-layouts.md, docs/parameter-tables.md)',
+                "none (a table's layout is detected)",
+            ),
+        ),
+    ),
     Table('streams', 'The measurement streams, one table each.'),
     Table(
         'streams.*',
         'One measurement stream: a topic and the fields it is read from, in SI '
         'after the unit conversion.',
         (
-            plain_key('topic', 'string', 'The topic (channel) of the log', 'required'),
+            plain_key(
+                'topic',
+                'topics',
+                "The topic (channel) of the log; or a list of topics (a parameter table's "
+                'parameters) combined into one vector, one column each',
+                'required',
+            ),
             plain_key(
                 'field',
                 'field',
@@ -106,6 +125,21 @@ TABLES: tuple[Table, ...] = (
                 'A quaternion read as four array numbers: where the scalar is',
                 ('first', 'last'),
                 'named x, y, z, w, else auto',
+            ),
+            number_key(
+                'pair_within_s',
+                'Several topics: the largest distance of a paired sample to the first '
+                "topic's epoch",
+                's',
+                '0 (equal epochs)',
+                0.0,
+                3600.0,
+            ),
+            plain_key(
+                'interpolate',
+                'bool',
+                "Several topics: interpolate the others linearly onto the first one's epochs",
+                'false',
             ),
         ),
     ),

@@ -92,11 +92,11 @@ def _problem(key: Key, value: Any, streams: list[str], base: Path) -> str | None
     if kind == 'stream':
         ok = isinstance(value, str) and value in streams
         return None if ok else f'a stream among {sorted(streams)}'
-    if kind == 'field':
+    if kind in ('field', 'topics'):
         ok = (isinstance(value, str) and value) or (
             isinstance(value, list) and value and all(isinstance(f, str) and f for f in value)
         )
-        return None if ok else 'a field path or a list of them'
+        return None if ok else f'a {"field path" if kind == "field" else "topic"} or a list of them'
     if kind == 'utc':
         from sensors.timescales import utc_ns_from_iso
 

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ingest.errors import MissionConfigError
-from ingest.mission import load_mission, read_mission_pass
+from ingest.mission import load_mission, mission_layouts, read_mission_pass
 from ingest.static_transforms import FrameTree, read_static_transforms
 from reconstruct.attitude_filter import (
     DihedralPairMeasurements,
@@ -82,7 +82,7 @@ def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInput
         mission, recorded, orbit, gyro, sensors, settings, mission.raw, events, plan, absent
     )
     check_columns(inputs)
-    tree = read_static_transforms(log)
+    tree = read_static_transforms(log, mission_layouts(mission))
     mount_vector_streams(inputs, tree)
     read_attitude_streams(inputs, tree)
     return inputs

@@ -284,6 +284,11 @@ def serve_paths(target: Path) -> list[Path]:
                     f'marmotte serve: warning: the recorded pass {recorded} named in {summary} '
                     'is not there: serving the replay alone\n'
                 )
+            elif recorded.exists():
+                sys.stderr.write(
+                    f'marmotte serve: warning: the recorded pass {recorded.name} is not an MCAP: '
+                    'serving the replay alone (marmotte convert turns it into one)\n'
+                )
         return paths
     return [target]
 

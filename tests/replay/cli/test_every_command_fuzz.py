@@ -27,6 +27,7 @@ from hypothesis import strategies as st
 
 from replay.cli import main
 from replay.simulation.pass_writer import write_pass
+from tests.ingest.packet_builder import IMU_LAYOUT, STAR_CSV, ImuSample, imu_packet
 from tests.replay.cli.test_mission_fuzz import _literal, documents
 
 TIME_LIMIT_S = 60
@@ -90,6 +91,42 @@ def test_log_commands_on_a_damaged_log(corpus, variant, tmp_path):
     _check(args, names, tmp_path)
     args = ['reconstruct', str(log), '--config', str(mission), '-o', str(tmp_path / 'c')]
     _check(args, names, tmp_path)
+    _check(['convert', str(log), '-o', str(tmp_path / 'c.bag')], names, tmp_path)
+
+
+def _packet_corpus(d: Path) -> dict[str, Path]:
+    (d / 'layout.toml').write_text(IMU_LAYOUT)
+    (d / 'star.csv').write_text(STAR_CSV)
+    t0 = 1_767_225_600_000_000_000
+    good = b''.join(
+        imu_packet(i, ImuSample(t0 + i * 10**8, (0.1, 0.2, 0.3), i)) for i in range(200)
+    )
+    rng = np.random.default_rng(11)
+    flipped = bytearray(good)
+    for at in rng.integers(0, len(good), 40).tolist():
+        flipped[at] ^= 0xFF
+    variants = {
+        'cut': good[: len(good) // 2 + 5], 'flipped': bytes(flipped), 'empty': b'',
+        'random': rng.integers(0, 256, 4000, dtype=np.uint8).tobytes(),
+    }  # fmt: skip
+    out = {}
+    for name, data in variants.items():
+        out[name] = d / f'{name}.bin'
+        out[name].write_bytes(data)
+    return out
+
+
+@pytest.mark.parametrize('variant', ['cut', 'flipped', 'random', 'empty'])
+def test_packet_commands_on_damaged_packets(variant, tmp_path):
+    log = _packet_corpus(tmp_path)[variant]
+    layout = str(tmp_path / 'layout.toml')
+    names = (log.name, 'layout.toml')
+    _check(['inspect', str(log), '--layout', layout], names, tmp_path)
+    out = str(tmp_path / 'x')
+    _check(['export', str(log), '--layout', layout, '--topic', 'imu', '-o', out], names, tmp_path)
+    _check(
+        ['convert', str(log), '--layout', layout, '-o', str(tmp_path / 'p.mcap')], names, tmp_path
+    )
 
 
 @pytest.mark.parametrize('variant', ['cut', 'random'])

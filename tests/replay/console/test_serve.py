@@ -7,6 +7,7 @@ checked against the files being served, read independently with the mcap library
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from collections import defaultdict
@@ -242,3 +243,12 @@ def test_serve_a_damaged_mcap_refuses_or_salvages_without_a_traceback(planted, t
     rec = load_recording([path], warnings)
     assert len(rec.data) > 0 and warnings  # what was readable is served, the loss is said
     assert any('offset' in str(w) or 'byte' in str(w) for w in warnings), [str(w) for w in warnings]
+
+
+def test_a_recorded_pass_that_is_not_an_mcap_is_said_not_served(tmp_path, capsys):
+    (tmp_path / 'replay.mcap').write_bytes(b'')
+    table = tmp_path / 'tm.parquet'
+    table.write_bytes(b'PAR1')
+    (tmp_path / 'summary.json').write_text(json.dumps({'pass': {'file': str(table)}}))
+    assert serve_paths(tmp_path) == [tmp_path / 'replay.mcap']
+    assert 'the recorded pass tm.parquet is not an MCAP' in capsys.readouterr().err
