@@ -21,7 +21,10 @@ from pathlib import Path
 from ingest.atomic import atomic_output
 
 MANIFEST = 'manifest.json'
-OUTPUT_NAMES = ('summary.json', 'replay.mcap', 'attitude.aem', 'report.html', 'console.json')
+OUTPUT_NAMES = (
+    'summary.json', 'replay.mcap', 'attitude.aem', 'report.html', 'console.json',
+    'foxglove-layout.json',
+)  # fmt: skip
 
 
 def new_run_id() -> str:

@@ -33,11 +33,13 @@ from replay.analysis.attitude_comparison import lvlh_cardan_angles
 from replay.analysis.replay_types import ReplayResult
 from replay.ccsds.aem import aem_from_attitude, write_aem
 from replay.outputs.console_series import write_console_series
+from replay.outputs.foxglove_layout import write_foxglove_layout
 from replay.outputs.output_set import begin_output_set, finish_output_set, new_run_id
+from replay.outputs.pass_verdict import verdict
 from replay.outputs.replay_mcap import write_replay_mcap
 from replay.outputs.svg_plot import COLOURS, CSS, PAD, WIDTH, ZOOM_JS, line_plot
 
-SCHEMA_VERSION = '1.0'
+SCHEMA_VERSION = '1.1'  # 1.1: an ISO-8601 UTC X_utc beside every X_ns
 
 
 def _stats(x: NDArray[np.float64]) -> dict[str, float]:
@@ -152,7 +154,29 @@ def summary(res: ReplayResult) -> dict[str, Any]:
             'status_counts': {st.name.lower(): int(counts[st]) for st in SolutionStatus},
             'bias_removed': list(res.setpoints.bias_removed),
         }
-    return json.loads(json.dumps(doc, default=float).replace('NaN', 'null'))
+    return with_utc(json.loads(json.dumps(doc, default=float).replace('NaN', 'null')))
+
+
+def utc_iso(t_ns: int) -> str:
+    """ISO-8601 UTC to the ns (``2026-06-21T06:00:00.000000000Z``) of a UTC ns time."""
+    from datetime import UTC, datetime
+
+    sec, ns = divmod(int(t_ns), 10**9)
+    return datetime.fromtimestamp(sec, UTC).strftime('%Y-%m-%dT%H:%M:%S') + f'.{ns:09d}Z'
+
+
+def with_utc(obj: Any) -> Any:
+    """``obj`` with an ISO-8601 UTC ``X_utc`` beside every integer ``X_ns`` (a reader's time)."""
+    if isinstance(obj, list):
+        return [with_utc(v) for v in obj]
+    if not isinstance(obj, dict):
+        return obj
+    out: dict[str, Any] = {}
+    for k, v in obj.items():
+        out[k] = with_utc(v)
+        if k.endswith('_ns') and isinstance(v, int) and not isinstance(v, bool):
+            out[k[:-3] + '_utc'] = utc_iso(v)
+    return out
 
 
 def _calibration_summary(res: ReplayResult) -> dict[str, Any]:
@@ -409,10 +433,20 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
         f'<td>{fmt(s.get("residual_rms_deg"), ".4f")}</td></tr>'
         for n, s in doc['sensors'].items()
     )
+    # the smoother's 3σ judges the smoother against the truth only: another estimate's error
+    # (prediction, onboard) is judged against the pointing requirement instead (the verdict)
     crows = ''.join(
         f'<tr><td class="l">{html.escape(k)}</td><td>{fmt(c["angle_deg"]["rms"], ".4f")}</td><td>{fmt(c["angle_deg"]["max"], ".4f")}</td>'
-        f'<td>{pct(c["inside_3sigma"])}</td><td>{pct(c["inside_3sigma_axes"])}</td><td>{fmt(c["mean_nees"], ".2f")}</td></tr>'
+        + (
+            f'<td>{pct(c["inside_3sigma"])}</td><td>{pct(c["inside_3sigma_axes"])}</td><td>{fmt(c["mean_nees"], ".2f")}</td></tr>'
+            if k == 'truth'
+            else '<td colspan="3" class="l">against the pointing requirement: see the verdict</td></tr>'
+        )
         for k, c in doc['comparisons'].items()
+    )
+    found = ''.join(
+        f'<li class="sev-{level}">{html.escape(text)}</li>'
+        for level, text in verdict(doc, float(res.inputs.events['pointing_error_deg']))
     )
     outages = ''.join(
         f'<li>{html.escape(o["channel"])}: {o["reason"]}, {(o["start_ns"] - t0) * 1e-9:.1f} s for {o["duration_s"]:.1f} s</li>'
@@ -458,6 +492,7 @@ def report_html(res: ReplayResult, doc: dict[str, Any]) -> str:
 <h1>Replay of {html.escape(Path(p['file']).name)} ({html.escape(p['mission'])})</h1>
 <p>{p['duration_s']:.1f} s from {html.escape(_iso(p['start_ns']))}, {p['filter_steps']} filter steps, format {html.escape(p['format'])}.
 Times below are seconds from the start. Drag across a plot to zoom; double-click to reset.</p>
+<h2>Verdict</h2><ul class="verdict">{found}</ul>
 {damage_html}
 <h2>Events</h2>{events}
 <h2>Expected outages</h2><ul>{outages or '<li>none</li>'}</ul>
@@ -513,7 +548,7 @@ def write_report(res: ReplayResult, doc: dict[str, Any], path: Path) -> Path:
     return path
 
 
-OUTPUT_STEPS = 5
+OUTPUT_STEPS = 6
 
 
 def write_outputs(
@@ -532,8 +567,10 @@ def write_outputs(
     doc['run_id'] = run_id
     written = {'summary': write_summary(doc, out / 'summary.json')}
     step('replay.mcap')
-    write_replay_mcap(res, out / 'replay.mcap')
+    counts = write_replay_mcap(res, out / 'replay.mcap')
     written['mcap'] = out / 'replay.mcap'
+    step('foxglove-layout.json')
+    written['layout'] = write_foxglove_layout(sorted(counts), out / 'foxglove-layout.json')
     step('attitude.aem')
     written['aem'] = write_attitude_aem(res, out / 'attitude.aem')
     step('report.html')

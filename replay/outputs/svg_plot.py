@@ -100,7 +100,8 @@ td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}th{background:#f3f3
 td.l,th.l{text-align:left}.plot{width:100%;max-width:1000px;display:block;border:1px solid #eee;
 margin:4px 0;cursor:crosshair}.title{font-size:12px;font-weight:600}.tick{font-size:10px;fill:#555}
 .legend{font-size:11px}.grid{stroke:#ddd;stroke-width:.5}.band{fill:#1f77b4;opacity:.15}
-.sev-alarm{color:#b00;font-weight:600}.sev-warning{color:#a60}.sev-info{color:#555}"""
+.sev-alarm{color:#b00;font-weight:600}.sev-warning{color:#a60}.sev-info{color:#555}
+.sev-ok{color:#176f2c}ul.verdict{font-size:1.05em;line-height:1.5}"""
 # Zoom: drag across a plot to narrow every plot's time axis to that interval (one viewBox
 # change per plot, so it stays smooth with thousands of points); double-click resets.
 ZOOM_JS = """(function(){const plots=[...document.querySelectorAll('svg.plot')];
