@@ -19,6 +19,7 @@ MiB = 1 << 20
 LIMITS = {
     'mission file': 16 * MiB,
     'packet layout': 16 * MiB,
+    'attitude timeline': 16 * MiB,
     'sensor catalogue': 16 * MiB,
     'AEM': 1024 * MiB,
     'APM': 16 * MiB,

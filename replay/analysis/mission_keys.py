@@ -362,11 +362,17 @@ TABLES: tuple[Table, ...] = (
     ),
     Table(
         'prediction',
-        "The attitude the mission predicts: a law, Bois's theory, or an AEM.",
+        "The attitude the mission predicts: a law, Bois's theory, an AEM, or a timeline.",
         (
-            choice_key('law', 'The attitude law', LAWS, 'none (or aem)'),
+            choice_key('law', 'The attitude law', LAWS, 'none (or aem, or timeline)'),
             file_key(
                 'aem', 'AEM', 'A CCSDS AEM file of predicted attitude, relative to the mission file'
+            ),
+            file_key(
+                'timeline',
+                'attitude timeline',
+                'An attitude timeline: legs of laws joined by slews, relative to the mission file '
+                '(docs/attitude-timeline.md)',
             ),
             plain_key(
                 'body_from_gcrf', 'quaternion', 'law = "inertial": the fixed attitude (x, y, z, w)'

@@ -315,6 +315,20 @@ def prediction_provider(
     if not table:
         return None
     path = mission.path
+    if 'timeline' in table:
+        from replay.analysis.timeline_plan import read_timeline
+
+        def leg_law(leg: dict[str, Any], where: str) -> AttitudeProvider:
+            return law_provider(leg, path.parent / table['timeline'], where, orbit)[1]
+
+        return 'timeline', read_timeline(path.parent / table['timeline'], orbit, leg_law)
+    return law_provider(table, path, '[prediction] law', orbit)
+
+
+def law_provider(
+    table: dict[str, Any], path: Path, where: str, orbit: OrbitSource
+) -> tuple[str, AttitudeProvider]:
+    """(name, provider) of a law table (``law`` and its keys, or ``aem = FILE`` beside ``path``)."""
     law = table.get('law')
     from scipy.spatial.transform import Rotation
 
@@ -324,8 +338,14 @@ def prediction_provider(
     if law in ('lvlh', 'qsw'):
         return law, LocalOrbitalLaw(orbit, law, offset)
     if law == 'inertial':
-        q = table.get('body_from_gcrf')
-        return 'inertial', InertialLaw(Rotation.from_quat(q))
+        q = np.asarray(table.get('body_from_gcrf', []), dtype=object)
+        ok = q.shape == (4,) and all(isinstance(v, int | float) and np.isfinite(v) for v in q)
+        if not ok or abs(np.linalg.norm(q.astype(float)) - 1.0) > 1e-6:
+            raise MissionConfigError(
+                path, f'{where.removesuffix(" law")} body_from_gcrf', 'a unit quaternion x, y, z, w',
+                repr(table.get('body_from_gcrf')),
+            )  # fmt: skip
+        return 'inertial', InertialLaw(Rotation.from_quat(q.astype(float)))
     if law == 'bois':
         return 'bois', _bois_prediction(table, path)
     if 'aem' in table:
@@ -335,7 +355,7 @@ def prediction_provider(
         return 'aem', AemAttitude(read_aem(path.parent / table['aem']))
     raise MissionConfigError(
         path,
-        '[prediction] law',
+        where,
         '"nadir", "lvlh", "qsw", "inertial", "bois" or aem = FILE',
         repr(law),
     )

@@ -28,6 +28,8 @@ Detectors (thresholds from the mission's ``[events]`` table):
 - ``solution_ambiguity``, ``branch_change``: with a ``[reconstruct]``, runs of ambiguous
   three-setpoint solutions, and solutions off the smoothed attitude by more than
   ``branch_change_deg`` (``replay.analysis.setpoint_solutions``).
+- ``transition_missed``: with a ``[prediction] timeline``, a leg after a slew whose error
+  never settles within ``pointing_error_deg`` (``replay.analysis.timeline_comparison``).
 - ``impulse_misexecuted``, ``plan_deviation``, ``predicted_miss``: with a ``[plan]``, the
   relative navigation against the guidance plan (``replay.guidance.plan_comparison``).
 """
@@ -43,6 +45,7 @@ from numpy.typing import NDArray
 from ingest.errors import MissionConfigError
 from ingest.mission import Mission
 from replay.analysis.mission_tables import reference_direction
+from replay.analysis.timeline_comparison import leg_comparison, transition_events
 from replay.shared.events import Event, Severity, intervals
 from sensors.quaternions import rotate_xyzw
 from sensors.scene import Scene
@@ -498,6 +501,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *rate_steps(res, cfg),
         *solution_events(res, cfg),
         *convention_events(res, cfg),
+        *transition_events(res, leg_comparison(res)),
         *(res.plan.events if res.plan is not None else []),
     ]
     events = fold_explained_bursts(events)

@@ -23,7 +23,7 @@ from ingest.atomic import atomic_output
 MANIFEST = 'manifest.json'
 OUTPUT_NAMES = (
     'summary.json', 'replay.mcap', 'attitude.aem', 'report.html', 'console.json',
-    'foxglove-layout.json',
+    'foxglove-layout.json', 'predicted.aem',
 )  # fmt: skip
 
 

@@ -31,6 +31,7 @@ from scipy.spatial.transform import Rotation
 from ingest.atomic import atomic_output
 from replay.analysis.attitude_comparison import lvlh_cardan_angles
 from replay.analysis.replay_types import ReplayResult
+from replay.analysis.timeline_comparison import leg_comparison
 from replay.ccsds.aem import aem_from_attitude, write_aem
 from replay.outputs.console_series import write_console_series
 from replay.outputs.foxglove_layout import write_foxglove_layout
@@ -38,6 +39,7 @@ from replay.outputs.output_set import begin_output_set, finish_output_set, new_r
 from replay.outputs.pass_verdict import verdict
 from replay.outputs.replay_mcap import write_replay_mcap
 from replay.outputs.svg_plot import COLOURS, CSS, PAD, WIDTH, ZOOM_JS, line_plot
+from replay.prediction.attitude_timeline import AttitudeTimeline, timeline_aem
 
 SCHEMA_VERSION = '1.1'  # 1.1: an ISO-8601 UTC X_utc beside every X_ns
 
@@ -143,6 +145,9 @@ def summary(res: ReplayResult) -> dict[str, Any]:
         doc['gyro_calibration'] = _calibration_summary(res)
     if res.plan is not None:
         doc['plan'] = _plan_summary(res)
+    legs = leg_comparison(res)
+    if legs:
+        doc['timeline'] = legs
     if res.setpoints is not None:
         from reconstruct.status import SolutionStatus
 
@@ -277,6 +282,18 @@ def write_attitude_aem(res: ReplayResult, path: Path, *, every: int = 10) -> Pat
         comments=['smoothed attitude (MEKF + RTS) reconstructed by marmotte replay'],
     )  # fmt: skip
     return write_aem(aem, path, inputs=[res.inputs.recorded.path, res.inputs.mission.path])
+
+
+def write_predicted_aem(res: ReplayResult, path: Path, *, every: int = 10) -> Path:
+    """The timeline prediction over the pass as an AEM v2, one segment per leg and slew."""
+    table = res.inputs.mission.raw.get('mission') or {}
+    t = res.fi.t_ns[np.unique(np.r_[np.arange(0, res.fi.t_ns.size, every), res.fi.t_ns.size - 1])]
+    aem = timeline_aem(
+        res.predictor, t, reference_frame='GCRF',
+        object_name=table.get('object_name', res.inputs.mission.name.upper()),
+        object_id=table.get('object_id', 'UNKNOWN'),
+    )  # fmt: skip
+    return write_aem(aem, path, inputs=[res.inputs.mission.path])
 
 
 # ---- report.html ---------------------------------------------------------------------------
@@ -573,6 +590,8 @@ def write_outputs(
     written['layout'] = write_foxglove_layout(sorted(counts), out / 'foxglove-layout.json')
     step('attitude.aem')
     written['aem'] = write_attitude_aem(res, out / 'attitude.aem')
+    if isinstance(res.predictor, AttitudeTimeline):  # the plan, leg by leg, for flight dynamics
+        written['predicted_aem'] = write_predicted_aem(res, out / 'predicted.aem')
     step('report.html')
     written['report'] = write_report(res, doc, out / 'report.html')
     step('console.json')

@@ -167,4 +167,38 @@ class AttitudeTimeline:
         return AttitudeState(t, make_continuous_nan(q), w)  # one hemisphere, as every law
 
 
-__all__ = ['SLEW_KINDS', 'AttitudeTimeline', 'Leg', 'SlewRule', 'Transition']
+def timeline_aem(timeline: AttitudeTimeline, t_ns: ArrayLike, **metadata: object):
+    """The timeline's attitude at ``t_ns`` as a CCSDS AEM, one segment per leg and per slew.
+
+    Each segment holds its epochs of ``t_ns`` and its planned bounds (so that segments meet),
+    quaternions with angular velocities (``QUATERNION/ANGVEL``, Hermite), its name as a
+    comment. ``metadata``: keywords of ``replay.ccsds.aem.aem_from_attitude``.
+    """
+    from replay.ccsds.aem import Aem, aem_from_attitude
+
+    t = np.unique(np.asarray(t_ns, dtype=np.int64))
+    edges = [timeline.legs[0].start_ns]
+    for tr in timeline.transitions:
+        edges += [tr.start_ns, tr.end_ns]
+    bounds = list(zip(edges, [*edges[1:], int(t[-1])], strict=True))
+    segments, header = [], None
+    for name, (lo, hi) in zip(timeline.names, bounds, strict=True):
+        epochs = np.unique(np.r_[lo, t[(t > lo) & (t < hi)], hi]) if hi > lo else np.array([lo])
+        if epochs.size < 2 or hi <= t[0] or lo >= t[-1]:
+            continue
+        state = timeline.attitude(epochs)
+        if not state.valid.all():
+            continue
+        aem = aem_from_attitude(
+            epochs, state.body_from_gcrf, omega_spacecraft=state.omega_body,
+            comments=[f'{name}: predicted by the attitude timeline'], **metadata,
+        )  # fmt: skip
+        segments.append(aem.segments[0])
+        header = aem.header
+    if header is None:
+        msg = 'expected epochs inside the timeline, found none'
+        raise ValueError(msg)
+    return Aem(2.0, header, [], segments)
+
+
+__all__ = ['SLEW_KINDS', 'AttitudeTimeline', 'Leg', 'SlewRule', 'Transition', 'timeline_aem']

@@ -94,3 +94,20 @@ def test_legs_too_close_for_their_slew_or_out_of_order_are_refused_by_name():
         AttitudeTimeline(legs, SlewRule('eigenaxis', np.radians(0.5), np.radians(0.02)))
     with pytest.raises(ValueError, match="legs 'b' and 'a': expected increasing starts"):
         AttitudeTimeline([Leg('b', T0 + S, law), Leg('a', T0, law)])
+
+
+def test_the_timeline_as_an_aem_has_a_segment_per_leg_and_slew_that_reads_back(tmp_path):
+    from replay.ccsds.aem import read_aem, write_aem
+    from replay.prediction.attitude_provider import AemAttitude
+    from replay.prediction.attitude_timeline import timeline_aem
+
+    tl = _timeline('smooth')
+    t = (T0 + np.arange(0, 3600, 1.0) * S).astype(np.int64)
+    path = write_aem(timeline_aem(tl, t, reference_frame='GCRF'), tmp_path / 'predicted.aem')
+    aem = read_aem(path)
+    assert len(aem.segments) == 5
+    assert [s.comments[0].split(':')[0] for s in aem.segments] == tl.names
+    back = AemAttitude(aem).attitude(t[5:-5:37])
+    want = tl.attitude(t[5:-5:37])
+    # the file carries the timeline's own epochs: between them, Hermite on the written rates
+    assert _angle(back.body_from_gcrf_xyzw, want.body_from_gcrf_xyzw).max() <= 1e-9

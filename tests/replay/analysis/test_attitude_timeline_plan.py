@@ -1,0 +1,169 @@
+"""Attitude timelines from TOML: eclipse triggers against DE421 and a shadow cone written here;
+the replay compares leg by leg and finds the leg that was never flown."""
+
+from __future__ import annotations
+
+import json
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ingest.errors import MissionConfigError
+from replay.analysis.mission_tables import law_provider
+from replay.analysis.pass_replay import load_replay_inputs, run_replay
+from replay.analysis.timeline_plan import read_timeline
+from replay.ccsds.aem import read_aem
+from replay.outputs.output_set import check_output_set
+from replay.outputs.replay_outputs import summary, write_outputs
+from replay.simulation.pass_writer import write_pass
+from sensors.orbit import KeplerJ2Orbit
+from sensors.timescales import tt_jd2_from_utc_ns, utc_ns_from_iso
+
+T0 = utc_ns_from_iso('2026-03-10T00:00:00')
+ORBIT = KeplerJ2Orbit.from_elements(T0, 6_978e3, 0.001, np.radians(51.6), 1.0, 0.4, 0.0)
+S = 10**9
+R_EARTH = 6_378_137.0
+
+
+def _laws(path):
+    return lambda table, where: law_provider(table, path, where, ORBIT)[1]
+
+
+def _jpl_dark(t_ns):
+    """The Sun's centre behind the Earth's disc seen from the spacecraft, DE421's Sun."""
+    de421 = pytest.importorskip('de421')
+    ephem = pytest.importorskip('jplephem.ephem')
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore')
+        jpl = ephem.Ephemeris(de421)
+    tt1, tt2 = tt_jd2_from_utc_ns(t_ns)
+    moon = jpl.position('moon', tt1, tt2)
+    earth = jpl.position('earthmoon', tt1, tt2) - moon * jpl.earth_share
+    sun = (jpl.position('sun', tt1, tt2) - earth).T * 1e3
+    r, _ = ORBIT.state_gcrf(t_ns)
+    to_sun, to_earth = sun - r, -r
+    cos = np.einsum('ij,ij->i', to_sun, to_earth) / (
+        np.linalg.norm(to_sun, axis=1) * np.linalg.norm(to_earth, axis=1)
+    )
+    earth_radius = np.arcsin(R_EARTH / np.linalg.norm(to_earth, axis=1))
+    return np.arccos(np.clip(cos, -1, 1)) < earth_radius
+
+
+def _first_edge(after_ns, entry):
+    t = after_ns + np.arange(0, 3 * 6000) * S
+    dark = _jpl_dark(t)
+    k = np.flatnonzero((~dark[:-1] & dark[1:]) if entry else (dark[:-1] & ~dark[1:]))[0]
+    lo, hi = int(t[k]), int(t[k + 1])
+    while hi - lo > 1_000_000:
+        mid = (lo + hi) // 2
+        if bool(_jpl_dark(np.array([mid]))[0]) == entry:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+TIMELINE = """
+[slew]
+kind = "smooth"
+max_rate_deg_s = 0.5
+max_accel_deg_s2 = 0.02
+
+[[leg]]
+name = "nadir"
+law = "nadir"
+start = "2026-03-10T00:00:00Z"
+
+[[leg]]
+name = "eclipse"
+law = "inertial"
+body_from_gcrf = [0.0, 0.0, 0.0, 1.0]
+trigger = "eclipse_entry"
+
+[[leg]]
+name = "nadir after"
+law = "nadir"
+trigger = "eclipse_exit"
+after_s = 60.0
+"""
+
+
+def test_eclipse_triggers_fall_where_an_independent_shadow_says(tmp_path):
+    (tmp_path / 't.toml').write_text(TIMELINE)
+    tl = read_timeline(tmp_path / 't.toml', ORBIT, _laws(tmp_path / 't.toml'))
+    entry = _first_edge(T0, entry=True)
+    exit_ = _first_edge(entry, entry=False)
+    print(
+        f'eclipse entry {(tl.legs[1].start_ns - entry) * 1e-9:+.4f} s, exit {(tl.legs[2].start_ns - 60 * S - exit_) * 1e-9:+.4f} s from DE421'
+    )
+    assert abs(tl.legs[1].start_ns - entry) <= 0.1 * S
+    assert abs(tl.legs[2].start_ns - 60 * S - exit_) <= 0.1 * S
+
+
+@pytest.mark.parametrize(
+    ('edit', 'key'),
+    [
+        (('kind = "smooth"', 'kind = "quick"'), '[slew] kind'),
+        (('law = "inertial"', 'law = "sideways"'), '[[leg]] 2 (eclipse) law'),
+        (('trigger = "eclipse_entry"', 'trigger = "noon"'), '[[leg]] 2 (eclipse) trigger'),
+        (
+            ('body_from_gcrf = [0.0, 0.0, 0.0, 1.0]', 'body_from_gcrf = [0.0, 0.0, 0.5, 1.0]'),
+            '[[leg]] 2 (eclipse) body_from_gcrf',
+        ),
+        (('trigger = "eclipse_entry"', 'start = "2026-03-09T00:00:00Z"'), '[[leg]]'),
+    ],
+)
+def test_timeline_errors_name_the_leg_and_key(tmp_path, edit, key):
+    (tmp_path / 't.toml').write_text(TIMELINE.replace(*edit))
+    with pytest.raises(MissionConfigError, match=re.escape(f't.toml: {key}: expected')):
+        read_timeline(tmp_path / 't.toml', ORBIT, _laws(tmp_path / 't.toml'))
+
+
+@pytest.mark.slow
+def test_the_replay_compares_leg_by_leg_and_names_the_leg_never_flown(tmp_path):
+    mcap, mission, _ = write_pass(
+        'leo', tmp_path / 'leo.mcap', duration_s=1800.0, planted=(), seed=2
+    )
+    text = mission.read_text()
+    flown = tmp_path / 'flown.toml'  # nadir throughout, as the leo pass flies
+    flown.write_text('[[leg]]\nname = "nadir"\nlaw = "nadir"\nstart = "2026-06-21T06:00:00Z"\n'
+                     '[[leg]]\nname = "nadir 2"\nlaw = "nadir"\nstart = "2026-06-21T06:10:00Z"\n')  # fmt: skip
+    missed = tmp_path / 'missed.toml'  # an inertial leg the spacecraft never flew
+    missed.write_text(
+        flown.read_text().replace(
+            'name = "nadir 2"\nlaw = "nadir"',
+            'name = "stare"\nlaw = "inertial"\nbody_from_gcrf = [0.0, 0.0, 0.0, 1.0]',
+        )
+    )
+    results = {}
+    for name in ('flown', 'missed'):
+        m = tmp_path / f'{name}.mission.toml'
+        m.write_text(
+            text.replace('[prediction]\nlaw = "nadir"', f'[prediction]\ntimeline = "{name}.toml"')
+        )
+        results[name] = run_replay(load_replay_inputs(mcap, m))
+    nadir = run_replay(load_replay_inputs(mcap, mission))
+    a, b = nadir.comparisons['prediction'], results['flown'].comparisons['prediction']
+    assert np.abs(a.angle - b.angle).max() <= 1e-12  # two nadir legs are the nadir law
+    doc = summary(results['flown'])
+    jsonschema = pytest.importorskip('jsonschema')
+    schema = json.loads(
+        (Path(__file__).resolve().parents[3] / 'docs' / 'summary.schema.json').read_text()
+    )
+    jsonschema.Draft202012Validator(schema).validate(doc)
+    assert [leg['name'] for leg in doc['timeline']] == ['nadir', 'slew nadir → nadir 2', 'nadir 2']
+    assert doc['timeline'][2]['settling_s'] == 0.0 and doc['timeline'][2]['start_utc'].startswith(
+        '2026-06-21T06:10:00'
+    )
+    assert not [e for e in results['flown'].events if e.kind == 'transition_missed']
+    written = write_outputs(results['flown'], tmp_path / 'out')
+    # a slew between identical legs takes no time: two segments, one per leg
+    assert len(read_aem(written['predicted_aem']).segments) == 2
+    assert check_output_set(tmp_path / 'out') == []
+    assert 'predicted.aem' in json.loads((tmp_path / 'out' / 'manifest.json').read_text())['files']
+    missed_events = [e for e in results['missed'].events if e.kind == 'transition_missed']
+    assert len(missed_events) == 1 and "'stare'" in missed_events[0].message
+    assert missed_events[0].severity.name == 'ALARM'
