@@ -420,6 +420,15 @@ TABLES: tuple[Table, ...] = (
                 lo_open=True,
             ),
             number_key(
+                'transition_late_s',
+                'With a timeline: a slew that started further than this from its plan is reported',
+                's',
+                '5',
+                0.0,
+                3600.0,
+                lo_open=True,
+            ),
+            number_key(
                 'bias_step_rad_s',
                 'Gyro bias steps reported above this',
                 'rad/s',

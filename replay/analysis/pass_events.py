@@ -28,8 +28,9 @@ Detectors (thresholds from the mission's ``[events]`` table):
 - ``solution_ambiguity``, ``branch_change``: with a ``[reconstruct]``, runs of ambiguous
   three-setpoint solutions, and solutions off the smoothed attitude by more than
   ``branch_change_deg`` (``replay.analysis.setpoint_solutions``).
-- ``transition_missed``: with a ``[prediction] timeline``, a leg after a slew whose error
-  never settles within ``pointing_error_deg`` (``replay.analysis.timeline_comparison``).
+- ``transition_missed``, ``late_transition``: with a ``[prediction] timeline``, a leg after a
+  slew whose error never settles within ``pointing_error_deg``, and a slew dated on the data
+  more than ``transition_late_s`` off its plan (``replay.analysis.timeline_comparison``).
 - ``impulse_misexecuted``, ``plan_deviation``, ``predicted_miss``: with a ``[plan]``, the
   relative navigation against the guidance plan (``replay.guidance.plan_comparison``).
 """
@@ -56,6 +57,7 @@ if TYPE_CHECKING:
 
 DEFAULTS = {
     'pointing_error_deg': 0.5,
+    'transition_late_s': 5.0,
     'bias_step_rad_s': 5e-5,
     'bias_window_s': 60.0,
     'dropout_factor': 5.0,

@@ -7,6 +7,13 @@ until the leg ends. A leg whose error never settles within the requirement is a
 ``transition_missed`` event (the mode was never reached, or was reached so late that the leg
 never flew as planned): an alarm naming the leg, the planned transition and how far the
 attitude stayed from it.
+
+Each slew that turns by more than twice the requirement is also **dated** on the data: the
+transition is shifted by τ (the incoming leg starting τ later, its slew recomputed from the
+outgoing attitude at the shifted start) and τ is the shift that brings the planned attitude
+closest (RMS angle) to the flown one over the epochs around it — a 2 s grid over ±120 s, then
+golden-section search to 10 ms. A slew started more than ``[events] transition_late_s`` off
+its plan is a ``late_transition`` event (a warning; negative when early).
 """
 
 from __future__ import annotations
@@ -16,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from replay.prediction.attitude_timeline import AttitudeTimeline
+from replay.prediction.attitude_timeline import AttitudeTimeline, Leg
 from replay.shared.events import Event, Severity
 
 if TYPE_CHECKING:
@@ -34,6 +41,58 @@ def _settling_s(t_ns: np.ndarray, angle: np.ndarray, limit: float, from_ns: int)
     if last + 1 >= t_ns.size:
         return None  # still outside at the leg's end
     return max(0.0, (int(t_ns[last + 1]) - from_ns) * 1e-9)
+
+
+#: How far before and after its planned start a transition is looked for, s.
+SEARCH_S = 120.0
+_GRID_S = 2.0
+_GOLDEN = (np.sqrt(5) - 1) / 2
+
+
+def _shift_cost(res: ReplayResult, timeline: AttitudeTimeline, k: int, rows: np.ndarray):
+    """RMS angle between the flown attitude and the plan with transition ``k`` shifted by τ s."""
+    t = res.fi.t_ns[rows]
+    flown = res.smoothed.q[rows]
+
+    def cost(tau_s: float) -> float:
+        legs = list(timeline.legs)
+        into = legs[k + 1]
+        legs[k + 1] = Leg(into.name, into.start_ns + round(tau_s * 1e9), into.provider)
+        try:
+            shifted = AttitudeTimeline(legs, timeline.rule)
+        except ValueError:
+            return np.inf
+        q = shifted.attitude(t).body_from_gcrf_xyzw
+        dots = np.abs(np.einsum('ij,ij->i', q, flown))
+        return float(np.sqrt(np.mean((2 * np.arccos(np.clip(dots, -1.0, 1.0))) ** 2)))
+
+    return cost
+
+
+def transition_delay_s(res: ReplayResult, timeline: AttitudeTimeline, k: int) -> float | None:
+    """How late (s, negative: early) transition ``k`` started on the data; None if unobservable."""
+    tr = timeline.transitions[k]
+    limit = np.radians(res.inputs.events['pointing_error_deg'])
+    lo = max(tr.start_ns - round(SEARCH_S * 1e9), timeline.transitions[k - 1].end_ns if k else 0)
+    nxt = timeline.transitions[k + 1].start_ns if k + 1 < len(timeline.transitions) else None
+    hi = (
+        tr.end_ns + round(SEARCH_S * 1e9)
+        if nxt is None
+        else min(tr.end_ns + round(SEARCH_S * 1e9), nxt)
+    )
+    t = res.fi.t_ns
+    rows = np.flatnonzero((t >= lo) & (t <= hi))
+    if tr.angle < 2 * limit or rows.size < 10:
+        return None
+    rows = rows[:: max(1, rows.size // 2000)]
+    cost = _shift_cost(res, timeline, k, rows)
+    grid = np.arange(-SEARCH_S, SEARCH_S + _GRID_S, _GRID_S)
+    best = float(grid[int(np.argmin([cost(x) for x in grid]))])
+    a, b = best - _GRID_S, best + _GRID_S
+    while b - a > 0.01:
+        c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+        a, b = (a, d) if cost(c) < cost(d) else (c, b)
+    return round((a + b) / 2, 3)
 
 
 def leg_comparison(res: ReplayResult) -> list[dict[str, Any]]:
@@ -63,14 +122,30 @@ def leg_comparison(res: ReplayResult) -> list[dict[str, Any]]:
         }  # fmt: skip
         if k % 2 == 0 and k > 0:
             row['settling_s'] = _settling_s(cmp.t_ns[rows], a, limit, int(edges[k]))
+        if k % 2:
+            row['delay_s'] = transition_delay_s(res, timeline, k // 2)
         out.append(row)
     return out
 
 
 def transition_events(res: ReplayResult, legs: list[dict[str, Any]]) -> list[Event]:
-    """``transition_missed`` for every leg after a slew that never settles (see the module)."""
+    """``late_transition`` and ``transition_missed`` events (see the module)."""
     events = []
     limit_deg = res.inputs.events['pointing_error_deg']
+    late = res.inputs.events['transition_late_s']
+    for slew in legs:
+        delay = slew.get('delay_s')
+        if slew['kind'] != 'slew' or delay is None or abs(delay) <= late:
+            continue
+        when = slew['start_ns'] + round(delay * 1e9)
+        events.append(
+            Event(
+                'late_transition', when, when, Severity.WARNING, ('reconstructed', 'predicted'),
+                f'{slew["name"]} started {abs(delay):.1f} s {"late" if delay > 0 else "early"} '
+                f'(threshold {late:g} s)',
+                {'delay_s': delay, 'planned_ns': slew['start_ns']},
+            )
+        )  # fmt: skip
     for prev, leg in itertools.pairwise(legs):
         if leg['kind'] != 'leg' or leg['epochs'] == 0 or leg.get('settling_s', 0.0) is not None:
             continue

@@ -113,6 +113,8 @@ class LeoScenario:
     # (frame_id "body"), or 'ros': the orientation of the body in GCRF, gcrf_from_body with
     # frame_id "gcrf", as ROS tools write an attitude
     attitude_reading: str = 'body_from_gcrf'
+    # the attitude flown, an AttitudeProvider (an attitude timeline, say); None: nadir pointing
+    flown: Any = field(default=None, compare=False)
 
     name: ClassVar[str] = 'leo'
     anomalies: ClassVar[tuple[str, ...]] = ANOMALIES
@@ -159,8 +161,8 @@ class LeoScenario:
     def true_attitude(
         self, t_ns: NDArray[np.int64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``body_from_gcrf`` (N, 4) and the body rate (N, 3) rad/s: nadir law ∘ limit cycle."""
-        law = nadir_pointing(self.orbit())
+        """``body_from_gcrf`` (N, 4) and the body rate (N, 3) rad/s: the flown law ∘ limit cycle."""
+        law = self.flown if self.flown is not None else nadir_pointing(self.orbit())
         nominal = law.attitude(t_ns)
         s = (t_ns - self.t0_ns) * 1e-9
         amp = np.radians(self.limit_cycle_deg)

@@ -96,6 +96,16 @@ def write_pass(
     return write_scenario(sc, out, fmt=fmt, progress=progress)
 
 
+def _parameters(sc: object) -> dict:
+    """The scenario's parameters as JSON can hold them (a flown attitude provider by its name)."""
+    flown = getattr(sc, 'flown', None)
+    if flown is None:
+        return asdict(sc)
+    doc = asdict(dataclasses.replace(sc, flown=None))
+    doc['flown'] = type(flown).__name__
+    return doc
+
+
 def write_scenario(
     sc: LeoScenario,
     out: Path | str,
@@ -152,7 +162,7 @@ def write_scenario(
     with atomic_output(mission, 'w') as handle:
         handle.write(mission_text)
     with atomic_output(out.parent / f'{stem}.planted.json', 'w') as handle:
-        json.dump({**asdict(truth), 'scenario_parameters': asdict(sc)}, handle, indent=2)
+        json.dump({**asdict(truth), 'scenario_parameters': _parameters(sc)}, handle, indent=2)
     return out, mission, truth
 
 

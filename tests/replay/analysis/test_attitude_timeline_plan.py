@@ -167,3 +167,70 @@ def test_the_replay_compares_leg_by_leg_and_names_the_leg_never_flown(tmp_path):
     missed_events = [e for e in results['missed'].events if e.kind == 'transition_missed']
     assert len(missed_events) == 1 and "'stare'" in missed_events[0].message
     assert missed_events[0].severity.name == 'ALARM'
+
+
+def _three_legs(orbit, t0_ns: int, late_s: float):
+    from scipy.spatial.transform import Rotation
+
+    from replay.prediction.attitude_laws import InertialLaw, nadir_pointing
+    from replay.prediction.attitude_timeline import AttitudeTimeline, Leg, SlewRule
+
+    nadir = nadir_pointing(orbit)
+    at = np.array([t0_ns + 660 * S])
+    stare = Rotation.from_rotvec(np.radians([12.0, -15.0, 8.0])) * Rotation.from_quat(
+        nadir.attitude(at).body_from_gcrf_xyzw[0]
+    )
+    legs = [
+        Leg('nadir', t0_ns, nadir),
+        Leg('stare', t0_ns + 600 * S, InertialLaw(stare)),
+        Leg('nadir back', t0_ns + 1200 * S + round(late_s * 1e9), nadir),
+    ]
+    return AttitudeTimeline(legs, SlewRule('eigenaxis', np.radians(0.5), np.radians(0.02))), stare
+
+
+def _plan_toml(stare) -> str:
+    q = ', '.join(repr(float(x)) for x in stare.as_quat())
+    return (
+        '[slew]\nkind = "eigenaxis"\nmax_rate_deg_s = 0.5\nmax_accel_deg_s2 = 0.02\n'
+        '[[leg]]\nname = "nadir"\nlaw = "nadir"\nstart = "2026-06-21T06:00:00Z"\n'
+        f'[[leg]]\nname = "stare"\nlaw = "inertial"\nbody_from_gcrf = [{q}]\nstart = "2026-06-21T06:10:00Z"\n'
+        '[[leg]]\nname = "nadir back"\nlaw = "nadir"\nstart = "2026-06-21T06:20:00Z"\n'
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('late_s', [30.0, 0.0])
+def test_a_late_slew_is_dated_on_the_flown_attitude(tmp_path, late_s):
+    from replay.simulation.pass_simulation import LeoScenario
+    from replay.simulation.pass_writer import write_scenario
+
+    base = LeoScenario(duration_s=1800.0, planted=(), seed=4)
+    flown, stare = _three_legs(base.orbit(), base.t0_ns, late_s)
+    import dataclasses
+
+    sc = dataclasses.replace(base, flown=flown)
+    mcap, mission, _ = write_scenario(sc, tmp_path / 'flown.mcap')
+    (tmp_path / 'plan.toml').write_text(_plan_toml(stare))
+    m = tmp_path / 'planned.mission.toml'
+    m.write_text(
+        mission.read_text().replace(
+            '[prediction]\nlaw = "nadir"', '[prediction]\ntimeline = "plan.toml"'
+        )
+    )
+    res = run_replay(load_replay_inputs(mcap, m))
+    doc = summary(res)
+    slews = {leg['name']: leg for leg in doc['timeline'] if leg['kind'] == 'slew'}
+    into_stare, back = slews['slew nadir → stare'], slews['slew stare → nadir back']
+    print(
+        f'\nplanted {late_s} s: dated {into_stare["delay_s"]} s and {back["delay_s"]} s; settling {[leg.get("settling_s") for leg in doc["timeline"]]}'
+    )
+    assert abs(into_stare['delay_s']) <= 1.0
+    assert abs(back['delay_s'] - late_s) <= 1.0
+    late = [e for e in res.events if e.kind == 'late_transition']
+    if late_s:
+        assert (
+            len(late) == 1 and 'stare → nadir back' in late[0].message and 'late' in late[0].message
+        )
+        assert abs((late[0].start_ns - (base.t0_ns + 1200 * S)) * 1e-9 - late_s) <= 1.0
+    else:
+        assert late == [] and not [e for e in res.events if e.kind == 'transition_missed']
