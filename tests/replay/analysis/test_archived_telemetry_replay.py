@@ -51,22 +51,23 @@ def _as_packets(mcap, mission_path, out_dir):
     return out_dir / 'pass.bin', out_dir / 'pass.mission.toml'
 
 
+def _same_replay(mcap, mission, other, other_mission, fmt):
+    """The two passes replay to the same smoothed attitude (to 1e-9 rad) and the same events."""
+    a = run_replay(load_replay_inputs(mcap, mission))
+    b = run_replay(load_replay_inputs(other, other_mission))
+    assert b.inputs.recorded.format == fmt
+    assert np.array_equal(a.smoothed.t_ns, b.smoothed.t_ns)
+    angle = (Rotation.from_quat(a.smoothed.q).inv() * Rotation.from_quat(b.smoothed.q)).magnitude()
+    print(f'{fmt}: largest attitude difference {angle.max():.3e} rad')
+    assert angle.max() <= 1e-9
+    events = [(e.kind, e.start_ns, e.end_ns, e.message) for e in a.events]
+    assert events == [(e.kind, e.start_ns, e.end_ns, e.message) for e in b.events]
+    assert any(e.kind == 'bias_step' for e in b.events)
+
+
 def test_the_leo_pass_as_packets_replays_to_the_same_attitude_and_events(tmp_path):
     mcap, mission, _ = write_pass('leo', tmp_path / 'leo.mcap', duration_s=2700.0, seed=3)
-    packets, packet_mission = _as_packets(mcap, mission, tmp_path)
-    a = run_replay(load_replay_inputs(mcap, mission))
-    b = run_replay(load_replay_inputs(packets, packet_mission))
-    assert b.inputs.recorded.format == 'ccsds'
-    assert np.array_equal(a.smoothed.t_ns, b.smoothed.t_ns)
-    qa = Rotation.from_quat(a.smoothed.q)
-    qb = Rotation.from_quat(b.smoothed.q)
-    angle = (qa.inv() * qb).magnitude().max()
-    print(f'largest attitude difference {angle:.3e} rad')
-    assert angle <= 1e-9
-    assert [(e.kind, e.start_ns, e.end_ns, e.message) for e in a.events] == [
-        (e.kind, e.start_ns, e.end_ns, e.message) for e in b.events
-    ]
-    assert any(e.kind == 'bias_step' for e in b.events)
+    _same_replay(mcap, mission, *_as_packets(mcap, mission, tmp_path), 'ccsds')
 
 
 def _as_table(mcap, mission_path, out_dir):
@@ -101,18 +102,4 @@ def _as_table(mcap, mission_path, out_dir):
 
 def test_the_leo_pass_as_a_long_table_replays_to_the_same_attitude_and_events(tmp_path):
     mcap, mission, _ = write_pass('leo', tmp_path / 'leo.mcap', duration_s=2700.0, seed=3)
-    table, table_mission = _as_table(mcap, mission, tmp_path)
-    a = run_replay(load_replay_inputs(mcap, mission))
-    b = run_replay(load_replay_inputs(table, table_mission))
-    assert b.inputs.recorded.format == 'table'
-    assert np.array_equal(a.smoothed.t_ns, b.smoothed.t_ns)
-    angle = (
-        (Rotation.from_quat(a.smoothed.q).inv() * Rotation.from_quat(b.smoothed.q))
-        .magnitude()
-        .max()
-    )
-    print(f'largest attitude difference {angle:.3e} rad')
-    assert angle <= 1e-9
-    assert [(e.kind, e.start_ns, e.end_ns, e.message) for e in a.events] == [
-        (e.kind, e.start_ns, e.end_ns, e.message) for e in b.events
-    ]
+    _same_replay(mcap, mission, *_as_table(mcap, mission, tmp_path), 'table')
