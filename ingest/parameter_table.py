@@ -97,8 +97,6 @@ def _count_ns(col: pa.Array, fmt: str) -> tuple[NDArray[np.int64], NDArray[np.bo
         f = values.astype(np.float64)
         ok &= np.isfinite(f)
         return np.where(ok, f, 0.0).astype(np.int64), ok
-    if pa.types.is_integer(t):
-        return np.where(ok, values, 0).astype(np.int64) * NS_PER_S, ok
     f = values.astype(np.float64)
     ok &= np.isfinite(f)
     return np.round(np.where(ok, f, 0.0) * NS_PER_S).astype(np.int64), ok

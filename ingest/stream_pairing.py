@@ -33,14 +33,14 @@ class Paired:
     dropped: int
 
 
-def _nearest(
-    t_ref: NDArray[np.int64], t: NDArray[np.int64], tol_ns: int
-) -> tuple[NDArray, NDArray]:
-    """For each reference epoch, the index of the nearest of ``t`` and whether it is within tol."""
+def nearest_sample(
+    t_ref: NDArray[np.int64], t: NDArray[np.int64]
+) -> tuple[NDArray[np.intp], NDArray[np.int64]]:
+    """For each reference epoch, the index of the nearest of sorted ``t`` and its distance, ns."""
     right = np.clip(np.searchsorted(t, t_ref), 0, t.shape[0] - 1)
     left = np.clip(right - 1, 0, t.shape[0] - 1)
     pick = np.where(np.abs(t[left] - t_ref) <= np.abs(t[right] - t_ref), left, right)
-    return pick, np.abs(t[pick] - t_ref) <= tol_ns
+    return pick, np.abs(t[pick] - t_ref)
 
 
 def pair_streams(
@@ -81,10 +81,10 @@ def pair_streams(
                 columns[key] = np.interp((t_ref - t_ref[0]).astype(np.float64), x, values)
                 keep &= (t_ref >= t[0]) & (t_ref <= t[-1])
             else:
-                pick, near = _nearest(t_ref, t, tolerance_ns)
+                pick, gap = nearest_sample(t_ref, t)
                 columns[key] = values[pick]
-                keep &= near
+                keep &= gap <= tolerance_ns
     return Paired(t_ref[keep], {k: v[keep] for k, v in columns.items()}, int((~keep).sum()))
 
 
-__all__ = ['Paired', 'pair_streams']
+__all__ = ['Paired', 'nearest_sample', 'pair_streams']

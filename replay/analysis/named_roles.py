@@ -30,6 +30,7 @@ import numpy as np
 from ingest.log_layout import Layout
 from ingest.read import read_pass
 from ingest.stream import Pass
+from ingest.stream_pairing import nearest_sample
 
 _AXIS = re.compile(r'^(?P<stem>.*?)[_.\- ]?(?P<axis>[xyzwXYZW0-4])$')
 _VECTOR_AXES = (('x', 'y', 'z'), ('1', '2', '3'))
@@ -113,11 +114,8 @@ def _aligned(members: list[Number]) -> np.ndarray | None:
         if m.t_ns.size == 0:
             return None
         order = np.argsort(m.t_ns, kind='stable')
-        t, v = m.t_ns[order], m.values[order]
-        right = np.clip(np.searchsorted(t, first), 0, t.size - 1)
-        left = np.clip(right - 1, 0, t.size - 1)
-        pick = np.where(np.abs(t[left] - first) <= np.abs(t[right] - first), left, right)
-        cols.append(v[pick])
+        pick, _ = nearest_sample(first, m.t_ns[order])
+        cols.append(m.values[order][pick])
     return np.column_stack(cols)
 
 
@@ -188,9 +186,7 @@ def pairing_tolerance_s(group: Group) -> float:
         t = np.sort(m.t_ns)
         if t.size == 0 or first.size == 0:
             continue
-        right = np.clip(np.searchsorted(t, first), 0, t.size - 1)
-        left = np.clip(right - 1, 0, t.size - 1)
-        gap = np.minimum(np.abs(t[right] - first), np.abs(t[left] - first))
+        _, gap = nearest_sample(first, t)
         worst = max(worst, int(np.percentile(gap, 99)))
     return 1.5 * worst * 1e-9
 

@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 from ingest.errors import MissionConfigError
 from ingest.mission import Mission
 from replay.analysis.mission_tables import reference_direction
-from replay.analysis.timeline_comparison import leg_comparison, transition_events
+from replay.analysis.timeline_comparison import transition_events
 from replay.shared.events import Event, Severity, intervals
 from sensors.quaternions import rotate_xyzw
 from sensors.scene import Scene
@@ -503,7 +503,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *rate_steps(res, cfg),
         *solution_events(res, cfg),
         *convention_events(res, cfg),
-        *transition_events(res, leg_comparison(res)),
+        *transition_events(res, res.legs),
         *(res.plan.events if res.plan is not None else []),
     ]
     events = fold_explained_bursts(events)

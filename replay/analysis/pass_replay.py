@@ -393,6 +393,9 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
     if inputs.plan is not None:
         step('plan comparison')
         res.plan = compare_with_plan(inputs)
+    from replay.analysis.timeline_comparison import leg_comparison
+
+    res.legs = leg_comparison(res)
     step('events')
     res.events, res.expected_outages = find_events(res)
     return res

@@ -97,6 +97,8 @@ class ReplayResult:
     # pass was filtered again with them taken out
     misalignments: dict[str, Any] = field(default_factory=dict)
     misalignment_applied: bool = False
+    # per leg and slew of a timeline prediction (replay.analysis.timeline_comparison)
+    legs: list[dict[str, Any]] = field(default_factory=list)
 
 
 __all__ = ['FilterInputs', 'ReplayInputs', 'ReplayResult', 'sorted_values']

@@ -31,7 +31,6 @@ from scipy.spatial.transform import Rotation
 from ingest.atomic import atomic_output
 from replay.analysis.attitude_comparison import lvlh_cardan_angles
 from replay.analysis.replay_types import ReplayResult
-from replay.analysis.timeline_comparison import leg_comparison
 from replay.ccsds.aem import aem_from_attitude, write_aem
 from replay.outputs.console_series import write_console_series
 from replay.outputs.foxglove_layout import write_foxglove_layout
@@ -145,9 +144,8 @@ def summary(res: ReplayResult) -> dict[str, Any]:
         doc['gyro_calibration'] = _calibration_summary(res)
     if res.plan is not None:
         doc['plan'] = _plan_summary(res)
-    legs = leg_comparison(res)
-    if legs:
-        doc['timeline'] = legs
+    if res.legs:
+        doc['timeline'] = res.legs
     if res.setpoints is not None:
         from reconstruct.status import SolutionStatus
 
