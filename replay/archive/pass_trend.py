@@ -2,8 +2,8 @@
 
 From ``passes.parquet`` (``replay.archive.pass_archive``): the gyro bias at the end of each pass,
 each sensor's residual RMS, the attitude error against each comparison, and the event
-counts, against the passes' start (days from the first). Passes that failed are listed with
-their error. Inline SVG and the replay report's zoom, no network.
+counts, against the passes' start (UTC). Passes that failed are listed with
+their error. Plotly figures as in the replay's report (linked in time), no network.
 """
 
 from __future__ import annotations
@@ -13,14 +13,64 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ingest.atomic import atomic_output
-from replay.outputs.svg_plot import COLOURS, CSS, ZOOM_JS, line_plot
+from replay.outputs.linked_plots import LINKED_PLOTS_JS, plotly_js
+from replay.outputs.pass_figures import COLOURS, SEVERITY_COLOURS, figures_json, series_layout
+from replay.outputs.report_page import CSS
 
 
 def _utc(t_ns: int) -> str:
     return datetime.fromtimestamp(t_ns // 10**9, UTC).strftime('%Y-%m-%dT%H:%M:%SZ')
+
+
+def _trend_figures(good: list[dict[str, Any]]) -> list[Any]:
+    """Bias, residual RMS, error RMS and event counts against each pass's start (UTC)."""
+    import plotly.graph_objects as go
+
+    x = [r['start_ns'] * 1e-6 for r in good]
+
+    def col(name: str, scale: float = 1.0) -> list[float | None]:
+        return [None if r.get(name) is None else scale * r[name] for r in good]
+
+    def fig(fid: str, title: str, y_title: str, series: list[tuple[str, list, str]]) -> Any:
+        traces = [
+            go.Scatter(x=x, y=y, name=n, mode='lines+markers', line={'color': c})
+            for n, y, c in series
+        ]
+        layout = series_layout(fid, title, y_title)
+        layout['xaxis']['title'] = {'text': 'pass start (UTC)'}
+        return go.Figure(traces, layout)
+
+    keys = list(good[0])
+    sensors = [
+        k.removeprefix('residual_rms_deg_') for k in keys if k.startswith('residual_rms_deg_')
+    ]
+    refs = [k.removeprefix('error_rms_deg_') for k in keys if k.startswith('error_rms_deg_')]
+    figs = [
+        fig(
+            'bias', 'gyro bias at the end of each pass (smoothed)', 'bias (µrad/s)',
+            [(f'{a} axis', col(f'bias_final_{a}_rad_s', 1e6), COLOURS[i]) for i, a in enumerate('xyz')],
+        )
+    ]  # fmt: skip
+    if sensors:
+        figs.append(
+            fig(
+                'residuals', 'residual RMS per sensor', 'RMS (deg)',
+                [(s, col(f'residual_rms_deg_{s}'), COLOURS[i % len(COLOURS)]) for i, s in enumerate(sensors)],
+            )
+        )  # fmt: skip
+    figs += [
+        fig(f'error-{ref}', f'attitude error RMS against {ref}', 'RMS (deg)',
+            [(ref, col(f'error_rms_deg_{ref}'), COLOURS[i % len(COLOURS)])])
+        for i, ref in enumerate(refs)
+    ]  # fmt: skip
+    figs.append(
+        fig(
+            'events', 'events per pass', 'events (count)',
+            [(s, col(f'events_{s}'), SEVERITY_COLOURS[s]) for s in ('warning', 'alarm')],
+        )
+    )  # fmt: skip
+    return figs
 
 
 def trend_html(catalog: Path) -> str:
@@ -34,48 +84,7 @@ def trend_html(catalog: Path) -> str:
     rows: list[dict[str, Any]] = pq.read_table(table).to_pylist()
     good = sorted((r for r in rows if r['status'] != 'failed'), key=lambda r: r['start_ns'])
     failed = [r for r in rows if r['status'] == 'failed']
-    plots = []
-    if good:
-        t0 = good[0]['start_ns']
-        days = np.array([(r['start_ns'] - t0) / 86400e9 for r in good])
-
-        def col(name: str) -> np.ndarray:
-            return np.array([np.nan if r.get(name) is None else r[name] for r in good], float)
-
-        plots.append(
-            line_plot(
-                'gyro bias at the end of each pass (smoothed)', 'µrad/s', days,
-                [(a, 1e6 * col(f'bias_final_{a}_rad_s'), COLOURS[i]) for i, a in enumerate('xyz')],
-                x_unit='d',
-            )
-        )  # fmt: skip
-        keys = list(good[0])
-        sensors = [
-            k.removeprefix('residual_rms_deg_') for k in keys if k.startswith('residual_rms_deg_')
-        ]
-        if sensors:
-            plots.append(
-                line_plot(
-                    'residual RMS per sensor', 'deg', days,
-                    [(s, col(f'residual_rms_deg_{s}'), COLOURS[i % len(COLOURS)]) for i, s in enumerate(sensors)],
-                    x_unit='d',
-                )
-            )  # fmt: skip
-        refs = [k.removeprefix('error_rms_deg_') for k in keys if k.startswith('error_rms_deg_')]
-        for i, ref in enumerate(refs):
-            plots.append(
-                line_plot(
-                    f'attitude error RMS against {ref}', 'deg', days,
-                    [(ref, col(f'error_rms_deg_{ref}'), COLOURS[i % len(COLOURS)])], x_unit='d',
-                )
-            )  # fmt: skip
-        plots.append(
-            line_plot(
-                'events per pass', 'count', days,
-                [(s, col(f'events_{s}'), c) for s, c in (('warning', '#e69f00'), ('alarm', '#c00000'))],
-                x_unit='d',
-            )
-        )  # fmt: skip
+    figures = _trend_figures(good) if good else []
     table = ''.join(
         f'<tr><td class="l">{html.escape(r["pass"])}</td><td class="l">{_utc(r["start_ns"])}</td><td class="l">{r["status"]}</td>'
         + ''.join(f'<td>{1e6 * r[f"bias_final_{a}_rad_s"]:.2f}</td>' for a in 'xyz')
@@ -87,13 +96,18 @@ def trend_html(catalog: Path) -> str:
     )
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>marmotte trend: {html.escape(catalog.name)}</title>
-<style>{CSS}</style></head><body>
+<link rel="icon" href="data:,"><style>{CSS}</style>
+<script>{plotly_js()}</script><script>{LINKED_PLOTS_JS}</script></head><body>
 <h1>Trend over {len(good)} passes ({html.escape(str(catalog))})</h1>
-<p>Against the start of each pass, in days from the first. Drag across a plot to zoom; double-click to reset.</p>
-{''.join(plots)}
+<p>Against the start of each pass (UTC). Drag across a plot to zoom (every plot follows);
+double-click to reset.</p>
+<div id="plots"></div>
+<script type="application/json" id="figures">{figures_json(figures)}</script>
 <h2>Passes</h2><table><tr><th class="l">pass</th><th class="l">start</th><th class="l">status</th><th>bias x µrad/s</th><th>bias y</th><th>bias z</th><th>events</th></tr>{table}</table>
 <h2>Failed</h2><ul>{failures or '<li>none</li>'}</ul>
-<script>{ZOOM_JS}</script>
+<script>MarmottePlots.draw(document.getElementById('plots'),
+  JSON.parse(document.getElementById('figures').textContent))
+  .then(() => {{ document.body.dataset.ready = '1'; }});</script>
 </body></html>
 """
 

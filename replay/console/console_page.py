@@ -1,14 +1,16 @@
 """The operator console ``marmotte serve`` gives at ``/``: one offline page over the replay.
 
-Plain HTML and JavaScript, nothing fetched but from the server itself: the pass summary,
-a timeline to scrub (a cursor across every plot, with the values under it), the attitude in
-LVLH against the prediction, the errors against each comparison with the smoother's 3σ,
-each sensor's innovation, the gyro bias, and the events list, where a click moves the
-timeline to the event and narrows the plots around it. When the WebSocket player runs, the
-page follows its playback time (the protocol's time messages) with a second marker.
+Nothing is fetched but from the server itself: the pass summary, a cursor to scrub (a line
+across every plot, with every series' value and unit under it in UTC), the replay's plotly
+figures (``console.json``: the report's, linked in time), and the events list, where a click
+moves the cursor to the event and every plot around it. When the WebSocket player runs, the
+page follows its playback time (the protocol's time messages) with an orange line, the cursor
+going with it while it plays (unless unticked), and says what to connect when no Foxglove
+client drives it.
 
 The HTTP server answers ``/`` (the page), ``/summary.json`` and ``/console.json`` (the
-replay's outputs) and ``/player.json`` (the WebSocket port), and nothing else.
+replay's outputs), ``/player.json`` (the WebSocket port), ``/plotly.min.js`` (from the
+installed ``plotly`` package) and ``/linked-plots.js``, and nothing else.
 """
 
 from __future__ import annotations
@@ -19,106 +21,102 @@ from functools import partial
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
+from replay.outputs.linked_plots import LINKED_PLOTS_JS, plotly_js
+
 CONSOLE_HTML = r"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>marmotte console</title><link rel="icon" href="data:,">
+<script src="plotly.min.js"></script><script src="linked-plots.js"></script>
 <style>
-body{font-family:system-ui,sans-serif;margin:1em 1.5em;color:#222}
+body{font-family:system-ui,sans-serif;margin:.8em 1.2em;color:#222}
 h1{font-size:1.3em;margin:.2em 0}h2{font-size:1em;margin:1em 0 .3em}
-#timeline{display:flex;gap:1em;align-items:center;position:sticky;top:0;background:#fff;padding:.4em 0;z-index:1}
-#cursor{flex:1}#readout{font-family:monospace;font-size:.85em;white-space:pre}
-.plot{width:100%;max-width:1100px;height:170px;display:block;border:1px solid #eee;margin:4px 0}
-.title{font-size:11px;font-weight:600}.tick{font-size:9px;fill:#555}
-table{border-collapse:collapse;font-size:.85em}td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}
+#timeline{display:flex;flex-wrap:wrap;gap:.6em 1em;align-items:center;position:sticky;top:0;background:#fff;padding:.4em 0;z-index:5;border-bottom:1px solid #ddd}
+#cursor{flex:1;min-width:200px}#state{font-size:.85em;color:#555;flex-basis:100%}
+.plot{width:100%;margin:4px 0}
+table{border-collapse:collapse;font-size:.85em;width:100%}td,th{border:1px solid #ccc;padding:2px 6px;text-align:left;overflow-wrap:anywhere}
+td.n{text-align:right;white-space:nowrap}
 tr.event{cursor:pointer}tr.event:hover{background:#eef}
 .alarm{color:#b00;font-weight:600}.warning{color:#a60}
-#layout{display:grid;grid-template-columns:minmax(0,3fr) minmax(260px,1fr);gap:1em}
+#layout{display:grid;grid-template-columns:minmax(0,1fr) minmax(320px,30em);gap:1em}
+#events td:nth-child(2){overflow-wrap:normal;word-break:keep-all}
+#side{position:sticky;top:4.5em;align-self:start;max-height:calc(100vh - 5em);overflow-y:auto}
 </style></head><body>
 <h1 id="title">marmotte console</h1><div id="summary"></div>
-<div id="timeline"><span>t = <b id="now">0.0</b> s</span><input id="cursor" type="range" min="0" max="1" step="0.1" value="0">
-<span>playback <b id="playback">–</b></span><button id="reset">whole pass</button></div>
-<div id="layout"><div id="plots"></div><div><h2>Events</h2><table id="events"><tr><th>t s</th><th>kind</th><th>what</th></tr></table>
-<h2>At the cursor</h2><div id="readout"></div></div></div>
+<div id="timeline"><span>cursor <b id="now">–</b></span><input id="cursor" type="range" min="0" max="1" step="0.1" value="0">
+<span>playback <b id="playback">–</b></span><label><input id="follow" type="checkbox" checked> cursor follows playback</label><button id="reset">whole pass</button><span id="state"></span></div>
+<div id="layout"><div id="plots"></div><div id="side"><h2>Events</h2><table id="events"><tr><th>UTC</th><th>kind</th><th>what</th></tr></table>
+<h2>At the cursor</h2><table id="readout"></table></div></div>
 <script>
 "use strict";
-const W = 1100, H = 170, PAD = 40, COLOURS = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#8c564b'];
-let view = [0, 1], plots = [], cursorT = 0;
-const svgNS = 'http://www.w3.org/2000/svg';
-function el(tag, attrs, parent) { const e = document.createElementNS(svgNS, tag); for (const k in attrs) e.setAttribute(k, attrs[k]); if (parent) parent.appendChild(e); return e; }
-function plot(title, unit, series) {
-  const svg = el('svg', {class: 'plot', viewBox: `0 0 ${W} ${H}`, preserveAspectRatio: 'none'});
-  document.getElementById('plots').appendChild(svg);
-  const p = {svg, series, title, unit};
-  plots.push(p); return p;
+let t0ms = 0, duration = 1, cursorT = 0;
+const utc = ms => new Date(ms).toISOString().replace('T', ' ').slice(0, 21) + ' UTC';
+function unitOf(p) { const m = /\(([^)]*)\)\s*$/.exec(p.layout.yaxis.title.text || ''); return m ? m[1] : ''; }
+function valueAt(tr, ms) {
+  const x = tr.x, y = tr.y; if (!x || !x.length) return null;
+  let lo = 0, hi = x.length - 1; if (ms < x[0]) return null;
+  while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (x[mid] <= ms) lo = mid; else hi = mid - 1; }
+  const v = y[lo]; return Number.isFinite(v) ? v : null;
 }
-function draw(p) {
-  const svg = p.svg; while (svg.firstChild) svg.removeChild(svg.firstChild);
-  let lo = Infinity, hi = -Infinity;
-  for (const s of p.series) s.t.forEach((t, i) => { const v = s.v[i]; if (t >= view[0] && t <= view[1] && v !== null) { lo = Math.min(lo, v); hi = Math.max(hi, v); } });
-  if (!isFinite(lo)) { lo = 0; hi = 1; } if (hi - lo < 1e-12) { lo -= 1; hi += 1; }
-  p.lo = lo; p.hi = hi;
-  const px = t => PAD + (t - view[0]) / (view[1] - view[0]) * (W - 2 * PAD), py = v => H - 18 - (v - lo) / (hi - lo) * (H - 36);
-  el('text', {x: PAD, y: 12, class: 'title'}, svg).textContent = `${p.title} [${p.unit}]`;
-  [lo, hi].forEach(v => { el('text', {x: 2, y: py(v), class: 'tick'}, svg).textContent = v.toPrecision(3); });
-  p.series.forEach((s, k) => {
-    const pts = [];
-    s.t.forEach((t, i) => { if (t >= view[0] && t <= view[1] && s.v[i] !== null) pts.push(`${px(t).toFixed(1)},${py(s.v[i]).toFixed(1)}`); });
-    el('polyline', {points: pts.join(' '), fill: 'none', stroke: s.colour || COLOURS[k % 6], 'stroke-width': 1, 'stroke-dasharray': s.dash || ''}, svg);
-  });
-  p.cursor = el('line', {y1: 14, y2: H - 14, stroke: '#000', 'stroke-width': 1, class: 'cursor'}, svg);
-  p.playback = el('line', {y1: 14, y2: H - 14, stroke: '#e69f00', 'stroke-width': 2, visibility: 'hidden'}, svg);
-  p.px = px; placeCursor();
-}
-function placeCursor() {
-  for (const p of plots) if (p.cursor) { const x = p.px(cursorT); p.cursor.setAttribute('x1', x); p.cursor.setAttribute('x2', x); }
-  document.getElementById('now').textContent = cursorT.toFixed(1);
-  const lines = [];
-  for (const p of plots) for (const s of p.series) {
-    let i = 0; while (i < s.t.length - 1 && s.t[i + 1] <= cursorT) i++;
-    if (s.t.length) lines.push(`${(p.title + ' ' + s.name).padEnd(44).slice(0, 44)} ${s.v[i] === null ? '–' : s.v[i].toPrecision(5)}`);
+function readout() {
+  const ms = t0ms + cursorT * 1e3;
+  document.getElementById('now').textContent = `${utc(ms)} (${cursorT.toFixed(1)} s)`;
+  const rows = [];
+  for (const p of MarmottePlots.plots) {
+    if (p.dataset.kind !== 'series') continue;
+    const unit = unitOf(p), what = p.dataset.id.replace('-', ' ');
+    for (const tr of p._fullData) {
+      if (tr.showlegend === false || tr.name === 'events' || (tr.mode || '').indexOf('lines') < 0 || tr.x.length < 3) continue;
+      const v = valueAt(tr, ms), band = tr.fill === 'tonexty';  // a ±3σ band: its half-width
+      const text = v === null ? '–' : (band ? '±' + Math.abs(v).toPrecision(4) : v.toPrecision(5));
+      rows.push(`<tr><td>${what}</td><td>${tr.name}</td><td class="n">${text} ${unit}</td></tr>`);
+    }
   }
-  document.getElementById('readout').textContent = lines.join('\n');
+  document.getElementById('readout').innerHTML = '<tr><th>plot</th><th>series</th><th>value</th></tr>' + rows.join('');
 }
-function setView(a, b) { view = [Math.max(0, a), Math.min(duration, b)]; plots.forEach(draw); }
-let duration = 1;
-function series(block, names, dash) { return block.names.map((n, k) => ({name: n, t: block.t, v: block.values[k], dash: dash && dash(n)})); }
+function moveCursor(t) { cursorT = t; document.getElementById('cursor').value = t; readout(); return MarmottePlots.marker('cursor', t0ms + t * 1e3, '#000'); }
 async function main() {
   const [summary, data] = await Promise.all([fetch('summary.json').then(r => r.json()), fetch('console.json').then(r => r.json())]);
-  duration = data.duration_s; view = [0, duration];
+  t0ms = data.t0_ns * 1e-6; duration = data.duration_s;
   const cursor = document.getElementById('cursor'); cursor.max = duration;
   const p = summary.pass;
   document.getElementById('title').textContent = `${p.mission}: ${p.file.split('/').pop()}`;
   const rows = Object.entries(summary.comparisons).map(([k, c]) => `${k} RMS ${c.angle_deg.rms === null ? '–' : c.angle_deg.rms.toFixed(4)}°`);
-  document.getElementById('summary').textContent = `${p.duration_s.toFixed(1)} s, ${p.filter_steps} filter steps, ${summary.events.length} events; ${rows.join(', ')}`;
-  const ang = data.angles;
-  plot('attitude in LVLH (dashed: predicted)', 'deg', ang.names.map((n, k) => ({name: n, t: ang.t, v: ang.values[k], colour: COLOURS[k % 3], dash: n.endsWith('predicted') ? '4 3' : ''})));
-  for (const [k, e] of Object.entries(data.errors)) plot(`error against ${k}`, 'deg', series(e));
-  for (const [k, r] of Object.entries(data.residuals)) plot(`innovation ${k}`, 'deg', series(r).map(s => ({...s, name: k})));
-  plot('gyro bias', 'µrad/s', series(data.bias));
-  plots.forEach(draw);
+  document.getElementById('summary').textContent = `${utc(t0ms)} for ${p.duration_s.toFixed(1)} s, ${p.filter_steps} filter steps, ${summary.events.length} events; ${rows.join(', ')}`;
+  await MarmottePlots.draw(document.getElementById('plots'), data.figures);
   const table = document.getElementById('events');
   for (const e of summary.events) {
-    const tr = document.createElement('tr'); tr.className = 'event'; const t = (e.start_ns - data.t0_ns) * 1e-9; tr.dataset.t = t.toFixed(3);
-    tr.innerHTML = `<td>${t.toFixed(1)}</td><td class="${e.severity}"></td><td></td>`;
-    tr.children[1].textContent = e.kind; tr.children[2].textContent = e.message;
-    tr.addEventListener('click', () => { cursorT = t; cursor.value = t; setView(t - 60, t + 60); });
+    const tr = document.createElement('tr'); tr.className = 'event'; const t = (e.start_ns * 1e-6 - t0ms) * 1e-3; tr.dataset.t = t.toFixed(3);
+    tr.innerHTML = `<td></td><td class="${e.severity}"></td><td></td>`;
+    tr.children[0].textContent = utc(e.start_ns * 1e-6).slice(11, 21); tr.children[1].textContent = e.kind; tr.children[2].textContent = e.message;
+    tr.addEventListener('click', () => { moveCursor(t); MarmottePlots.showRange(t0ms + (t - 60) * 1e3, t0ms + (t + 60) * 1e3); });
     table.appendChild(tr);
   }
-  cursor.addEventListener('input', () => { cursorT = +cursor.value; placeCursor(); });
-  document.getElementById('reset').addEventListener('click', () => setView(0, duration));
+  cursor.addEventListener('input', () => moveCursor(+cursor.value));
+  document.getElementById('reset').addEventListener('click', () => MarmottePlots.reset());
+  await moveCursor(0);
   const player = await fetch('player.json').then(r => r.json());
-  if (player.ws_port) follow(player.ws_port, data.t0_ns);
+  follow(player.ws_port);
   document.body.dataset.ready = '1';
 }
-function follow(port, t0) {
+function follow(port) {
+  const state = document.getElementById('state'), shown = document.getElementById('playback');
+  if (!port) { shown.textContent = 'none'; state.textContent = 'No player: marmotte serve was started without the WebSocket player, so nothing follows playback.'; return; }
+  state.textContent = `The player streams replay.mcap at ws://${location.hostname}:${port}: connect Foxglove or Lichtblick there to control playback; the orange line follows its time.`;
   const ws = new WebSocket(`ws://${location.hostname}:${port}`, 'foxglove.sdk.v1'); ws.binaryType = 'arraybuffer';
+  shown.textContent = 'connecting';
+  let last = 0, lastMs = null;
   ws.onmessage = ev => {
     if (!(ev.data instanceof ArrayBuffer)) return;
     const v = new DataView(ev.data); if (v.getUint8(0) !== 2) return;
-    const t = Number(v.getBigUint64(1, true) - BigInt(t0)) * 1e-9;
-    document.getElementById('playback').textContent = t.toFixed(1) + ' s';
-    for (const p of plots) if (p.playback) { const x = p.px(t); p.playback.setAttribute('x1', x); p.playback.setAttribute('x2', x); p.playback.setAttribute('visibility', 'visible'); }
+    const ms = Number(v.getBigUint64(1, true) / 1000000n);
+    shown.textContent = ((ms - t0ms) * 1e-3).toFixed(1) + ' s';
+    const now = performance.now(); if (now - last < 250) return; last = now;  // redraw at most 4 per second
+    MarmottePlots.marker('playback', ms, '#e69f00');
+    // while the player plays (its time moves), the cursor and its readout go with it
+    if (lastMs !== null && ms !== lastMs && document.getElementById('follow').checked) moveCursor((ms - t0ms) * 1e-3);
+    lastMs = ms;
   };
-  ws.onerror = () => { document.getElementById('playback').textContent = 'not connected'; };
+  ws.onerror = () => { shown.textContent = 'not connected'; state.textContent = `Could not reach the player at ws://${location.hostname}:${port}.`; };
+  ws.onclose = () => { if (shown.textContent === 'connecting') shown.textContent = 'not connected'; };
 }
 main().catch(err => { document.getElementById('summary').textContent = 'could not load the replay: ' + err; });
 </script></body></html>
@@ -208,6 +206,8 @@ class ConsoleServer:
         routes = {
             '/index.html': (CONSOLE_HTML.encode(), 'text/html; charset=utf-8'),
             '/player.json': (json.dumps({'ws_port': ws_port}).encode(), 'application/json'),
+            '/plotly.min.js': (plotly_js().encode(), 'text/javascript; charset=utf-8'),
+            '/linked-plots.js': (LINKED_PLOTS_JS.encode(), 'text/javascript; charset=utf-8'),
             **docs,
         }
         self.httpd = _CappedServer((host, port), partial(_Handler, routes=routes))

@@ -84,8 +84,13 @@ def test_outputs_read_back(planted):
     dots = np.abs(np.einsum('ij,ij->i', got, res.smoothed.q[::10]))
     assert np.all(dots > 1 - 1e-12)
     page = Path(written['report']).read_text()
-    assert 'http://' not in page and 'https://' not in page  # nothing fetched
-    assert page.count('<svg class="plot"') >= 5 and '<polyline' in page
+    from replay.outputs.linked_plots import plotly_js
+
+    assert plotly_js() in page  # the library inlined, from the installed package
+    ours = page.replace(plotly_js(), '')
+    assert 'http://' not in ours and 'https://' not in ours  # nothing fetched
+    figures = json.loads(ours.split('id="figures">', 1)[1].split('</script>', 1)[0])
+    assert len(figures) >= 5 and all(f['data'] for f in figures)
 
 
 def test_mcap_ros1_and_ros2_bags_give_identical_statistics(tmp_path):

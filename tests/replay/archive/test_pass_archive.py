@@ -99,7 +99,10 @@ def test_trend_shows_the_planted_bias_drift(series, capsys):
     d, _, _, biases, _ = series
     assert main(['trend', str(d / 'catalog')]) == 0
     page = (d / 'catalog' / 'trend.html').read_text()
-    assert 'gyro bias at the end of each pass' in page and 'http' not in page
+    from replay.outputs.linked_plots import plotly_js
+
+    assert 'gyro bias at the end of each pass' in page
+    assert 'http' not in page.replace(plotly_js(), '')  # plotly.js inlined, nothing fetched
     assert 'broken.mcap' in page  # the failure is listed
     rows = sorted(
         (
@@ -156,4 +159,6 @@ def test_command_line_series_archive_and_trend(tmp_path, capsys):
     assert '3 passes: 1 replayed, 2 unchanged, 1 failed' not in out  # the bad one alone ran
     assert '3 passes: 0 replayed, 2 unchanged, 1 failed' in out and 'failed: bad.mcap' in out
     assert main(['trend', str(catalog), '-o', str(tmp_path / 't.html')]) == 0
-    assert (tmp_path / 't.html').read_text().count('<svg class="plot"') >= 4
+    page = (tmp_path / 't.html').read_text()
+    figures = json.loads(page.split('id="figures">', 1)[1].split('</script>', 1)[0])
+    assert len(figures) >= 4 and all(len(f['data'][0]['x']) == 2 for f in figures)  # 2 passes

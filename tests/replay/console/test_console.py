@@ -38,30 +38,48 @@ def _ready(browser: Browser, timeout: float = 30.0) -> None:
     raise TimeoutError(browser.evaluate("document.getElementById('summary').textContent"))
 
 
-def test_console_loads_offline_draws_and_jumps_to_an_event(console, planted, tmp_path):
+@pytest.mark.parametrize('width', [1280, 1920])
+def test_console_loads_offline_draws_and_jumps_to_an_event(console, planted, tmp_path, width):
     url, _ = console
     res = planted[0]
-    with Browser(1400, 1000) as b:
+    with Browser(width, 1000) as b:
         b.open(url)
         _ready(b)
         time.sleep(0.5)  # the player's time messages
         assert b.console_errors() == []
         assert all(u.startswith('http://127.0.0.1:') for u in b.requests()), b.requests()
         plots = b.evaluate(
-            "[...document.querySelectorAll('svg.plot')].map(s => s.querySelectorAll('polyline').length)"
+            "[...document.querySelectorAll('div.plot')].map(p => [p.dataset.kind,"
+            " p.querySelectorAll('.xtick text').length, p.querySelectorAll('.legendtext').length])"
         )
-        assert len(plots) >= 5 and min(plots) >= 1
+        assert len(plots) >= 5
+        assert all(x >= 4 for _, x, _ in plots), plots
+        assert all(n >= 2 for k, _, n in plots if k == 'series'), plots  # legends
+        # nothing clipped: no horizontal scrollbar, the readout's values in view with units
+        width_px, inner = b.evaluate('[document.documentElement.scrollWidth, window.innerWidth]')
+        assert width_px <= inner
+        cells = b.evaluate(
+            "[...document.querySelectorAll('#readout td.n')].map(c => [c.textContent,"
+            ' c.getBoundingClientRect().right <= window.innerWidth])'
+        )
+        assert len(cells) >= 10 and all(inside for _, inside in cells), cells
+        assert any(text.endswith(' deg') for text, _ in cells), cells
+        labels = b.evaluate("[...document.querySelectorAll('#readout tr')].map(r => r.textContent)")
+        assert len(labels) == len(set(labels))  # no doubled label
         rows = b.evaluate("[...document.querySelectorAll('tr.event')].map(r => +r.dataset.t)")
         assert len(rows) == len(res.events)
-        # click the bias step's row: the cursor goes there and the view narrows about it
+        # click the bias step's row: the cursor goes there and every plot narrows about it
         target = next(i for i, e in enumerate(res.events) if e.kind == 'bias_step')
         b.evaluate(f"document.querySelectorAll('tr.event')[{target}].click()")
+        time.sleep(0.5)
         t_event = (res.events[target].start_ns - res.fi.t_ns[0]) * 1e-9
         assert abs(float(b.evaluate("document.getElementById('cursor').value")) - t_event) < 0.2
-        view = b.evaluate('view')
-        assert view[0] <= t_event <= view[1] and view[1] - view[0] <= 121
+        t_ms = res.events[target].start_ns * 1e-6
+        for a, z in b.evaluate('MarmottePlots.plots.map(p => MarmottePlots.shown(p))'):
+            assert a <= t_ms <= z and z - a <= 121e3
         assert b.evaluate("document.getElementById('playback').textContent").endswith(' s')
-        shot = b.screenshot(tmp_path / 'console.png')
+        assert 'Foxglove' in b.evaluate("document.getElementById('state').textContent")
+        shot = b.screenshot(tmp_path / f'console-{width}.png')
         print(f'\nconsole screenshot: {shot}')
         assert b.console_errors() == []
 
@@ -74,3 +92,28 @@ def test_console_serves_nothing_else(console):
     with pytest.raises(urllib.error.HTTPError) as err:
         urllib.request.urlopen(url + '../../etc/passwd')
     assert err.value.code == 404
+
+
+def test_the_cursor_follows_a_playing_player(planted):
+    chromium_path()
+    replay_dir = Path(planted[2]['summary']).parent
+    player = Player(load_recording(serve_paths(replay_dir)), port=0, speed=50.0, playing=True)
+    server = ConsoleServer(replay_dir, '127.0.0.1', 0, player.port)
+    try:
+        with Browser(1280, 900) as b:
+            b.open(f'http://127.0.0.1:{server.port}/')
+            _ready(b)
+            seen = []
+            for _ in range(30):
+                time.sleep(0.2)
+                seen.append(float(b.evaluate("document.getElementById('cursor').value")))
+            assert seen[-1] > seen[len(seen) // 2] > 0  # moving with the playback
+            b.evaluate("document.getElementById('follow').click()")  # unticked: it stays
+            time.sleep(0.6)
+            held = float(b.evaluate("document.getElementById('cursor').value"))
+            time.sleep(1.0)
+            assert float(b.evaluate("document.getElementById('cursor').value")) == held
+            assert b.console_errors() == []
+    finally:
+        server.close()
+        player.close()
