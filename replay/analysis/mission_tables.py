@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from ingest.errors import MissionConfigError
 from ingest.mission import Mission
 from reconstruct.attitude_filter import FilterSettings
+from replay.analysis.mission_keys_filter import TARGETS
 from replay.guidance.plan_files import GuidancePlan, read_plan
 from replay.prediction.attitude_laws import InertialLaw, LocalOrbitalLaw, nadir_pointing
 from replay.prediction.attitude_provider import AttitudeProvider
@@ -29,8 +30,6 @@ from sensors.dihedral_pair import DihedralPair
 from sensors.orbit import OrbitSource
 from sensors.scene import Scene
 from sensors.targets import MagneticFieldTarget
-
-TARGETS = ('sun', 'magnetic_field', 'nadir', 'direction')
 
 
 @dataclass(frozen=True)
