@@ -28,9 +28,10 @@ Detectors (thresholds from the mission's ``[events]`` table):
 - ``solution_ambiguity``, ``branch_change``: with a ``[reconstruct]``, runs of ambiguous
   three-setpoint solutions, and solutions off the smoothed attitude by more than
   ``branch_change_deg`` (``replay.analysis.setpoint_solutions``).
-- ``transition_missed``, ``late_transition``: with a ``[prediction] timeline``, a leg after a
-  slew whose error never settles within ``pointing_error_deg``, and a slew dated on the data
-  more than ``transition_late_s`` off its plan (``replay.analysis.timeline_comparison``).
+- ``transition_missed``, ``late_transition``, ``slew_limit``: with a ``[prediction] timeline``,
+  a leg after a slew whose error never settles within ``pointing_error_deg``, a slew dated on
+  the data more than ``transition_late_s`` off its plan, and a slew flown beyond its rate or
+  acceleration limit (``replay.analysis.timeline_comparison``).
 - ``impulse_misexecuted``, ``plan_deviation``, ``predicted_miss``: with a ``[plan]``, the
   relative navigation against the guidance plan (``replay.guidance.plan_comparison``).
 """
@@ -46,7 +47,7 @@ from numpy.typing import NDArray
 from ingest.errors import MissionConfigError
 from ingest.mission import Mission
 from replay.analysis.mission_tables import reference_direction
-from replay.analysis.timeline_comparison import transition_events
+from replay.analysis.timeline_comparison import slew_limit_events, transition_events
 from replay.shared.events import Event, Severity, intervals
 from sensors.quaternions import rotate_xyzw
 from sensors.scene import Scene
@@ -504,6 +505,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *solution_events(res, cfg),
         *convention_events(res, cfg),
         *transition_events(res, res.legs),
+        *slew_limit_events(res, res.legs),
         *(res.plan.events if res.plan is not None else []),
     ]
     events = fold_explained_bursts(events)

@@ -14,6 +14,15 @@ outgoing attitude at the shifted start) and τ is the shift that brings the plan
 closest (RMS angle) to the flown one over the epochs around it — a 2 s grid over ±120 s, then
 golden-section search to 10 ms. A slew started more than ``[events] transition_late_s`` off
 its plan is a ``late_transition`` event (a warning; negative when early).
+
+Each slew is also **checked against its limits** on the flown rates (the gyro corrected by the
+smoothed bias at the slew's start, held through it: ``replay.analysis.body_rates``), over
+its dated span: the rate averaged over
+``AVERAGE_S`` (its peak magnitude) and the acceleration between two such averages against the
+slew's ``max_rate`` and ``max_accel``. The yardstick is the limit plus ``SCALE_MARGIN`` (a
+gyro scale-factor budget) plus three times the averages' noise, measured on the same readings
+(the spread of successive differences), so a slew flown at its limit stays quiet and one flown
+beyond is a ``slew_limit`` event (a warning naming the slew, the peak and the limit).
 """
 
 from __future__ import annotations
@@ -23,7 +32,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from replay.prediction.attitude_timeline import AttitudeTimeline, Leg
+from replay.analysis.body_rates import body_rates
+from replay.prediction.attitude_timeline import AttitudeTimeline, Leg, Transition
 from replay.shared.events import Event, Severity
 
 if TYPE_CHECKING:
@@ -162,4 +172,100 @@ def transition_events(res: ReplayResult, legs: list[dict[str, Any]]) -> list[Eve
     return events
 
 
-__all__ = ['leg_comparison', 'transition_events']
+#: The window the flown rate is averaged over before its peak and its acceleration are taken, s.
+AVERAGE_S = 2.0
+#: A slew's limits are exceeded beyond this fraction (the gyro's scale-factor budget) + 3σ.
+SCALE_MARGIN = 0.01
+
+
+def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
+    c = np.cumsum(np.vstack([np.zeros((1, x.shape[1])), x]), axis=0)
+    return (c[n:] - c[:-n]) / n
+
+
+def averaged_peaks(w: np.ndarray, dt: float, n: int) -> tuple[float, float]:
+    """Peak rate and acceleration of body rates ``w`` (rad/s, step ``dt`` s), ``n``-averaged."""
+    avg = _moving_average(w, n)
+    acc = np.linalg.norm(avg[n:] - avg[:-n], axis=1) / (n * dt)
+    return float(np.linalg.norm(avg, axis=1).max()), float(acc.max())
+
+
+def slew_peaks(res: ReplayResult, tr: Transition, delay_s: float | None) -> dict[str, float] | None:
+    """The flown slew's peak rate (rad/s) and acceleration (rad/s²), their 3σ noise, and the plan's.
+
+    Over the slew's span shifted by its dated delay (the plan's peaks over its own span, the
+    same way); ``None`` with too few epochs. The plan's own peaks may exceed the limits: a
+    rest-to-rest slew out of a rotating leg steps the rate at its start.
+    """
+    shift = round((delay_s or 0.0) * 1e9)
+    t = res.fi.t_ns
+    k = np.flatnonzero((t >= tr.start_ns + shift) & (t <= tr.end_ns + shift))
+    dt = float(np.median(np.diff(t))) * 1e-9 if t.size > 1 else 0.0
+    n = max(1, round(AVERAGE_S / dt)) if dt > 0 else 1
+    if k.size < 3 * n + 2:
+        return None
+    w = body_rates(res, k, held_at=int(k[0]))  # the bias of the slew's start, held through it
+    # one reading's noise from successive differences (robust: the median absolute deviation)
+    d = np.diff(w, axis=0)
+    noise = float(np.max(1.4826 * np.median(np.abs(d - np.median(d, axis=0)), axis=0))) / np.sqrt(2)
+    rate, accel = averaged_peaks(w, dt, n)
+    planned = res.predictor.attitude(t[k] - shift).omega_body
+    plan_rate, plan_accel = averaged_peaks(planned, dt, n)
+    return {
+        'rate': rate,
+        'accel': accel,
+        'rate_3sigma': 3 * noise / np.sqrt(n),
+        'accel_3sigma': 3 * np.sqrt(2) * noise / np.sqrt(n) / (n * dt),
+        'planned_rate': plan_rate,
+        'planned_accel': plan_accel,
+    }
+
+
+def slew_limit_events(res: ReplayResult, legs: list[dict[str, Any]]) -> list[Event]:
+    """``slew_limit`` events: slews flown beyond their rate or acceleration limit (see the module)."""
+    timeline = res.predictor
+    if not isinstance(timeline, AttitudeTimeline):
+        return []
+    rule = timeline.rule
+    slews = [g for g in legs if g['kind'] == 'slew']
+    events = []
+    for tr, row in zip(timeline.transitions, slews, strict=True):
+        peaks = slew_peaks(res, tr, row.get('delay_s'))
+        if peaks is None:
+            continue
+        row['peak_rate_deg_s'] = float(np.degrees(peaks['rate']))
+        row['peak_accel_deg_s2'] = float(np.degrees(peaks['accel']))
+        over = []
+        for what, unit, limit, sigma in (
+            ('rate', '°/s', max(rule.max_rate, peaks['planned_rate']), peaks['rate_3sigma']),
+            ('accel', '°/s²', max(rule.max_accel, peaks['planned_accel']), peaks['accel_3sigma']),
+        ):
+            if peaks[what] > limit * (1 + SCALE_MARGIN) + sigma:
+                name = 'rate' if what == 'rate' else 'acceleration'
+                over.append(
+                    f'{name} {np.degrees(peaks[what]):.3f}{unit} against its limit '
+                    f'{np.degrees(limit):.3f}{unit} (± {np.degrees(sigma):.3f} noise, 3σ)'
+                )
+        if over:
+            start = tr.start_ns + round((row.get('delay_s') or 0.0) * 1e9)
+            events.append(
+                Event(
+                    'slew_limit', start, start + (tr.end_ns - tr.start_ns), Severity.WARNING,
+                    ('reconstructed', 'predicted'), f'{tr.name} flown beyond its limits: ' + '; '.join(over),
+                    {'peak_rate_deg_s': row['peak_rate_deg_s'], 'peak_accel_deg_s2': row['peak_accel_deg_s2'],
+                     'max_rate_deg_s': float(np.degrees(rule.max_rate)),
+                     'max_accel_deg_s2': float(np.degrees(rule.max_accel))},
+                )
+            )  # fmt: skip
+    return events
+
+
+__all__ = [
+    'AVERAGE_S',
+    'SCALE_MARGIN',
+    'averaged_peaks',
+    'leg_comparison',
+    'slew_limit_events',
+    'slew_peaks',
+    'transition_events',
+]

@@ -9,27 +9,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from replay.analysis.body_rates import body_rates
 from replay.analysis.replay_types import ReplayResult
 from replay.ccsds.aem import aem_from_attitude, write_aem
 from replay.prediction.attitude_timeline import timeline_aem
-
-
-def body_rates(res: ReplayResult, k: NDArray[np.int64]) -> NDArray[np.float64]:
-    """The gyro's rates at filter steps ``k``, corrected: body axes, rad/s.
-
-    With the smoothed bias and, when the filter estimated them, scale factors and
-    misalignments (``reconstruct.gyro_calibration``).
-    """
-    from reconstruct.gyro_calibration import GyroParameters
-
-    sm = res.smoothed
-    if sm.calibration is None or not sm.calibration.size:
-        return res.fi.gyro[k] - sm.bias[k]
-    c = np.hstack([sm.bias[k], sm.calibration[k]])
-    return GyroParameters.from_size(c.shape[1]).correct_many(c, res.fi.gyro[k])
 
 
 def write_attitude_aem(res: ReplayResult, path: Path, *, every: int = 10) -> Path:
@@ -64,4 +49,4 @@ def write_predicted_aem(res: ReplayResult, path: Path, *, every: int = 10) -> Pa
     return write_aem(aem, path, inputs=[res.inputs.mission.path])
 
 
-__all__ = ['body_rates', 'write_attitude_aem', 'write_predicted_aem']
+__all__ = ['write_attitude_aem', 'write_predicted_aem']

@@ -169,7 +169,9 @@ def test_the_replay_compares_leg_by_leg_and_names_the_leg_never_flown(tmp_path):
     assert missed_events[0].severity.name == 'ALARM'
 
 
-def _three_legs(orbit, t0_ns: int, late_s: float):
+def _three_legs(
+    orbit, t0_ns: int, late_s: float, rate_deg_s: float = 0.5, accel_deg_s2: float = 0.02
+):
     from scipy.spatial.transform import Rotation
 
     from replay.prediction.attitude_laws import InertialLaw, nadir_pointing
@@ -185,7 +187,8 @@ def _three_legs(orbit, t0_ns: int, late_s: float):
         Leg('stare', t0_ns + 600 * S, InertialLaw(stare)),
         Leg('nadir back', t0_ns + 1200 * S + round(late_s * 1e9), nadir),
     ]
-    return AttitudeTimeline(legs, SlewRule('eigenaxis', np.radians(0.5), np.radians(0.02))), stare
+    rule = SlewRule('eigenaxis', np.radians(rate_deg_s), np.radians(accel_deg_s2))
+    return AttitudeTimeline(legs, rule), stare
 
 
 def _plan_toml(stare) -> str:
@@ -234,3 +237,61 @@ def test_a_late_slew_is_dated_on_the_flown_attitude(tmp_path, late_s):
         assert abs((late[0].start_ns - (base.t0_ns + 1200 * S)) * 1e-9 - late_s) <= 1.0
     else:
         assert late == [] and not [e for e in res.events if e.kind == 'transition_missed']
+    # flown at its limits (0.5°/s coasting, 0.02°/s² braking): inside them, no slew_limit
+    assert not [e for e in res.events if e.kind == 'slew_limit']
+    from replay.analysis.timeline_comparison import slew_peaks
+
+    for tr, slew in zip(res.predictor.transitions, (into_stare, back), strict=True):
+        p = slew_peaks(res, tr, slew['delay_s'])  # the peaks within the limit and their noise
+        assert 0.49 < slew['peak_rate_deg_s'] <= 0.5 * 1.01 + np.degrees(p['rate_3sigma'])
+        assert slew['peak_accel_deg_s2'] <= 0.02 * 1.01 + np.degrees(p['accel_3sigma'])
+
+
+@pytest.mark.slow
+def test_a_slew_flown_beyond_its_limits_is_an_event(tmp_path):
+    """Flown at 1°/s and 0.04°/s², planned at 0.5°/s and 0.02°/s²: both slews exceed both."""
+    import dataclasses
+
+    from replay.simulation.pass_simulation import LeoScenario
+    from replay.simulation.pass_writer import write_scenario
+
+    base = LeoScenario(duration_s=1800.0, planted=(), seed=5)
+    flown, stare = _three_legs(base.orbit(), base.t0_ns, 0.0, rate_deg_s=1.0, accel_deg_s2=0.04)
+    mcap, mission, _ = write_scenario(
+        dataclasses.replace(base, flown=flown), tmp_path / 'fast.mcap'
+    )
+    (tmp_path / 'plan.toml').write_text(_plan_toml(stare))
+    m = tmp_path / 'planned.mission.toml'
+    m.write_text(
+        mission.read_text().replace(
+            '[prediction]\nlaw = "nadir"', '[prediction]\ntimeline = "plan.toml"'
+        )
+    )
+    res = run_replay(load_replay_inputs(mcap, m))
+    over = [e for e in res.events if e.kind == 'slew_limit']
+    print(f'\n{[e.message for e in over]}')
+    assert len(over) == 2
+    from replay.analysis.timeline_comparison import AVERAGE_S, averaged_peaks, slew_peaks
+
+    planned = res.predictor.transitions
+    delays = [g['delay_s'] for g in res.legs if g['kind'] == 'slew']
+    for e, tr, plan, delay in zip(over, flown.transitions, planned, delays, strict=True):
+        noise = slew_peaks(res, plan, delay)  # the measurement's own 3σ
+        # the flown profile's peak rate: √(φ α) for a triangle, capped at 1°/s when it coasts;
+        # a 2 s average lowers a triangle's peak by α T / 4
+        peak = min(np.degrees(np.sqrt(tr.angle * np.radians(0.04))), 1.0)
+        tol = 0.01 * peak + np.degrees(noise['rate_3sigma'])
+        low = peak - 0.04 * AVERAGE_S / 4 - tol
+        assert low <= e.values['peak_rate_deg_s'] <= peak + tol, (e.values, peak)
+        # the acceleration against the flown profile's own, taken the same way over the same
+        # span (the step in rate where a rest-to-rest slew leaves the rotating nadir leg included)
+        shift = round(delay * 1e9)  # over the span the replay looked at, the dated plan's
+        k = np.flatnonzero(
+            (res.fi.t_ns >= plan.start_ns + shift) & (res.fi.t_ns <= plan.end_ns + shift)
+        )
+        true_w = dataclasses.replace(base, flown=flown).true_attitude(res.fi.t_ns[k])[1]
+        _, true_accel = averaged_peaks(true_w, 0.1, round(AVERAGE_S / 0.1))
+        accel_tol = 0.01 * np.degrees(true_accel) + np.degrees(noise['accel_3sigma'])
+        assert abs(e.values['peak_accel_deg_s2'] - np.degrees(true_accel)) <= accel_tol, e.values
+        assert np.degrees(true_accel) >= 0.04 * 0.99  # at least the bang's
+        assert 'rate' in e.message and 'acceleration' in e.message
