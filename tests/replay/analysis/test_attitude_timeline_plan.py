@@ -201,6 +201,18 @@ def _plan_toml(stare) -> str:
     )
 
 
+def _replay_against_the_plan(tmp_path, mcap, mission, stare):
+    """The flown pass replayed against the three-leg plan at 0.5°/s and 0.02°/s²."""
+    (tmp_path / 'plan.toml').write_text(_plan_toml(stare))
+    m = tmp_path / 'planned.mission.toml'
+    m.write_text(
+        mission.read_text().replace(
+            '[prediction]\nlaw = "nadir"', '[prediction]\ntimeline = "plan.toml"'
+        )
+    )
+    return run_replay(load_replay_inputs(mcap, m))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize('late_s', [30.0, 0.0])
 def test_a_late_slew_is_dated_on_the_flown_attitude(tmp_path, late_s):
@@ -213,14 +225,7 @@ def test_a_late_slew_is_dated_on_the_flown_attitude(tmp_path, late_s):
 
     sc = dataclasses.replace(base, flown=flown)
     mcap, mission, _ = write_scenario(sc, tmp_path / 'flown.mcap')
-    (tmp_path / 'plan.toml').write_text(_plan_toml(stare))
-    m = tmp_path / 'planned.mission.toml'
-    m.write_text(
-        mission.read_text().replace(
-            '[prediction]\nlaw = "nadir"', '[prediction]\ntimeline = "plan.toml"'
-        )
-    )
-    res = run_replay(load_replay_inputs(mcap, m))
+    res = _replay_against_the_plan(tmp_path, mcap, mission, stare)
     doc = summary(res)
     slews = {leg['name']: leg for leg in doc['timeline'] if leg['kind'] == 'slew'}
     into_stare, back = slews['slew nadir → stare'], slews['slew stare → nadir back']
@@ -260,14 +265,7 @@ def test_a_slew_flown_beyond_its_limits_is_an_event(tmp_path):
     mcap, mission, _ = write_scenario(
         dataclasses.replace(base, flown=flown), tmp_path / 'fast.mcap'
     )
-    (tmp_path / 'plan.toml').write_text(_plan_toml(stare))
-    m = tmp_path / 'planned.mission.toml'
-    m.write_text(
-        mission.read_text().replace(
-            '[prediction]\nlaw = "nadir"', '[prediction]\ntimeline = "plan.toml"'
-        )
-    )
-    res = run_replay(load_replay_inputs(mcap, m))
+    res = _replay_against_the_plan(tmp_path, mcap, mission, stare)
     over = [e for e in res.events if e.kind == 'slew_limit']
     print(f'\n{[e.message for e in over]}')
     assert len(over) == 2
