@@ -4,7 +4,8 @@ Import it in Foxglove (Layouts → Import from file) beside ``replay.mcap`` to g
 building a panel by hand: a 3D panel on the spacecraft-centred frames (``body``,
 ``body_predicted``, ``body_onboard`` in ``gcrf``); plots of each attitude error's angle and
 per-axis error with the smoother's 3σ (deg), of the gyro bias (rad/s) and of each sensor's
-normalized innovation squared; a log panel on ``/events``. Only channels the replay wrote are
+normalized innovation squared; a log panel on ``/events`` (and one on ``/timeline`` with an
+attitude timeline). Only channels the replay wrote are
 named: a pass without a truth gets no truth plot.
 
 The file follows the layout JSON Foxglove exports: ``configById`` (panel id → its settings),
@@ -88,6 +89,13 @@ def foxglove_layout(topics: list[str]) -> dict[str, Any]:
     if '/events' in topics:
         config['RosOut!events'] = {'topicToRender': '/events', 'minLogLevel': 1, 'searchTerms': []}
         right.append('RosOut!events')
+    if '/timeline' in topics:  # the timeline's legs and slews as flown
+        config['RosOut!timeline'] = {
+            'topicToRender': '/timeline',
+            'minLogLevel': 1,
+            'searchTerms': [],
+        }
+        right.append('RosOut!timeline')
     layout = (
         {
             'direction': 'row',

@@ -29,6 +29,9 @@ Our own channels (messages in package ``marmotte``, schemas embedded like Foxglo
   state in the target's LVLH frame, m and m/s, and whether it is outside the terminal box.
 - ``/events`` and ``/expected_outages`` (``foxglove.Log``): one message at each event's start
   (level from its severity; ``name`` is the event kind), and each geometric outage.
+- ``/timeline`` (``foxglove.Log``), with a ``[prediction] timeline``: one message at each leg's
+  and slew's planned start (``name`` is the leg or slew), with its planned span and how it
+  flew (RMS and largest error, settling time, dated delay, peak rates).
 """
 
 from __future__ import annotations
@@ -354,6 +357,16 @@ def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
         ],
     )  # fmt: skip
 
+    if res.legs:
+        queue.add(
+            LogChannel('/timeline', context=ctx), '/timeline',
+            np.array([g['start_ns'] for g in res.legs], dtype=np.int64),
+            [
+                Log(timestamp=stamp(int(g['start_ns'])), level=LogLevel.Info, message=_leg_text(g), name=g['name'], file=g['kind'])
+                for g in res.legs
+            ],
+        )  # fmt: skip
+
     options = MCAPWriteOptions(compression=MCAPCompression.Zstd)
     with atomic_output(path, 'wb') as handle:
         writer = foxglove.open_mcap(handle, context=ctx, writer_options=options)
@@ -370,6 +383,26 @@ def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
         finally:
             writer.close()
     return queue.counts
+
+
+def _leg_text(leg: dict[str, Any]) -> str:
+    """One leg or slew of the timeline as flown, in a sentence."""
+    end = leg['end_ns']
+    span = (
+        'runs to the end' if end is None else f'planned for {(end - leg["start_ns"]) * 1e-9:.1f} s'
+    )
+    parts = [f'{leg["kind"]} {leg["name"]!r} starts (planned), {span}']
+    if leg['rms_deg'] is not None:
+        parts.append(f'error RMS {leg["rms_deg"]:.4f}°, max {leg["max_deg"]:.4f}°')
+    for key, text in (
+        ('settling_s', 'settled {:.1f} s after the slew'),
+        ('delay_s', 'flown {:+.2f} s off the plan'),
+        ('peak_rate_deg_s', 'peak rate {:.3f}°/s'),
+        ('peak_accel_deg_s2', 'peak acceleration {:.4f}°/s²'),
+    ):
+        if leg.get(key) is not None:
+            parts.append(text.format(leg[key]))
+    return '; '.join(parts)
 
 
 def _outage_text(outage: dict[str, Any]) -> str:

@@ -164,6 +164,16 @@ def test_the_replay_compares_leg_by_leg_and_names_the_leg_never_flown(tmp_path):
     assert len(read_aem(written['predicted_aem']).segments) == 2
     assert check_output_set(tmp_path / 'out') == []
     assert 'predicted.aem' in json.loads((tmp_path / 'out' / 'manifest.json').read_text())['files']
+    # the legs in replay.mcap, one log message at each planned start, and in the layout
+    from mcap.reader import make_reader
+
+    from replay.outputs.foxglove_layout import named_topics
+
+    with open(written['mcap'], 'rb') as f:
+        stamps = [m.log_time for _, _, m in make_reader(f).iter_messages(topics=['/timeline'])]
+    assert stamps == [leg['start_ns'] for leg in doc['timeline']]
+    layout = json.loads((tmp_path / 'out' / 'foxglove-layout.json').read_text())
+    assert '/timeline' in named_topics(layout)
     missed_events = [e for e in results['missed'].events if e.kind == 'transition_missed']
     assert len(missed_events) == 1 and "'stare'" in missed_events[0].message
     assert missed_events[0].severity.name == 'ALARM'
