@@ -110,4 +110,6 @@ class MissionConfigError(IngestError, ValueError):
     def __init__(self, path: Path | str, key: str, expected: str, found: str) -> None:
         self.path = Path(path)
         self.key = key
+        self.expected = expected
+        self.found = found
         super().__init__(f'{self.path.name}: {key}: expected {expected}, found {found}')

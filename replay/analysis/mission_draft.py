@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from ingest.errors import MissionConfigError
 from ingest.inspection import inspect_log
 from ingest.log_layout import Layout, read_layout
 from ingest.mission import load_mission, mission_layouts, read_mission_pass
@@ -336,14 +337,19 @@ def _read_as_drafted(log: Path, purpose: str, layout: Path | None = None):
     layouts = read_layout(layout) if layout is not None else None
     channels = channel_roles(log, layouts)
     if not any(c.role == 'gyro' for c in channels):
-        from ingest.errors import MissionConfigError
-
         want = 'a gyro (sensor_msgs/Imu, or numbers named GYRO_X, _Y, _Z)'
         raise MissionConfigError(log, 'channels', f'{want} {purpose}', 'none in the log')
     orbit, orbit_why = _orbit_table(log, channels, layouts)
     doc = first_mission(channels, orbit, layout)
     with tempfile.TemporaryDirectory(prefix='marmotte-draft-') as tmp:
-        inputs = _load_first(log, doc, Path(tmp))
+        try:
+            inputs = _load_first(log, doc, Path(tmp))
+        except MissionConfigError as err:
+            if err.path.parent != Path(tmp):
+                raise
+            # the first draft is a temporary file the user never sees: name the log instead
+            key = f'the draft mission key {err.key}'
+            raise MissionConfigError(log, key, err.expected, err.found) from None
     return channels, doc, inputs, orbit_why
 
 

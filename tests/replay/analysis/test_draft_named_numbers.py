@@ -79,3 +79,23 @@ def test_a_drafted_mission_for_a_named_table_replays_to_the_truth(tmp_path):
     print(f'drafted table replay: truth RMS {rms:.4f}°, {100 * err.inside_3sigma:.2f} % inside 3σ')
     # the smoother's own covariance is the budget: the truth inside 3σ (chi-square, 3 dof: 97 %)
     assert err.inside_3sigma > 0.97
+
+
+def test_an_error_in_the_first_draft_names_the_log_not_its_temporary_file(tmp_path, monkeypatch):
+    """The first draft is a temporary file: a key it cannot settle is reported on the log."""
+    from ingest.errors import MissionConfigError
+    from replay.analysis import mission_draft
+
+    mcap, _, _ = write_pass('leo', tmp_path / 'leo.mcap', duration_s=120.0, planted=(), seed=3)
+
+    def undecided(log, doc, workdir):
+        raise MissionConfigError(
+            workdir / 'first-draft.toml', 'streams.star_tracker convention',
+            'a declared convention (body_from_gcrf or gcrf_from_body)', "'auto'",
+        )  # fmt: skip
+
+    monkeypatch.setattr(mission_draft, '_load_first', undecided)
+    with pytest.raises(MissionConfigError) as err:
+        draft_mission(mcap)
+    assert str(err.value).startswith('leo.mcap: the draft mission key streams.star_tracker')
+    assert 'first-draft' not in str(err.value) and err.value.path == mcap
