@@ -211,36 +211,25 @@ def _boresight_rotation(boresight: NDArray[np.float64]) -> list[float]:
     return rot.as_quat().tolist()
 
 
-def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
-    """Write ``replay.mcap`` atomically; returns the message count per topic."""
-    import foxglove
-    from foxglove.channels import FrameTransformsChannel, LogChannel
-    from foxglove.mcap import MCAPCompression, MCAPWriteOptions
-    from foxglove.messages import (
-        FrameTransform,
-        FrameTransforms,
-        Log,
-        LogLevel,
-        Quaternion,
-        Timestamp,
-        Vector3,
-    )
+def _stamp(t_ns: int):
+    """A ``foxglove.Timestamp`` of UTC int64 ns."""
+    from foxglove.messages import Timestamp
 
-    from replay.shared.events import Severity
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    return Timestamp(sec=sec, nsec=nsec)
+
+
+def _add_frames(res: ReplayResult, queue: _Queue, ctx: Any) -> None:
+    """``/tf_static`` (sensor boresights), ``/attitude/*`` poses and ``/tf`` (body frames)."""
+    from foxglove.channels import FrameTransformsChannel
+    from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Vector3
 
     t = res.fi.t_ns
-    ctx = foxglove.Context()
-    queue = _Queue()
     zero = Vector3(x=0.0, y=0.0, z=0.0)
-
-    def stamp(t_ns: int) -> Timestamp:
-        sec, nsec = divmod(t_ns, 1_000_000_000)
-        return Timestamp(sec=sec, nsec=nsec)
-
     # Static sensor frames, once at the first epoch.
     static = [
         FrameTransform(
-            timestamp=stamp(int(t[0])),
+            timestamp=_stamp(int(t[0])),
             parent_frame_id='body',
             child_frame_id=spec.name.strip('/').replace('/', '_'),
             translation=zero,
@@ -291,6 +280,10 @@ def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
     rows = encode_rows(tf_type, {'transforms': elements}, len(epochs))
     queue.add(_channel('/tf', 'foxglove.FrameTransforms', ctx), '/tf', epochs, rows)
 
+
+def _add_series(res: ReplayResult, queue: _Queue, ctx: Any) -> None:
+    """Residuals, attitude errors, gyro bias and, with a plan, its deviation."""
+    t = res.fi.t_ns
     # Residuals of every measurement the filter saw.
     rec = res.record
     for name, innovations in rec.innovations.items():
@@ -333,6 +326,14 @@ def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
             _channel('/plan/deviation', 'PlanDeviation', ctx), '/plan/deviation', t_p, messages
         )
 
+
+def _add_logs(res: ReplayResult, queue: _Queue, ctx: Any) -> None:
+    """``/events``, ``/expected_outages`` and, with a timeline, ``/timeline`` as logs."""
+    from foxglove.channels import LogChannel
+    from foxglove.messages import Log, LogLevel
+
+    from replay.shared.events import Severity
+
     level = {
         Severity.INFO: LogLevel.Info,
         Severity.WARNING: LogLevel.Warning,
@@ -343,7 +344,7 @@ def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
         LogChannel('/events', context=ctx), '/events',
         np.array([e.start_ns for e in events], dtype=np.int64),
         [
-            Log(timestamp=stamp(e.start_ns), level=level[e.severity], message=e.message, name=e.kind, file=','.join(e.channels))
+            Log(timestamp=_stamp(e.start_ns), level=level[e.severity], message=e.message, name=e.kind, file=','.join(e.channels))
             for e in events
         ],
     )  # fmt: skip
@@ -352,7 +353,7 @@ def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
         LogChannel('/expected_outages', context=ctx), '/expected_outages',
         np.array([o['start_ns'] for o in outages], dtype=np.int64),
         [
-            Log(timestamp=stamp(int(o['start_ns'])), level=LogLevel.Info, message=_outage_text(o), name=str(o['reason']), file=str(o['channel']))
+            Log(timestamp=_stamp(int(o['start_ns'])), level=LogLevel.Info, message=_outage_text(o), name=str(o['reason']), file=str(o['channel']))
             for o in outages
         ],
     )  # fmt: skip
@@ -362,11 +363,22 @@ def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
             LogChannel('/timeline', context=ctx), '/timeline',
             np.array([g['start_ns'] for g in res.legs], dtype=np.int64),
             [
-                Log(timestamp=stamp(int(g['start_ns'])), level=LogLevel.Info, message=_leg_text(g), name=g['name'], file=g['kind'])
+                Log(timestamp=_stamp(int(g['start_ns'])), level=LogLevel.Info, message=_leg_text(g), name=g['name'], file=g['kind'])
                 for g in res.legs
             ],
         )  # fmt: skip
 
+
+def write_replay_mcap(res: ReplayResult, path: Path) -> dict[str, int]:
+    """Write ``replay.mcap`` atomically; returns the message count per topic."""
+    import foxglove
+    from foxglove.mcap import MCAPCompression, MCAPWriteOptions
+
+    ctx = foxglove.Context()
+    queue = _Queue()
+    _add_frames(res, queue, ctx)
+    _add_series(res, queue, ctx)
+    _add_logs(res, queue, ctx)
     options = MCAPWriteOptions(compression=MCAPCompression.Zstd)
     with atomic_output(path, 'wb') as handle:
         writer = foxglove.open_mcap(handle, context=ctx, writer_options=options)

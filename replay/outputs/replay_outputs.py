@@ -51,8 +51,8 @@ def _stats(x: NDArray[np.float64]) -> dict[str, float]:
     }
 
 
-def summary(res: ReplayResult) -> dict[str, Any]:
-    """The ``summary.json`` document (angles in degrees, rates in rad/s, times UTC ns)."""
+def _sensor_summary(res: ReplayResult) -> dict[str, Any]:
+    """Per stream (the gyro first): topic, kind, count, rate, span; per sensor its acceptance."""
     from reconstruct.attitude_filter import (
         REASON_ACCEPTED,
         REASON_DISTURBED,
@@ -60,7 +60,7 @@ def summary(res: ReplayResult) -> dict[str, Any]:
         REASON_REINIT,
     )
 
-    rec, sm, t = res.record, res.smoothed, res.fi.t_ns
+    rec = res.record
     sensors = {}
     for spec in [None, *res.inputs.sensors]:
         name = res.inputs.gyro if spec is None else spec.name
@@ -92,6 +92,11 @@ def summary(res: ReplayResult) -> dict[str, Any]:
                 }
             )
         sensors[name] = entry
+    return sensors
+
+
+def _comparison_summary(res: ReplayResult) -> dict[str, Any]:
+    """Per comparison: error statistics (deg) and, against the smoother's covariance, NEES."""
     comparisons = {}
     for key, c in res.comparisons.items():
         comparisons[key] = {
@@ -104,6 +109,28 @@ def summary(res: ReplayResult) -> dict[str, Any]:
         }
     if res.prediction_name:
         comparisons['prediction']['law'] = res.prediction_name
+    return comparisons
+
+
+def _setpoint_summary(res: ReplayResult) -> dict[str, Any]:
+    """The three-setpoint solutions: control sensors, epochs, status counts."""
+    from reconstruct.status import SolutionStatus
+
+    series = res.setpoints.series
+    counts = np.bincount(series.status, minlength=len(SolutionStatus))
+    return {
+        'control': list(series.sensors),
+        'epochs': int(series.t_ns.size),
+        'status_counts': {st.name.lower(): int(counts[st]) for st in SolutionStatus},
+        'bias_removed': list(res.setpoints.bias_removed),
+    }
+
+
+def summary(res: ReplayResult) -> dict[str, Any]:
+    """The ``summary.json`` document (angles in degrees, rates in rad/s, times UTC ns)."""
+    sm, t = res.smoothed, res.fi.t_ns
+    sensors = _sensor_summary(res)
+    comparisons = _comparison_summary(res)
     doc = {
         'schema_version': SCHEMA_VERSION,
         'pass': {
@@ -143,16 +170,7 @@ def summary(res: ReplayResult) -> dict[str, Any]:
     if res.legs:
         doc['timeline'] = res.legs
     if res.setpoints is not None:
-        from reconstruct.status import SolutionStatus
-
-        series = res.setpoints.series
-        counts = np.bincount(series.status, minlength=len(SolutionStatus))
-        doc['setpoint_solutions'] = {
-            'control': list(series.sensors),
-            'epochs': int(series.t_ns.size),
-            'status_counts': {st.name.lower(): int(counts[st]) for st in SolutionStatus},
-            'bias_removed': list(res.setpoints.bias_removed),
-        }
+        doc['setpoint_solutions'] = _setpoint_summary(res)
     return with_utc(json.loads(json.dumps(doc, default=float).replace('NaN', 'null')))
 
 
