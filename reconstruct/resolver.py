@@ -281,6 +281,7 @@ class ThreeSetpointResolver:
         att = prev.extrapolated
         res = residuals(setpoints, att, prev)[0]
         ok = all(abs(r) <= sp.threshold for r, sp in zip(res, setpoints, strict=True))
+        ok = ok and bool(in_half_planes(setpoints, Rotation.concatenate([att]))[0])
         if ok:
             for sp in setpoints:
                 if (
@@ -430,6 +431,13 @@ class ThreeSetpointResolver:
                 SolutionStatus.NO_SOLUTION, reason='candidates did not meet the setpoints'
             )
         att, res = _unique(att, res)
+        inside = in_half_planes(setpoints, att)  # an attitude off a half-plane meets no setpoint
+        att, res = att[inside], res[inside]
+        if len(att) == 0:
+            return Solution(
+                SolutionStatus.NO_SOLUTION,
+                reason='no attitude meets the three setpoints in their half-planes',
+            )
         keep = np.ones(len(att), dtype=bool)
         for sp in setpoints:
             if isinstance(sp, Geometric) and sp.accept is not None:
@@ -451,6 +459,21 @@ class ThreeSetpointResolver:
         status = SolutionStatus.SOLVED if len(att) == 1 else SolutionStatus.AMBIGUOUS
         omega = _step_omega(prev, chosen) if prev is not None else np.full(3, np.nan)
         return Solution(status, chosen, omega, res[0], [att[i] for i in range(len(att))], rejected)
+
+
+def in_half_planes(setpoints: Sequence[Setpoint], att: Rotation) -> NDArray[np.bool_]:
+    """Whether each candidate (body_from_gcrf, (K,)) puts every target in its setpoint's sector.
+
+    A geometric setpoint with ``sector_body`` (a dihedral's half-plane, a right ascension's, a
+    Cardan plane's) holds only where the target's body image v has v · sector_body ≥ 0,
+    wherever the setpoint stands in the triple (the first one's also cuts the scan, §6.1.4).
+    """
+    keep = np.ones(len(att), dtype=bool)
+    for sp in setpoints:
+        if isinstance(sp, Geometric) and sp.sector_body is not None:
+            seen = np.atleast_2d(att.apply(sp.target_gcrf))
+            keep &= seen @ sp.sector_body >= -1e-12
+    return keep
 
 
 _POLISH_STEP = 1e-7  # rad, the finite-difference step of the residuals' Jacobian
@@ -518,6 +541,7 @@ __all__ = [
     'PreviousState',
     'Solution',
     'ThreeSetpointResolver',
+    'in_half_planes',
     'polish',
     'residuals',
 ]

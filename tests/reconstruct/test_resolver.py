@@ -373,3 +373,34 @@ def test_zero_in_a_bracket_bent_by_an_extremum_is_refined():
     truth, sps, prev = _case(536870913, 'GGK')
     sol = RESOLVER.solve(sps, prev)
     assert min((c * truth.inv()).magnitude() for c in sol.candidates) < 1e-9
+
+
+@pytest.mark.parametrize('kinds', ['GGG', 'GGK', 'GKG', 'KGG', 'GKK', 'KGK'])
+@pytest.mark.parametrize('position', [0, 1, 2])
+@settings(max_examples=15)
+@given(seed=seeds)
+def test_a_half_plane_holds_wherever_its_setpoint_stands(kinds: str, position: int, seed: int):
+    """A sector on the geometric setpoint at any position: exactly the solutions without it
+    that put its target in its half-plane, the truth among them (#20, deliver 3)."""
+    if kinds[position] != 'G':
+        position = kinds.index('G')
+    truth, sps, prev = _case(seed, kinds)
+    sp = sps[position]
+    seen = truth.apply(sp.target_gcrf)
+    # a half-plane the truth's image lies in, bounded by the plane through the cone's axis
+    side = np.cross(sp.axis_body, _unit(np.random.default_rng(seed + 1)))
+    side /= np.linalg.norm(side)
+    sector = side if seen @ side >= 0 else -side
+    with_sector = Geometric(sp.target_gcrf, sp.axis_body, sp.half_angle, THR, None, sector)
+    sectored = [*sps[:position], with_sector, *sps[position + 1 :]]
+    p = prev if 'K' in kinds else None
+    full = RESOLVER.solve(sps, p)
+    cut = RESOLVER.solve(sectored, p)
+    expected = [c for c in full.candidates if c.apply(sp.target_gcrf) @ sector >= 1e-9]
+    assert cut.candidates, cut.status
+    assert len(cut.candidates) == len(expected) or any(
+        abs(c.apply(sp.target_gcrf) @ sector) < 1e-9 for c in full.candidates
+    )  # a solution on the boundary itself may go either way
+    for c in cut.candidates:
+        assert c.apply(sp.target_gcrf) @ sector >= -1e-9
+    assert min((c * truth.inv()).magnitude() for c in cut.candidates) < 1e-9
