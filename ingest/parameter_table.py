@@ -64,20 +64,32 @@ def _parse_iso(col: pa.Array) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
         return out, ok
 
 
+#: Decimal seconds as tables write them: a sign, digits, and up to 9 decimals (ns, exactly).
+_SECONDS = r'^[+-]?[0-9]{1,18}([.][0-9]{0,9})?$'
+#: The most whole seconds whose ns fit an int64 (292 years either side of the epoch).
+_MAX_WHOLE_S = 9_223_372_035
+
+
 def _parse_seconds_text(col: pa.Array) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
-    """Ns of decimal seconds written as text, exactly (``1419120018.123456789``)."""
-    parts = [v.strip() if isinstance(v, str) else '' for v in col.to_pylist()]
-    out = np.zeros(len(parts), np.int64)
-    ok = np.zeros(len(parts), np.bool_)
-    for i, v in enumerate(parts):
-        neg = v.startswith('-')
-        whole, _, frac = v.lstrip('+-').partition('.')
-        if not whole.isdigit() or (frac and not frac.isdigit()) or len(frac) > 9:
-            continue
-        ns = int(whole) * NS_PER_S + int(frac.ljust(9, '0') or 0)
-        out[i] = -ns if neg else ns
-        ok[i] = True
-    return out, ok
+    """Ns of decimal seconds written as text, exactly (``1419120018.123456789``).
+
+    Vectorized by pyarrow: whole seconds and the decimals (padded to 9 digits) as integers,
+    never through a float (a float has 16 digits: not the ns of 1.4e9 s).
+    """
+    text = pc.utf8_trim_whitespace(col.cast(pa.string()))
+    ok = pc.fill_null(pc.match_substring_regex(text, _SECONDS), False)
+    good = pc.if_else(ok, text, '0')
+    neg = pc.starts_with(good, '-')
+    parts = pc.extract_regex(good, r'^[+-]?(?P<whole>[0-9]+)(?:[.](?P<frac>[0-9]*))?$')
+    whole = pc.struct_field(parts, 'whole')
+    frac = pc.utf8_rpad(pc.fill_null(pc.struct_field(parts, 'frac'), ''), 9, '0')
+    seconds = pc.cast(whole, pa.int64())
+    fits = pc.less_equal(seconds, _MAX_WHOLE_S)  # beyond, the ns would overflow an int64
+    ok = pc.and_(ok, fits)
+    seconds = pc.if_else(fits, seconds, 0)
+    ns = pc.add(pc.multiply(seconds, NS_PER_S), pc.cast(frac, pa.int64()))
+    ns = pc.if_else(neg, pc.negate(ns), ns)
+    return ns.to_numpy(zero_copy_only=False).astype(np.int64), np.asarray(ok)
 
 
 def _count_ns(col: pa.Array, fmt: str) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:

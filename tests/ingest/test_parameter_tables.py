@@ -12,6 +12,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ingest.damage import Damage
 from ingest.errors import FormatError, MissionConfigError
@@ -193,3 +195,50 @@ def test_the_unit_column_converts_to_si_when_the_mission_gives_none(tmp_path):
     gyro = read_mission_pass(log, load_mission(tmp_path / 'm.toml'))['gyro']
     np.testing.assert_allclose(gyro['GYRO_Z.value'], np.pi / 180, rtol=1e-15)
     assert set(gyro.units.values()) == {'rad/s'}
+
+
+def _seconds_reference(values):
+    """Decimal seconds to ns one string at a time: the parser's reference."""
+    digits = set('0123456789')
+    out, ok = [], []
+    for v in values:
+        v = v.strip(' \t') if isinstance(v, str) else ''
+        body = v.lstrip('+-')
+        whole, _, frac = body.partition('.')
+        good = (
+            len(v) - len(body) <= 1
+            and 1 <= len(whole) <= 18
+            and set(whole) <= digits
+            and set(frac) <= digits
+            and len(frac) <= 9
+        )
+        good = good and int(whole) <= 9_223_372_035  # ns beyond would overflow an int64
+        ns = int(whole) * 10**9 + int(frac.ljust(9, '0')) if good else 0
+        out.append(-ns if good and v.startswith('-') else ns)
+        ok.append(good)
+    return out, ok
+
+
+@settings(max_examples=200)
+@given(
+    st.lists(
+        st.one_of(
+            st.builds(
+                lambda sign, w, f: f'{sign}{w}{"." + f if f is not None else ""}',
+                st.sampled_from(['', '-', '+']),
+                st.integers(0, 10**11),
+                st.one_of(st.none(), st.text('0123456789', max_size=9)),
+            ),
+            st.text(st.sampled_from('0123456789.+- \tx'), max_size=12),
+            st.none(),
+        ),
+        max_size=40,
+    )
+)
+def test_decimal_seconds_parse_exactly_like_the_one_by_one_reference(values):
+    from ingest.parameter_table import _parse_seconds_text
+
+    ns, ok = _parse_seconds_text(pa.array(values, pa.string()))
+    ref_ns, ref_ok = _seconds_reference(values)
+    assert ok.tolist() == ref_ok
+    assert [n if k else 0 for n, k in zip(ns.tolist(), ok.tolist(), strict=True)] == ref_ns
