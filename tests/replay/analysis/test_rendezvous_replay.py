@@ -79,7 +79,11 @@ def test_summary_has_the_plan_and_validates(planted):
     assert [i['observed'] for i in impulses] == [True, True, False]
     assert impulses[1]['magnitude_ratio'] == pytest.approx(0.9, abs=0.009)
     page = Path(planted[2]['report']).read_text()
-    assert '<h2>Plan</h2>' in page and 'flown − planned' in page
+    assert '<h2>Plan</h2>' in page
+    figures = json.loads(page.split('id="figures">', 1)[1].split('</script>', 1)[0])
+    plan = next(f for f in figures if f['layout']['meta']['id'] == 'plan')
+    assert 'flown − planned' in plan['layout']['title']['text']
+    assert plan['layout']['yaxis']['title']['text'] == 'deviation (m)'
 
 
 def test_plan_deviation_channel_in_replay_mcap(planted):
