@@ -3,7 +3,7 @@
 A plotting library joins consecutive points with a line; across an eclipse or an exclusion
 cone that line would invent data. :func:`with_breaks` puts a NaN (a break in plotly's lines)
 wherever consecutive samples lie more than ``GAP_FACTOR`` nominal periods apart. A 90-minute
-pass at 10 Hz has 54,000 samples per series where a screen has under 2,000 pixel columns:
+pass at 10 Hz has 54,000 samples per series where a plot is at most 1,500 pixels wide:
 :func:`thin` keeps, in each pixel column, the minimum and the maximum sample (in time order),
 so a one-sample spike stays visible while the series shrinks to what can be drawn.
 """
@@ -15,8 +15,9 @@ from numpy.typing import NDArray
 
 #: A gap longer than this many nominal periods (the median step) is drawn as a break.
 GAP_FACTOR = 5.0
-#: Pixel columns the thinning keeps a minimum and a maximum for (a wide screen's plot width).
-COLUMNS = 1400
+#: Time buckets the thinning keeps a minimum and a maximum for: each at most 1.5 px wide on
+#: the widest plot (about 1,500 px on the report's 1,600-px page), finer than a line shows.
+COLUMNS = 1000
 
 
 def with_breaks(

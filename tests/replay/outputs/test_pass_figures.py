@@ -9,6 +9,7 @@ import numpy as np
 import plotly.io as pio
 
 from replay.outputs.pass_figures import pass_figures
+from replay.outputs.plot_series import COLUMNS
 from replay.outputs.replay_outputs import summary
 
 
@@ -71,7 +72,7 @@ def test_outages_are_breaks_and_a_pass_without_gaps_has_none(planted):
         assert np.isnan(y[k : k + 2]).any()
     roll = next(t for t in by_id['attitude']['data'] if t.get('name') == 'roll')
     y = _array(roll['y'])
-    assert np.isfinite(y).all() and y.size <= 2 * 1400  # the filter grid has no gap; thinned
+    assert np.isfinite(y).all() and y.size <= 2 * COLUMNS  # the filter grid has no gap; thinned
 
 
 def test_the_report_stays_under_8_mb(planted):
