@@ -20,18 +20,28 @@
     trigger = "eclipse_entry"   # instead of start: the first eclipse entry (or exit) after the
     after_s = 30.0              # previous leg's start, plus after_s
 
-A trigger is found on the orbit (``sensors.targets.in_eclipse``, the middle of the penumbra)
-on a 1 s grid and refined by bisection to 1 ms. Errors name the file and the leg's key.
+    [[leg]]
+    name = "downlink"
+    law = "nadir"
+    trigger = "station_rise"    # or station_set: the spacecraft rising above (setting below)
+    station = { latitude_deg = 43.56, longitude_deg = 1.48, height_m = 150.0, min_elevation_deg = 5.0 }
+
+A trigger is found on the orbit on a 1 s grid and refined by bisection to 1 ms: eclipses by
+``sensors.targets.in_eclipse`` (the middle of the penumbra), a station's pass by
+``sensors.targets.StationTarget`` (elevation above the WGS84 horizon, ITRF through
+``sensors.earth_rotation``). Errors name the file and the leg's key.
 """
 
 from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ingest.errors import MissionConfigError
 from ingest.input_files import check_input_file
@@ -39,10 +49,11 @@ from replay.prediction.attitude_provider import AttitudeProvider
 from replay.prediction.attitude_timeline import SLEW_KINDS, AttitudeTimeline, Leg, SlewRule
 from sensors.orbit import OrbitSource
 from sensors.scene import Scene
-from sensors.targets import in_eclipse
+from sensors.targets import StationTarget, in_eclipse
 from sensors.timescales import utc_ns_from_iso
 
-TRIGGERS = ('eclipse_entry', 'eclipse_exit')
+TRIGGERS = ('eclipse_entry', 'eclipse_exit', 'station_rise', 'station_set')
+_STATION_KEYS = {'latitude_deg', 'longitude_deg', 'height_m', 'min_elevation_deg'}
 _SEARCH_S = 2 * 86_400
 _SLEW_KEYS = {'kind', 'max_rate_deg_s', 'max_accel_deg_s2', 'duration_s'}
 
@@ -74,20 +85,51 @@ def slew_rule(path: Path, table: object) -> SlewRule:
     return SlewRule(kind, math.radians(rate), math.radians(accel), duration)
 
 
-def _eclipse_edge(orbit: OrbitSource, after_ns: int, entry: bool) -> int | None:
-    """The first eclipse entry (or exit) after ``after_ns``, to 1 ms; ``None`` within 2 days."""
+def _first_edge(
+    orbit: OrbitSource, after_ns: int, state: Callable[[Scene], NDArray[np.bool_]], rising: bool
+) -> int | None:
+    """The first epoch after ``after_ns`` where ``state`` turns on (or off), to 1 ms.
+
+    ``None`` within two days: a 1 s grid in 6-hour chunks, then bisection.
+    """
     for chunk in range(0, _SEARCH_S, 6 * 3600):
         t = after_ns + (chunk + np.arange(6 * 3600 + 1)) * 1_000_000_000
-        dark = in_eclipse(Scene.from_orbit(orbit, t))
-        edges = np.flatnonzero((~dark[:-1] & dark[1:]) if entry else (dark[:-1] & ~dark[1:]))
+        on = state(Scene.from_orbit(orbit, t))
+        edges = np.flatnonzero((~on[:-1] & on[1:]) if rising else (on[:-1] & ~on[1:]))
         if edges.size:
             lo, hi = int(t[edges[0]]), int(t[edges[0] + 1])
             while hi - lo > 1_000_000:
                 mid = (lo + hi) // 2
-                is_dark = bool(in_eclipse(Scene.from_orbit(orbit, np.array([mid])))[0])
-                lo, hi = (mid, hi) if is_dark != entry else (lo, mid)
+                is_on = bool(state(Scene.from_orbit(orbit, np.array([mid])))[0])
+                lo, hi = (mid, hi) if is_on != rising else (lo, mid)
             return hi
     return None
+
+
+def _station(path: Path, where: str, table: object) -> StationTarget:
+    """A ``station = {latitude_deg, longitude_deg, height_m, min_elevation_deg}`` table."""
+    if not isinstance(table, dict):
+        raise MissionConfigError(
+            path, f'{where} station', 'a table {latitude_deg, longitude_deg, ...}', repr(table)
+        )
+    unknown = set(table) - _STATION_KEYS
+    if unknown:
+        raise MissionConfigError(
+            path,
+            f'{where} station.{sorted(unknown)[0]}',
+            ', '.join(sorted(_STATION_KEYS)),
+            'another key',
+        )
+    for key in ('latitude_deg', 'longitude_deg'):
+        if key not in table:
+            raise MissionConfigError(path, f'{where} station.{key}', 'a number of degrees', 'none')
+    lat = _number(path, f'{where} station.latitude_deg', table['latitude_deg'], -90, 90)
+    lon = _number(path, f'{where} station.longitude_deg', table['longitude_deg'], -360, 360)
+    height = _number(path, f'{where} station.height_m', table.get('height_m', 0.0), -500, 9000)
+    mask = _number(
+        path, f'{where} station.min_elevation_deg', table.get('min_elevation_deg', 5.0), -5, 89
+    )
+    return StationTarget(math.radians(lat), math.radians(lon), height, math.radians(mask))
 
 
 def _leg_start(
@@ -110,10 +152,16 @@ def _leg_start(
             path, f'{where} trigger', 'a leg before it to search from', 'the first leg'
         )
     after = _number(path, f'{where} after_s', table.get('after_s', 1e-9), -3600, 86_400)
-    edge = _eclipse_edge(orbit, previous_ns, trigger == 'eclipse_entry')
+    if trigger.startswith('station'):
+        station = _station(path, where, table.get('station'))
+        edge = _first_edge(orbit, previous_ns, station.visible, trigger == 'station_rise')
+        what = f'a {trigger.replace("_", " ")} above {math.degrees(station.min_elevation_rad):g}°'
+    else:
+        edge = _first_edge(orbit, previous_ns, in_eclipse, trigger == 'eclipse_entry')
+        what = f'an {trigger}'
     if edge is None:
         raise MissionConfigError(
-            path, f'{where} trigger', f'an {trigger} within two days', 'none on the orbit'
+            path, f'{where} trigger', f'{what} within two days', 'none on the orbit'
         )
     return edge + round(after * 1e9)
 
@@ -146,7 +194,9 @@ def read_timeline(path: Path, orbit: OrbitSource, law_provider) -> AttitudeTimel
             raise MissionConfigError(path, where, 'a table', repr(table))
         name = table.get('name', f'leg {k + 1}')
         law_table = {
-            key: v for key, v in table.items() if key not in ('name', 'start', 'trigger', 'after_s')
+            key: v
+            for key, v in table.items()
+            if key not in ('name', 'start', 'trigger', 'after_s', 'station')
         }
         provider: AttitudeProvider = law_provider(law_table, f'{where} ({name}) law')
         start = _leg_start(

@@ -103,12 +103,76 @@ def test_eclipse_triggers_fall_where_an_independent_shadow_says(tmp_path):
     assert abs(tl.legs[2].start_ns - 60 * S - exit_) <= 0.1 * S
 
 
+TOULOUSE = (43.56, 1.48, 150.0, 5.0)  # latitude, longitude deg, height m, mask deg
+
+
+def _skyfield_elevation(t_ns):
+    """The spacecraft's elevation at Toulouse by skyfield's WGS84 site and its own Earth model."""
+    from datetime import UTC, datetime
+
+    api = pytest.importorskip('skyfield.api')
+    ts = api.load.timescale(builtin=True)
+    t = ts.from_datetimes(
+        [
+            datetime.fromtimestamp(int(x) // S, UTC).replace(microsecond=int(x) % S // 1000)
+            for x in t_ns
+        ]
+    )
+    site = api.wgs84.latlon(TOULOUSE[0], TOULOUSE[1], elevation_m=TOULOUSE[2])
+    r, _ = ORBIT.state_gcrf(np.asarray(t_ns))
+    seen = r.T - site.at(t).position.m  # GCRS, metres
+    local = np.einsum('ij...,j...->i...', site.rotation_at(t), seen)
+    return np.degrees(np.arctan2(local[2], np.hypot(local[0], local[1])))
+
+
+def _skyfield_edge(after_ns, rising):
+    t = after_ns + np.arange(0, 86_400) * S
+    up = _skyfield_elevation(t) >= TOULOUSE[3]
+    k = np.flatnonzero((~up[:-1] & up[1:]) if rising else (up[:-1] & ~up[1:]))[0]
+    lo, hi = int(t[k]), int(t[k + 1])
+    while hi - lo > 1_000_000:
+        mid = (lo + hi) // 2
+        if bool(_skyfield_elevation(np.array([mid]))[0] >= TOULOUSE[3]) == rising:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def test_station_triggers_fall_where_skyfield_puts_the_pass(tmp_path):
+    station = (
+        f'station = {{ latitude_deg = {TOULOUSE[0]}, longitude_deg = {TOULOUSE[1]}, '
+        f'height_m = {TOULOUSE[2]}, min_elevation_deg = {TOULOUSE[3]} }}\n'
+    )
+    (tmp_path / 't.toml').write_text(
+        '[[leg]]\nname = "nadir"\nlaw = "nadir"\nstart = "2026-03-10T00:00:00Z"\n'
+        '[[leg]]\nname = "downlink"\nlaw = "nadir"\ntrigger = "station_rise"\n' + station
+        + '[[leg]]\nname = "after"\nlaw = "nadir"\ntrigger = "station_set"\n' + station
+    )  # fmt: skip
+    tl = read_timeline(tmp_path / 't.toml', ORBIT, _laws(tmp_path / 't.toml'))
+    rise = _skyfield_edge(T0, rising=True)
+    set_ = _skyfield_edge(rise, rising=False)
+    print(
+        f'station rise {(tl.legs[1].start_ns - rise) * 1e-9:+.4f} s, set {(tl.legs[2].start_ns - set_) * 1e-9:+.4f} s from skyfield; pass {(set_ - rise) * 1e-9:.0f} s'
+    )
+    assert abs(tl.legs[1].start_ns - rise) <= 0.1 * S
+    assert abs(tl.legs[2].start_ns - set_) <= 0.1 * S
+
+
 @pytest.mark.parametrize(
     ('edit', 'key'),
     [
         (('kind = "smooth"', 'kind = "quick"'), '[slew] kind'),
         (('law = "inertial"', 'law = "sideways"'), '[[leg]] 2 (eclipse) law'),
         (('trigger = "eclipse_entry"', 'trigger = "noon"'), '[[leg]] 2 (eclipse) trigger'),
+        (('trigger = "eclipse_entry"', 'trigger = "station_rise"'), '[[leg]] 2 (eclipse) station'),
+        (
+            (
+                'trigger = "eclipse_entry"',
+                'trigger = "station_set"\nstation = { latitude_deg = 95.0, longitude_deg = 0.0 }',
+            ),
+            '[[leg]] 2 (eclipse) station.latitude_deg',
+        ),
         (
             ('body_from_gcrf = [0.0, 0.0, 0.0, 1.0]', 'body_from_gcrf = [0.0, 0.0, 0.5, 1.0]'),
             '[[leg]] 2 (eclipse) body_from_gcrf',
