@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import resource
 import shutil
 import signal
 import subprocess
@@ -62,22 +61,36 @@ def corpus(tmp_path_factory):
     return d, mission, _damaged(good, d)
 
 
+# Runs the command as its only child and prints that child's peak resident size (KiB) on a
+# last stderr line: RUSAGE_CHILDREN of the test process itself would be the peak of every
+# process the session ever reaped (a browser, a Dask worker), not this command's.
+_MEASURED = (
+    'import resource, subprocess, sys\n'
+    'code = subprocess.run(sys.argv[1:]).returncode\n'
+    'print("MAXRSS_KB", resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, file=sys.stderr)\n'
+    'sys.exit(code)\n'
+)
+
+
 def _check(proc_args: list[str], names: tuple[str, ...], cwd: Path) -> None:
     """Run one command; on failure its one line must name one of ``names``."""
     start = time.monotonic()
     out = subprocess.run(
-        [sys.executable, '-m', 'replay.cli', *proc_args], capture_output=True, text=True,
-        check=False, cwd=cwd, timeout=TIME_LIMIT_S,
+        [sys.executable, '-c', _MEASURED, sys.executable, '-m', 'replay.cli', *proc_args],
+        capture_output=True, text=True, check=False, cwd=cwd, timeout=TIME_LIMIT_S,
     )  # fmt: skip
     took = time.monotonic() - start
-    err = out.stderr
+    *rest, last = out.stderr.rstrip('\n').split('\n')
+    assert last.startswith('MAXRSS_KB '), out.stderr
+    peak_kb = int(last.split()[1])
+    err = '\n'.join(rest)
     assert out.returncode in (0, 1, 2, 3, 4), (proc_args, out.returncode, err)
     assert 'Traceback' not in err, (proc_args, err)
     if out.returncode:
         lines = [line for line in err.splitlines() if line.strip()]
         assert len(lines) == 1 and any(n in lines[0] for n in names), (proc_args, err)
     assert took < TIME_LIMIT_S
-    assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss < MEMORY_LIMIT_KB
+    assert peak_kb < MEMORY_LIMIT_KB, (proc_args, peak_kb)
 
 
 @pytest.mark.parametrize('variant', ['cut', 'flipped', 'random', 'magic', 'empty'])
