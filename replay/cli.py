@@ -28,12 +28,9 @@ EXIT_SALVAGED = 5
 
 
 def _fmt_ns(t_ns: int) -> str:
-    from datetime import UTC, datetime
+    from sensors.timescales import utc_text
 
-    if t_ns == 0:
-        return '-'
-    sec, ns = divmod(t_ns, 1_000_000_000)
-    return datetime.fromtimestamp(sec, UTC).strftime('%Y-%m-%dT%H:%M:%S') + f'.{ns:09d}Z'
+    return '-' if t_ns == 0 else utc_text(t_ns, 9)
 
 
 def _layouts(args: argparse.Namespace):

@@ -9,6 +9,7 @@ boundary, always in two parts ``(jd1, jd2)``: one float64 Julian date resolves o
 from __future__ import annotations
 
 import warnings
+from datetime import UTC, datetime
 
 import erfa
 import numpy as np
@@ -20,6 +21,16 @@ UNIX_EPOCH_JD = 2440587.5
 GPS_MINUS_TAI_NS = -19_000_000_000
 #: TT is defined as TAI + 32.184 s; the value erfa.taitt applies.
 TT_MINUS_TAI_NS = 32_184_000_000
+
+
+def utc_text(t_ns: int, digits: int = 0) -> str:
+    """A UTC ns epoch as ISO-8601, ``2026-06-21T06:00:00.123Z``: ``digits`` decimals, truncated.
+
+    Truncated like a clock, never rounded, so a time never reads as the next second.
+    """
+    sec, ns = divmod(int(t_ns), 10**9)
+    whole = datetime.fromtimestamp(sec, UTC).strftime('%Y-%m-%dT%H:%M:%S')
+    return whole + ('.' + f'{ns:09d}'[:digits] if digits > 0 else '') + 'Z'
 
 
 def _ns(t_ns: ArrayLike) -> NDArray[np.int64]:

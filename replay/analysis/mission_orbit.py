@@ -18,11 +18,7 @@ from replay.analysis.replay_types import sorted_values
 from sensors.orbit import OrbitSource
 from sensors.orbit_config import ORBIT_SOURCES, orbit_from_table
 from sensors.sampled_orbit import SampledOrbit
-
-
-def utc_text(t_ns: int) -> str:
-    """An epoch as ISO-8601 UTC to the millisecond, ``2026-06-21T06:00:00.000Z``."""
-    return str(np.datetime64(int(t_ns), 'ns').astype('datetime64[ms]')) + 'Z'
+from sensors.timescales import utc_text
 
 
 def orbit_streams(mission: Mission) -> list[str]:
@@ -64,11 +60,11 @@ def _check_coverage(mission: Mission, orbit: SampledOrbit, epochs_ns: np.ndarray
     key = 'stream' if 'stream' in mission.raw['orbit'] else 'oem'
     raise MissionConfigError(
         mission.path, f'[orbit] {key}',
-        f'an orbit covering the pass {utc_text(span_ns[0])} to {utc_text(span_ns[1])} '
+        f'an orbit covering the pass {utc_text(span_ns[0], 3)} to {utc_text(span_ns[1], 3)} '
         f'(samples extrapolated by extrapolate_s = {orbit.extrapolate_s:g} s)',
-        f'samples from {utc_text(int(orbit.t_ns[0]))} to {utc_text(int(orbit.t_ns[-1]))}; '
-        f'first uncovered epoch {utc_text(first)}',
+        f'samples from {utc_text(int(orbit.t_ns[0]), 3)} to {utc_text(int(orbit.t_ns[-1]), 3)}; '
+        f'first uncovered epoch {utc_text(first, 3)}',
     )  # fmt: skip
 
 
-__all__ = ['mission_orbit', 'orbit_streams', 'utc_text']
+__all__ = ['mission_orbit', 'orbit_streams']

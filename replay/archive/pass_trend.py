@@ -9,7 +9,6 @@ their error. Plotly figures as in the replay's report (linked in time), no netwo
 from __future__ import annotations
 
 import html
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -17,10 +16,7 @@ from ingest.atomic import atomic_output
 from replay.outputs.linked_plots import LINKED_PLOTS_JS, plotly_js
 from replay.outputs.pass_figures import COLOURS, SEVERITY_COLOURS, figures_json, series_layout
 from replay.outputs.report_page import CSS
-
-
-def _utc(t_ns: int) -> str:
-    return datetime.fromtimestamp(t_ns // 10**9, UTC).strftime('%Y-%m-%dT%H:%M:%SZ')
+from sensors.timescales import utc_text
 
 
 def _trend_figures(good: list[dict[str, Any]]) -> list[Any]:
@@ -86,7 +82,7 @@ def trend_html(catalog: Path) -> str:
     failed = [r for r in rows if r['status'] == 'failed']
     figures = _trend_figures(good) if good else []
     table = ''.join(
-        f'<tr><td class="l">{html.escape(r["pass"])}</td><td class="l">{_utc(r["start_ns"])}</td><td class="l">{r["status"]}</td>'
+        f'<tr><td class="l">{html.escape(r["pass"])}</td><td class="l">{utc_text(r["start_ns"])}</td><td class="l">{r["status"]}</td>'
         + ''.join(f'<td>{1e6 * r[f"bias_final_{a}_rad_s"]:.2f}</td>' for a in 'xyz')
         + f'<td>{r["events"]}</td></tr>'
         for r in good

@@ -35,6 +35,7 @@ from replay.outputs.pass_figures import figures_json, pass_figures
 from replay.outputs.replay_mcap import write_replay_mcap
 from replay.outputs.report_page import write_report
 from replay.prediction.attitude_timeline import AttitudeTimeline
+from sensors.timescales import utc_text
 
 SCHEMA_VERSION = '1.1'  # 1.1: an ISO-8601 UTC X_utc beside every X_ns
 
@@ -174,14 +175,6 @@ def summary(res: ReplayResult) -> dict[str, Any]:
     return with_utc(json.loads(json.dumps(doc, default=float).replace('NaN', 'null')))
 
 
-def utc_iso(t_ns: int) -> str:
-    """ISO-8601 UTC to the ns (``2026-06-21T06:00:00.000000000Z``) of a UTC ns time."""
-    from datetime import UTC, datetime
-
-    sec, ns = divmod(int(t_ns), 10**9)
-    return datetime.fromtimestamp(sec, UTC).strftime('%Y-%m-%dT%H:%M:%S') + f'.{ns:09d}Z'
-
-
 def with_utc(obj: Any) -> Any:
     """``obj`` with an ISO-8601 UTC ``X_utc`` beside every integer ``X_ns`` (a reader's time)."""
     if isinstance(obj, list):
@@ -192,7 +185,7 @@ def with_utc(obj: Any) -> Any:
     for k, v in obj.items():
         out[k] = with_utc(v)
         if k.endswith('_ns') and isinstance(v, int) and not isinstance(v, bool):
-            out[k[:-3] + '_utc'] = utc_iso(v)
+            out[k[:-3] + '_utc'] = utc_text(v, 9)
     return out
 
 

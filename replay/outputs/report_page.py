@@ -10,7 +10,6 @@ the installed ``plotly`` package: the page opens offline and fetches nothing.
 from __future__ import annotations
 
 import html
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +20,7 @@ from replay.analysis.replay_types import ReplayResult
 from replay.outputs.linked_plots import LINKED_PLOTS_JS, plotly_js
 from replay.outputs.pass_figures import figures_json, pass_figures
 from replay.outputs.pass_verdict import verdict
+from sensors.timescales import utc_text
 
 CSS = """body{font-family:system-ui,sans-serif;margin:1.5em auto;padding:0 1.5em;color:#222;
 max-width:1600px}h1{font-size:1.4em}h2{font-size:1.1em;margin-top:1.6em}
@@ -51,14 +51,6 @@ for (const row of document.querySelectorAll('tr.event')) {
 }
 document.getElementById('whole').addEventListener('click', ev => { ev.preventDefault(); MarmottePlots.reset(); });
 """
-
-
-def utc_text(t_ns: int, digits: int = 0) -> str:
-    """UTC ns as ``2024-01-01T00:00:00Z`` (``digits`` decimals of the second)."""
-    whole = datetime.fromtimestamp(t_ns // 10**9, UTC).strftime('%Y-%m-%dT%H:%M:%S')
-    if digits:
-        whole += f'{(t_ns % 10**9) / 1e9:.{digits}f}'[1:]
-    return whole + 'Z'
 
 
 def _fmt(x: float | None, spec: str) -> str:

@@ -75,3 +75,14 @@ def test_tai_to_utc_inverts_across_a_leap_second():
     t0 = utc_ns_from_iso('2016-12-31T23:59:58')
     t = t0 + np.arange(0, 4 * 10**9, 250_000_000)
     assert (utc_ns_from_tai_ns(tai_ns_from_utc_ns(t)) == t).all()
+
+
+def test_utc_text_truncates_like_a_clock_against_numpy() -> None:
+    """``utc_text`` agrees with numpy's datetime64 text (which truncates) at every precision."""
+    from sensors.timescales import utc_text
+
+    for t_ns in (0, 1_782_021_599_999_999_999, 1_700_000_000_960_000_000, -1):
+        text = str(np.datetime64(t_ns, 'ns'))
+        assert utc_text(t_ns, 9) == text + 'Z'
+        assert utc_text(t_ns, 3) == str(np.datetime64(t_ns, 'ns').astype('datetime64[ms]')) + 'Z'
+        assert utc_text(t_ns) == str(np.datetime64(t_ns, 'ns').astype('datetime64[s]')) + 'Z'
