@@ -173,21 +173,22 @@ def availability_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
                 hovertemplate=f'{name}: reading<extra></extra>',
             )
         )  # fmt: skip
-    shapes = [
-        {
+    shapes, mid_ms, rows_of, hover = [], [], [], []
+    for o in doc['expected_outages']:
+        if o['channel'] not in names:
+            continue
+        row = names.index(o['channel'])
+        shapes.append({
             'type': 'rect', 'xref': 'x', 'yref': 'y', 'layer': 'above',
-            'y0': names.index(o['channel']) - 0.42, 'y1': names.index(o['channel']) + 0.42,
-            'x0': o['start_ns'] * 1e-6, 'x1': o['end_ns'] * 1e-6, 'line': {'width': 0},
-            'fillcolor': 'rgba(120,120,120,0.55)',
-        }
-        for o in doc['expected_outages']
-        if o['channel'] in names
-    ]  # fmt: skip
+            'y0': row - 0.42, 'y1': row + 0.42, 'x0': o['start_ns'] * 1e-6,
+            'x1': o['end_ns'] * 1e-6, 'line': {'width': 0}, 'fillcolor': 'rgba(120,120,120,0.55)',
+        })  # fmt: skip
+        mid_ms.append(0.5 * (o['start_ns'] + o['end_ns']) * 1e-6)
+        rows_of.append(row)
+        hover.append(f'{o["channel"]}: expected outage, {o["reason"]} ({o["duration_s"]:.0f} s)')
     outage_hover = go.Scatter(
-        x=[0.5 * (o['start_ns'] + o['end_ns']) * 1e-6 for o in doc['expected_outages'] if o['channel'] in names],
-        y=[names.index(o['channel']) for o in doc['expected_outages'] if o['channel'] in names],
-        mode='markers', marker={'size': 1, 'color': 'rgba(0,0,0,0)'}, name='expected outages',
-        text=[f'{o["channel"]}: expected outage, {o["reason"]} ({o["duration_s"]:.0f} s)' for o in doc['expected_outages'] if o['channel'] in names],
+        x=mid_ms, y=rows_of, text=hover, mode='markers',
+        marker={'size': 1, 'color': 'rgba(0,0,0,0)'}, name='expected outages',
         hovertemplate='%{text}<extra></extra>', showlegend=False,
     )  # fmt: skip
     rows = [*names, 'events']

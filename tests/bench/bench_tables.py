@@ -7,7 +7,12 @@ process by ``read_pass`` (every parameter, every column) and, as the peer, by
 pyarrow alone). Each child prints its wall time and peak resident memory (``ru_maxrss``);
 medians of ``--runs``. Goal: ours under 500 MB.
 
-Run: python tests/bench/bench_tables.py [--runs 3] [--rows 10000000]
+Second figure: decimal seconds written as text (``1419120018.123456789``), the time column of
+CSV tables, parsed to exact int64 ns by ``_parse_seconds_text`` (pyarrow kernels) against the
+loop a user would write (split each string at the point, ``int`` both parts), median of
+``--runs`` on ``--seconds-rows`` strings; both must give the same ns.
+
+Run: python tests/bench/bench_tables.py [--runs 3] [--rows 10000000] [--seconds-rows 1000000]
 """
 
 from __future__ import annotations
@@ -78,6 +83,46 @@ def _write(path: Path, rows: int) -> None:
             writer.write_table(table)
 
 
+def _seconds_loop(texts: list[str]) -> np.ndarray:
+    """The peer: each string split at its point, both parts as integers, one by one."""
+    out = np.empty(len(texts), dtype=np.int64)
+    for i, text in enumerate(texts):
+        whole, _, frac = text.strip().partition('.')
+        sign = -1 if whole.startswith('-') else 1
+        out[i] = sign * (abs(int(whole)) * 1_000_000_000 + int(frac.ljust(9, '0') or 0))
+    return out
+
+
+def _bench_seconds(rows: int, runs: int) -> None:
+    """Decimal-seconds text to ns: ours against the one-by-one loop, medians of ``runs``."""
+    import time
+
+    sys.path.insert(0, str(ROOT))
+    from ingest.parameter_table import _parse_seconds_text
+
+    rng = np.random.default_rng(1)
+    ns = 1_419_120_018_000_000_000 + np.sort(rng.integers(0, 86_400 * 10**9, rows))
+    texts = [
+        f'{t // 10**9}.{t % 10**9:09d}'[: 11 + int(k)]
+        for t, k in zip(ns, rng.integers(1, 10, rows), strict=True)
+    ]
+    col = pa.array(texts)
+    ours, peer = [], []
+    for _ in range(runs):
+        t = time.perf_counter()
+        got, ok = _parse_seconds_text(col)
+        ours.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        want = _seconds_loop(texts)
+        peer.append(time.perf_counter() - t)
+    assert ok.all() and np.array_equal(got, want)
+    o, p = statistics.median(ours), statistics.median(peer)
+    print(f'{rows:,} decimal-seconds strings to int64 ns (1 to 9 decimals), medians of {runs} runs')
+    print(f'  _parse_seconds_text:  {o:6.3f} s ({rows / o / 1e6:.2f}M/s)')
+    print(f'  one-by-one loop:      {p:6.3f} s ({rows / p / 1e6:.2f}M/s)')
+    print(f"  ratio: ours {p / o:.1f}x the loop's speed")
+
+
 def _child(code: str) -> dict:
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -87,7 +132,9 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument('--runs', type=int, default=3)
     parser.add_argument('--rows', type=int, default=10_000_000)
+    parser.add_argument('--seconds-rows', type=int, default=1_000_000)
     args = parser.parse_args()
+    _bench_seconds(args.seconds_rows, args.runs)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / 'tm.parquet'
         _write(path, args.rows)
