@@ -52,18 +52,22 @@ def _jpl_dark(t_ns):
     return np.arccos(np.clip(cos, -1, 1)) < earth_radius
 
 
-def _first_edge(after_ns, entry):
-    t = after_ns + np.arange(0, 3 * 6000) * S
-    dark = _jpl_dark(t)
-    k = np.flatnonzero((~dark[:-1] & dark[1:]) if entry else (dark[:-1] & ~dark[1:]))[0]
-    lo, hi = int(t[k]), int(t[k + 1])
+def _edge(state, t_ns, to):
+    """The first epoch of ``t_ns`` where the boolean ``state`` turns ``to``, bisected to 1 ms."""
+    on = state(t_ns)
+    k = np.flatnonzero((~on[:-1] & on[1:]) if to else (on[:-1] & ~on[1:]))[0]
+    lo, hi = int(t_ns[k]), int(t_ns[k + 1])
     while hi - lo > 1_000_000:
         mid = (lo + hi) // 2
-        if bool(_jpl_dark(np.array([mid]))[0]) == entry:
+        if bool(state(np.array([mid]))[0]) == to:
             hi = mid
         else:
             lo = mid
     return hi
+
+
+def _first_edge(after_ns, entry):
+    return _edge(_jpl_dark, after_ns + np.arange(0, 3 * 6000) * S, entry)
 
 
 TIMELINE = """
@@ -126,17 +130,10 @@ def _skyfield_elevation(t_ns):
 
 
 def _skyfield_edge(after_ns, rising):
-    t = after_ns + np.arange(0, 86_400) * S
-    up = _skyfield_elevation(t) >= TOULOUSE[3]
-    k = np.flatnonzero((~up[:-1] & up[1:]) if rising else (up[:-1] & ~up[1:]))[0]
-    lo, hi = int(t[k]), int(t[k + 1])
-    while hi - lo > 1_000_000:
-        mid = (lo + hi) // 2
-        if bool(_skyfield_elevation(np.array([mid]))[0] >= TOULOUSE[3]) == rising:
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    def up(t_ns):
+        return _skyfield_elevation(t_ns) >= TOULOUSE[3]
+
+    return _edge(up, after_ns + np.arange(0, 86_400) * S, rising)
 
 
 def test_station_triggers_fall_where_skyfield_puts_the_pass(tmp_path):
