@@ -23,7 +23,7 @@ class Key:
             (a ``[streams.*]`` name), ``field`` (a field path or a list of them), ``utc``
             (ISO-8601), ``vector3``, ``unit_vector3``, ``quaternion`` (x, y, z, w, unit),
             ``positive_vector3``, ``vector3_pair``, ``lines2`` (two strings), ``names3``
-            (three strings), ``file`` (a regular file relative to the mission file, within
+            (three strings), ``codes`` (a table of names to distinct integers), ``file`` (a regular file relative to the mission file, within
             the size limit of its kind ``what``).
         doc: What it means (one line; the reference and the drafted files print it).
         unit: Its unit (``-`` for none).

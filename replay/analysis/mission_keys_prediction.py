@@ -168,10 +168,16 @@ PREDICTION_TABLES: tuple[Table, ...] = (
     ),
     Table(
         'compare',
-        'Attitude streams of the log compared with the smoothed attitude.',
+        'Streams compared with the replay: attitudes with the smoothed one, the mode with a timeline.',
         (
             plain_key('truth', 'stream', "A true attitude (a simulation's)"),
             plain_key('onboard', 'stream', "The spacecraft's own estimate"),
+            plain_key(
+                'mode',
+                'stream',
+                "The onboard mode (codes or text), compared with a timeline's leg modes",
+            ),
+            plain_key('mode_codes', 'codes', "The mode stream's codes by name (NADIR = 1)"),
         ),
     ),
     Table(

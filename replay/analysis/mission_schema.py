@@ -105,6 +105,12 @@ def _problem(key: Key, value: Any, streams: list[str], base: Path) -> str | None
         except ValueError:
             return 'an ISO-8601 UTC epoch such as "2026-06-21T06:00:00Z"'
         return None
+    if kind == 'codes':
+        ints = isinstance(value, dict) and all(
+            isinstance(v, int) and not isinstance(v, bool) for v in value.values()
+        )
+        ok = ints and value and len(set(value.values())) == len(value)
+        return None if ok else 'a table of names to distinct integers, { SAFE = 0, NADIR = 1 }'
     if kind in ('lines2', 'names3'):
         n = 2 if kind == 'lines2' else 3
         ok = isinstance(value, list) and len(value) == n and all(isinstance(x, str) for x in value)

@@ -506,6 +506,7 @@ def find_events(res: ReplayResult) -> tuple[list[Event], list[dict]]:
         *convention_events(res, cfg),
         *transition_events(res, res.legs),
         *slew_limit_events(res, res.legs),
+        *(res.modes.events if res.modes is not None else []),
         *(res.plan.events if res.plan is not None else []),
     ]
     events = fold_explained_bursts(events)

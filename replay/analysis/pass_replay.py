@@ -55,6 +55,7 @@ from replay.analysis.mission_tables import (
     reference_direction,
     sensor_specs,
 )
+from replay.analysis.mode_comparison import check_mode_channel, compare_modes
 from replay.analysis.pass_events import event_settings
 from replay.analysis.replay_types import FilterInputs, ReplayInputs, ReplayResult, sorted_values
 from replay.analysis.sensor_alignment import corrected, sensor_misalignments
@@ -75,6 +76,7 @@ def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInput
     # Only the gyro is indispensable: a sensor silent for a whole pass is a finding
     # (sensor_dropout or an expected outage), not a reason to refuse the pass.
     recorded = read_mission_pass(log, mission, optional=set(mission.streams) - {gyro})
+    check_mode_channel(mission, recorded)
     orbit = mission_orbit(mission, recorded, recorded[gyro].t_ns)
     absent = tuple(s for s in sensors if s.name not in recorded)
     sensors = tuple(s for s in sensors if s.name in recorded)
@@ -137,6 +139,8 @@ def read_attitude_streams(inputs: ReplayInputs, tree: FrameTree | None = None) -
     witness = direction_witness(list(vector_readings(inputs)))
     compare = inputs.config.get('compare') or {}
     for key, name in compare.items():
+        if key not in ('truth', 'onboard'):
+            continue  # the mode stream is not an attitude (replay.analysis.mode_comparison)
         vectors = {s.name for s in inputs.sensors if s.kind != 'quaternion'}
         if name == inputs.gyro or name in vectors:
             raise MissionConfigError(
@@ -396,6 +400,7 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
     from replay.analysis.timeline_comparison import leg_comparison
 
     res.legs = leg_comparison(res)
+    res.modes = compare_modes(res)
     step('events')
     res.events, res.expected_outages = find_events(res)
     return res

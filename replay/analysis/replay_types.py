@@ -99,6 +99,8 @@ class ReplayResult:
     misalignment_applied: bool = False
     # per leg and slew of a timeline prediction (replay.analysis.timeline_comparison)
     legs: list[dict[str, Any]] = field(default_factory=list)
+    # the onboard mode against the timeline's (replay.analysis.mode_comparison.ModeComparison)
+    modes: Any = None
 
 
 __all__ = ['FilterInputs', 'ReplayInputs', 'ReplayResult', 'sorted_values']

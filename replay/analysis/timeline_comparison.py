@@ -117,9 +117,7 @@ def leg_comparison(res: ReplayResult) -> list[dict[str, Any]]:
     limit = np.radians(res.inputs.events['pointing_error_deg'])
     seg = timeline.segment(cmp.t_ns)
     angle = cmp.angle
-    edges = [timeline.legs[0].start_ns]
-    for tr in timeline.transitions:
-        edges += [tr.start_ns, tr.end_ns]
+    edges = timeline.edges_ns
     out = []
     for k, name in enumerate(timeline.names):
         rows = np.flatnonzero(seg == k)
@@ -130,6 +128,8 @@ def leg_comparison(res: ReplayResult) -> list[dict[str, Any]]:
             'rms_deg': float(np.degrees(np.sqrt(np.mean(a**2)))) if a.size else None,
             'max_deg': float(np.degrees(a.max())) if a.size else None,
         }  # fmt: skip
+        if timeline.modes[k] is not None:
+            row['mode'] = timeline.modes[k]
         if k % 2 == 0 and k > 0:
             row['settling_s'] = _settling_s(cmp.t_ns[rows], a, limit, int(edges[k]))
         if k % 2:

@@ -23,6 +23,7 @@
     [[leg]]
     name = "downlink"
     law = "nadir"
+    mode = "NADIR"              # the onboard mode it flies in (a name or an integer code)
     trigger = "station_rise"    # or station_set: the spacecraft rising above (setting below)
     station = { latitude_deg = 43.56, longitude_deg = 1.48, height_m = 150.0, min_elevation_deg = 5.0 }
 
@@ -55,7 +56,8 @@ from sensors.timescales import utc_ns_from_iso
 TRIGGERS = ('eclipse_entry', 'eclipse_exit', 'station_rise', 'station_set')
 _STATION_KEYS = {'latitude_deg', 'longitude_deg', 'height_m', 'min_elevation_deg'}
 _SEARCH_S = 2 * 86_400
-_SLEW_KEYS = {'kind', 'max_rate_deg_s', 'max_accel_deg_s2', 'duration_s'}
+_SLEW_KEYS = {'kind', 'max_rate_deg_s', 'max_accel_deg_s2', 'duration_s', 'mode'}
+_LEG_KEYS = ('name', 'start', 'trigger', 'after_s', 'station', 'mode')
 
 
 def _number(path: Path, key: str, value: object, low: float, high: float) -> float:
@@ -82,7 +84,17 @@ def slew_rule(path: Path, table: object) -> SlewRule:
     duration = table.get('duration_s')
     if duration is not None:
         duration = _number(path, '[slew] duration_s', duration, 0, 86_400)
-    return SlewRule(kind, math.radians(rate), math.radians(accel), duration)
+    mode = _mode(path, '[slew] mode', table.get('mode'))
+    return SlewRule(kind, math.radians(rate), math.radians(accel), duration, mode)
+
+
+def _mode(path: Path, key: str, value: object) -> str | None:
+    """An onboard mode: a name or an integer code (as text), or ``None``."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, str | int) or str(value).strip() == '':
+        raise MissionConfigError(path, key, 'a mode name or an integer code', repr(value))
+    return str(value).strip()
 
 
 def _first_edge(
@@ -193,16 +205,13 @@ def read_timeline(path: Path, orbit: OrbitSource, law_provider) -> AttitudeTimel
         if not isinstance(table, dict):
             raise MissionConfigError(path, where, 'a table', repr(table))
         name = table.get('name', f'leg {k + 1}')
-        law_table = {
-            key: v
-            for key, v in table.items()
-            if key not in ('name', 'start', 'trigger', 'after_s', 'station')
-        }
+        law_table = {key: v for key, v in table.items() if key not in _LEG_KEYS}
         provider: AttitudeProvider = law_provider(law_table, f'{where} ({name}) law')
         start = _leg_start(
             path, f'{where} ({name})', table, orbit, legs[-1].start_ns if legs else None
         )
-        legs.append(Leg(str(name), start, provider))
+        mode = _mode(path, f'{where} ({name}) mode', table.get('mode'))
+        legs.append(Leg(str(name), start, provider, mode))
     try:
         return AttitudeTimeline(legs, rule)
     except ValueError as err:
@@ -213,9 +222,7 @@ def read_timeline(path: Path, orbit: OrbitSource, law_provider) -> AttitudeTimel
 
 def leg_table(timeline: AttitudeTimeline) -> list[dict[str, Any]]:
     """Each leg and slew: name, planned start and end (UTC ns), for the summary."""
-    edges = [leg.start_ns for leg in timeline.legs[:1]]
-    for tr in timeline.transitions:
-        edges += [tr.start_ns, tr.end_ns]
+    edges = timeline.edges_ns
     out = []
     for k, name in enumerate(timeline.names):
         end = edges[k + 1] if k + 1 < len(edges) else None

@@ -403,7 +403,8 @@ def _leg_text(leg: dict[str, Any]) -> str:
     span = (
         'runs to the end' if end is None else f'planned for {(end - leg["start_ns"]) * 1e-9:.1f} s'
     )
-    parts = [f'{leg["kind"]} {leg["name"]!r} starts (planned), {span}']
+    mode = f' in mode {leg["mode"]}' if leg.get('mode') else ''
+    parts = [f'{leg["kind"]} {leg["name"]!r} starts (planned){mode}, {span}']
     if leg['rms_deg'] is not None:
         parts.append(f'error RMS {leg["rms_deg"]:.4f}°, max {leg["max_deg"]:.4f}°')
     for key, text in (

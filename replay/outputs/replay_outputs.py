@@ -170,6 +170,8 @@ def summary(res: ReplayResult) -> dict[str, Any]:
         doc['plan'] = _plan_summary(res)
     if res.legs:
         doc['timeline'] = res.legs
+    if res.modes is not None:
+        doc['modes'] = res.modes.as_dict()
     if res.setpoints is not None:
         doc['setpoint_solutions'] = _setpoint_summary(res)
     return with_utc(json.loads(json.dumps(doc, default=float).replace('NaN', 'null')))

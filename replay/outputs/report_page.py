@@ -169,6 +169,30 @@ def _timeline_table(doc: dict[str, Any]) -> str:
     )
 
 
+def _modes_table(doc: dict[str, Any]) -> str:
+    """The onboard mode's planned changes as flown, and the modes flown unplanned."""
+    modes = doc.get('modes')
+    if not modes:
+        return ''
+    rows = ''.join(
+        f'<tr><td class="l">{html.escape(r["mode"])}</td><td class="l">{utc_text(r["planned_ns"], 1)}</td>'
+        f'<td class="l">{utc_text(r["flown_ns"], 1) if r["flown_ns"] is not None else ""}</td>'
+        f'<td>{_fmt(r["delay_s"], "+.1f")}</td><td>{_fmt(r["resolution_s"], ".1f")}</td>'
+        f'<td class="l">{r["status"]}</td></tr>'
+        for r in modes['transitions']
+    ) + ''.join(
+        f'<tr><td class="l">{html.escape(str(r["mode"]))}</td><td class="l">not planned</td>'
+        f'<td class="l">{utc_text(r["start_ns"], 1)}</td><td></td><td></td>'
+        f'<td class="l">unplanned, {(r["end_ns"] - r["start_ns"]) * 1e-9:.1f} s</td></tr>'
+        for r in modes['unplanned']
+    )  # fmt: skip
+    return (
+        f'<h2>Onboard mode ({html.escape(modes["stream"])}) against the timeline</h2><table><tr>'
+        '<th class="l">mode</th><th class="l">planned (UTC)</th><th class="l">flown (UTC)</th>'
+        f'<th>delay s</th><th>sampling s</th><th class="l">status</th></tr>{rows}</table>'
+    )
+
+
 def _plan_table(plan: dict[str, Any], t0_ns: int) -> str:
     """The impulses planned and executed, and the predicted miss."""
     rows = []
@@ -239,6 +263,7 @@ def report_html(res: ReplayResult, doc: dict[str, Any], figures: str | None = No
         + f'<h2>Expected outages</h2><ul>{outages or "<li>none</li>"}</ul>'
         + _comparison_table(doc)
         + _timeline_table(doc)
+        + _modes_table(doc)
         + (_plan_table(doc['plan'], t0) if 'plan' in doc else '')
         + _readings_section(doc)
         + _sensor_table(doc)
@@ -266,4 +291,4 @@ def write_report(
     return path
 
 
-__all__ = ['report_html', 'utc_text', 'write_report']
+__all__ = ['report_html', 'write_report']

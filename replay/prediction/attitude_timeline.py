@@ -37,21 +37,26 @@ _FIXED_POINT_TOL_S = 1e-3
 
 @dataclass(frozen=True)
 class Leg:
-    """One leg: a law from its planned start (UTC int64 ns)."""
+    """One leg: a law from its planned start (UTC int64 ns), and the onboard mode it flies in."""
 
     name: str
     start_ns: int
     provider: AttitudeProvider
+    mode: str | None = None
 
 
 @dataclass(frozen=True)
 class SlewRule:
-    """How legs are joined: ``eigenaxis`` or ``smooth``, the limits (rad/s, rad/s²), a duration."""
+    """How legs are joined: ``eigenaxis`` or ``smooth``, the limits (rad/s, rad/s²), a duration.
+
+    ``mode``: the onboard mode slews fly in (``None``: the mode of the leg a slew leads into).
+    """
 
     kind: str = 'eigenaxis'
     max_rate: float = np.radians(1.0)
     max_accel: float = np.radians(0.05)
     duration_s: float | None = None
+    mode: str | None = None
 
 
 @dataclass(frozen=True)
@@ -140,15 +145,33 @@ class AttitudeTimeline:
             out += [tr.name, leg.name]
         return out
 
-    def segment(self, t_ns: ArrayLike) -> NDArray[np.int64]:
-        """Index into ``names`` of each epoch's leg or slew (−1 before the first leg)."""
-        t = np.asarray(t_ns, dtype=np.int64)
+    @property
+    def edges_ns(self) -> list[int]:
+        """Where each of ``names`` begins, UTC int64 ns: leg 0, slew 0→1, leg 1, and so on."""
         edges = [self.legs[0].start_ns]
         for tr in self.transitions:
             edges += [tr.start_ns, tr.end_ns]
-        return (
-            np.searchsorted(np.asarray(edges, dtype=np.int64), t, side='right').astype(np.int64) - 1
-        )
+        return edges
+
+    @property
+    def modes(self) -> list[str | None]:
+        """The onboard mode of each of ``names``: a leg's, a slew's (the rule's, or the next leg's)."""
+        out: list[str | None] = [self.legs[0].mode]
+        for leg in self.legs[1:]:
+            out += [self.rule.mode if self.rule.mode is not None else leg.mode, leg.mode]
+        return out
+
+    def segment(self, t_ns: ArrayLike) -> NDArray[np.int64]:
+        """Index into ``names`` of each epoch's leg or slew (−1 before the first leg)."""
+        t = np.asarray(t_ns, dtype=np.int64)
+        edges = np.asarray(self.edges_ns, dtype=np.int64)
+        return np.searchsorted(edges, t, side='right').astype(np.int64) - 1
+
+    def mode_at(self, t_ns: ArrayLike) -> NDArray[np.object_]:
+        """The planned onboard mode at each epoch (``None`` before the first leg or unnamed)."""
+        seg = self.segment(t_ns)
+        table = np.array([None, *self.modes], dtype=object)
+        return table[seg + 1]
 
     def attitude(self, t_ns: ArrayLike) -> AttitudeState:
         """Attitude and rate at UTC epochs (int64 ns); NaN before the first leg."""
@@ -177,9 +200,7 @@ def timeline_aem(timeline: AttitudeTimeline, t_ns: ArrayLike, **metadata: object
     from replay.ccsds.aem import Aem, aem_from_attitude
 
     t = np.unique(np.asarray(t_ns, dtype=np.int64))
-    edges = [timeline.legs[0].start_ns]
-    for tr in timeline.transitions:
-        edges += [tr.start_ns, tr.end_ns]
+    edges = timeline.edges_ns
     bounds = list(zip(edges, [*edges[1:], int(t[-1])], strict=True))
     segments, header = [], None
     for name, (lo, hi) in zip(timeline.names, bounds, strict=True):

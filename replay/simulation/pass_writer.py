@@ -20,10 +20,12 @@ from ingest.atomic import atomic_output
 from replay.guidance.plan_files import write_plan_json
 from replay.shared.custom_messages import typestore_with_custom_types
 from replay.simulation.hipparcos_scenario import HipparcosScenario, simulate_hipparcos
+from replay.simulation.mode_channel import MODE_RATE_HZ, mode_channel
 from replay.simulation.pass_simulation import (
     SCENARIOS,
     LeoScenario,
     PlantedTruth,
+    sample_grid,
     simulate_attitude_sensors,
 )
 from replay.simulation.rendezvous_scenario import (
@@ -134,6 +136,10 @@ def write_scenario(
         )
     else:
         channels, truth = simulate_attitude_sensors(sc, store)
+        if sc.flown is not None:
+            t_mode = sample_grid(sc.t0_ns, sc.duration_s, MODE_RATE_HZ)
+            channel = mode_channel(sc.flown, t_mode, store)
+            channels += [channel] if channel is not None else []
         mission_text = leo_mission_toml(sc)
     step(f'write the {fmt} pass')
     if fmt == 'mcap':

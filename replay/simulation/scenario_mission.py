@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from replay.simulation.mode_channel import mode_stream_toml
+
 if TYPE_CHECKING:
     from replay.simulation.pass_simulation import LeoScenario
 
@@ -112,7 +114,11 @@ reinit_after_s = {sc.reinit_after_s}        # restart from the tracker or two di
 """
     )
     parts += [_filter_sensor_toml(sc, n) for n in sc.sensors if n in _STREAMS and n != 'gyro']
+    mode_stream, mode_compare = mode_stream_toml(getattr(sc, 'flown', None))
+    if mode_stream:
+        parts.append(mode_stream)
     compare = 'truth = "truth"\n' + ('onboard = "onboard"\n' if 'onboard' in sc.sensors else '')
+    compare += mode_compare
     parts.append(sc.prediction_toml())
     parts.append(f'[compare]\n{compare}')
     parts.append(sc.events_toml())

@@ -254,9 +254,9 @@ def _three_legs(
         nadir.attitude(at).body_from_gcrf_xyzw[0]
     )
     legs = [
-        Leg('nadir', t0_ns, nadir),
-        Leg('stare', t0_ns + 600 * S, InertialLaw(stare)),
-        Leg('nadir back', t0_ns + 1200 * S + round(late_s * 1e9), nadir),
+        Leg('nadir', t0_ns, nadir, 'NADIR'),
+        Leg('stare', t0_ns + 600 * S, InertialLaw(stare), 'STARE'),
+        Leg('nadir back', t0_ns + 1200 * S + round(late_s * 1e9), nadir, 'NADIR'),
     ]
     rule = SlewRule('eigenaxis', np.radians(rate_deg_s), np.radians(accel_deg_s2))
     return AttitudeTimeline(legs, rule), stare
@@ -266,9 +266,10 @@ def _plan_toml(stare) -> str:
     q = ', '.join(repr(float(x)) for x in stare.as_quat())
     return (
         '[slew]\nkind = "eigenaxis"\nmax_rate_deg_s = 0.5\nmax_accel_deg_s2 = 0.02\n'
-        '[[leg]]\nname = "nadir"\nlaw = "nadir"\nstart = "2026-06-21T06:00:00Z"\n'
-        f'[[leg]]\nname = "stare"\nlaw = "inertial"\nbody_from_gcrf = [{q}]\nstart = "2026-06-21T06:10:00Z"\n'
-        '[[leg]]\nname = "nadir back"\nlaw = "nadir"\nstart = "2026-06-21T06:20:00Z"\n'
+        '[[leg]]\nname = "nadir"\nlaw = "nadir"\nmode = "NADIR"\nstart = "2026-06-21T06:00:00Z"\n'
+        f'[[leg]]\nname = "stare"\nlaw = "inertial"\nmode = "STARE"\nbody_from_gcrf = [{q}]\n'
+        'start = "2026-06-21T06:10:00Z"\n'
+        '[[leg]]\nname = "nadir back"\nlaw = "nadir"\nmode = "NADIR"\nstart = "2026-06-21T06:20:00Z"\n'
     )
 
 
@@ -313,6 +314,14 @@ def test_a_late_slew_is_dated_on_the_flown_attitude(tmp_path, late_s):
         assert abs((late[0].start_ns - (base.t0_ns + 1200 * S)) * 1e-9 - late_s) <= 1.0
     else:
         assert late == [] and not [e for e in res.events if e.kind == 'transition_missed']
+    # the simulator's /aocs/mode channel (UInt8 codes, 1 Hz) against the plan's leg modes
+    modes = [e for e in res.events if e.kind.startswith('mode_')]
+    if late_s:
+        assert [e.kind for e in modes] == ['mode_late']
+        assert abs(modes[0].values['delay_s'] - late_s) <= 1.0
+    else:
+        assert modes == []
+        assert [r['status'] for r in doc['modes']['transitions']] == ['on time', 'on time']
     # flown at its limits (0.5°/s coasting, 0.02°/s² braking): inside them, no slew_limit
     assert not [e for e in res.events if e.kind == 'slew_limit']
     from replay.analysis.timeline_comparison import slew_peaks

@@ -17,7 +17,7 @@ GOOD = {
     'field': 'angular_velocity', 'utc': '2026-01-01T00:00:00Z', 'vector3': [1.0, 0.0, 0.0],
     'unit_vector3': [0.0, 0.0, 1.0], 'quaternion': [0.0, 0.0, 0.0, 1.0],
     'positive_vector3': [1.0, 2.0, 3.0], 'vector3_pair': [[1.0, 0, 0], [0, 1.0, 0]],
-    'lines2': ['1 a', '2 b'], 'names3': ['a', 'b', 'c'],
+    'lines2': ['1 a', '2 b'], 'names3': ['a', 'b', 'c'], 'codes': {'SAFE': 0, 'NADIR': 1},
     'file': 'm.toml',  # the mission file itself: a regular file beside it
 }  # fmt: skip
 BAD_NUMBERS = {
@@ -33,6 +33,8 @@ def _literal(v) -> str:
         return f'"{v}"'
     if isinstance(v, list):
         return '[' + ', '.join(_literal(x) for x in v) + ']'
+    if isinstance(v, dict):
+        return '{ ' + ', '.join(f'{k} = {_literal(x)}' for k, x in v.items()) + ' }'
     return repr(v)
 
 
@@ -79,6 +81,11 @@ def _bad_literals(key) -> dict[str, str]:
             'nan': '[nan, 0.0, 0.0, 1.0]',
             'strings': '["a", "b", "c"]',
         }
+    if key.kind == 'codes':
+        return {
+            'number': '12.5', 'list': '[1, 2]', 'text codes': '{ a = "x" }', 'empty': '{}',
+            'repeated code': '{ a = 1, b = 1 }', 'bool code': '{ a = true }',
+        }  # fmt: skip
     if key.kind == 'file':
         return {'number': '12.5', 'device': '"/dev/zero"', 'absent': '"nowhere.txt"', 'empty': '""'}
     return {'number': '12.5', 'empty list': '[]', 'table-like': '{ a = 1 }'}

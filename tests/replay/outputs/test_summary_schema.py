@@ -69,3 +69,19 @@ def test_a_replay_calibrating_the_gyro_reports_it_and_validates(tmp_path, valida
     assert all(abs(m[k]) <= m3[k] for k in m)
     assert res.record.p.shape[1:] == (15, 15)
     assert res.comparisons['truth'].inside_3sigma > 0.99
+
+
+def test_every_event_kind_raised_is_in_the_schema_and_the_docs():
+    """The kinds ``Event(...)`` is built with in ``replay/``, the schema's enum, the docs' table."""
+    import re
+
+    root = Path(__file__).parents[3]
+    raised = set()
+    for path in (root / 'replay').rglob('*.py'):
+        raised |= set(re.findall(r"Event\(\s*'([a-z_]+)'", path.read_text(encoding='utf-8')))
+    schema = json.loads((root / 'docs' / 'summary.schema.json').read_text(encoding='utf-8'))
+    enum = set(schema['$defs']['event']['properties']['kind']['enum'])
+    table = (root / 'docs' / 'outputs.md').read_text(encoding='utf-8')
+    documented = set(re.findall(r'^\| `([a-z_]+)` \| (?:alarm|warning|info) \|', table, re.M))
+    assert len(raised) >= 20  # the scan finds the detectors
+    assert raised == enum == documented
