@@ -39,7 +39,6 @@ import math
 import tomllib
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -220,21 +219,4 @@ def read_timeline(path: Path, orbit: OrbitSource, law_provider) -> AttitudeTimel
         ) from None
 
 
-def leg_table(timeline: AttitudeTimeline) -> list[dict[str, Any]]:
-    """Each leg and slew: name, planned start and end (UTC ns), for the summary."""
-    edges = timeline.edges_ns
-    out = []
-    for k, name in enumerate(timeline.names):
-        end = edges[k + 1] if k + 1 < len(edges) else None
-        out.append(
-            {
-                'name': name,
-                'kind': 'slew' if k % 2 else 'leg',
-                'start_ns': int(edges[k]),
-                'end_ns': end,
-            }
-        )
-    return out
-
-
-__all__ = ['TRIGGERS', 'leg_table', 'read_timeline', 'slew_rule']
+__all__ = ['TRIGGERS', 'read_timeline', 'slew_rule']
