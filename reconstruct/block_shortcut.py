@@ -1,4 +1,4 @@
-"""The extrapolation shortcut of MARMOTTES §5, vectorized over blocks of epochs (geometric laws).
+"""The extrapolation shortcut of MARMOTTES §5: geometric laws in vectorized blocks, others as chains.
 
 From the last solved epoch the attitude is extrapolated over a block of following epochs
 with the last rotation vector, then every prediction is corrected at once by Gauss–Newton
@@ -10,6 +10,9 @@ full scan finds the merging solutions and reports the ambiguity), and the refine
 jump from one epoch to the next (a jump means Gauss–Newton slid onto another branch). The
 block stops at the first epoch that fails; that epoch goes to the
 full family scan, as MARMOTTES's shortcut hands over to the full resolution.
+
+A law with kinematic setpoints ties each epoch to the one before it, so ``shortcut_chain``
+solves its block as a chain, compiled (``chain_kernel``), with the same checks.
 """
 
 from __future__ import annotations
@@ -214,6 +217,37 @@ def _rotate_by(delta, qx, qy, qz, qw):
     return nx * inv, ny * inv, nz * inv, nw * inv
 
 
+def _continuous(
+    start: Rotation,
+    q: NDArray[np.float64],
+    t0_ns: int,
+    t_ns: NDArray[np.int64],
+    first_predicted: NDArray[np.float64],
+    first_dt: float,
+    good: NDArray[np.bool_],
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """``good`` less the epochs where the refined series jumps or kinks; and the step rates.
+
+    A jump to another solution branch shows as a step between consecutive epochs far larger
+    than the motion's own steps, and a slide onto a branch that crosses ours (near a
+    bifurcation the two are close) as a kink: a change of rate far larger than the motion's
+    own. The first epoch's rate is compared with the extrapolation's (``first_predicted``,
+    ``first_dt`` s after the start). Rates: −Ω, rad/s, per epoch.
+    """
+    chain = np.concatenate([start.as_quat()[None], q])
+    rates = rotvec_from_xyzw(compose_xyzw(chain[1:], chain[:-1] * _CONJ))
+    steps = np.linalg.norm(rates, axis=1)
+    h = np.diff(np.concatenate([[t0_ns], t_ns])) * 1e-9
+    rates /= np.where(h > 0, h, np.inf)[:, None]
+    first = rotvec_from_xyzw(compose_xyzw(first_predicted[None], start.as_quat()[None] * _CONJ))
+    previous = np.concatenate([first / max(first_dt, 1e-12), rates[:-1]])
+    kinks = np.linalg.norm(rates - previous, axis=1) * h
+    typical = np.median(steps[good]) if good.any() else 0.0
+    typical_kink = np.median(kinks[good]) if good.any() else 0.0
+    good = good & (steps <= max(JUMP_FACTOR * typical, MIN_JUMP))
+    return good & (kinks <= max(JUMP_FACTOR * typical_kink, MIN_KINK)), rates
+
+
 def shortcut_block(
     start: Rotation,
     omega_body: NDArray[np.float64],
@@ -276,23 +310,7 @@ def shortcut_block(
         & (correction < MAX_CORRECTION)
         & (condition < MAX_CONDITION)
     )
-    # Branch check on the refined series itself: a jump to another solution branch shows as a
-    # step between consecutive epochs far larger than the motion's own steps, and a slide onto
-    # a branch that crosses ours (near a bifurcation the two are close) as a kink: a change of
-    # rate far larger than the motion's own. The first epoch's rate is compared with the
-    # extrapolation's.
-    chain = np.concatenate([start.as_quat()[None], q])
-    rates = rotvec_from_xyzw(compose_xyzw(chain[1:], chain[:-1] * _CONJ))
-    steps = np.linalg.norm(rates, axis=1)
-    h = np.diff(np.concatenate([[t0_ns], t_ns])) * 1e-9
-    rates /= np.where(h > 0, h, np.inf)[:, None]
-    first = rotvec_from_xyzw(compose_xyzw(predicted_last_rate[:1], start.as_quat()[None] * _CONJ))
-    previous = np.concatenate([first / max(dt[0], 1e-12), rates[:-1]])
-    kinks = np.linalg.norm(rates - previous, axis=1) * h
-    typical = np.median(steps[good]) if good.any() else 0.0
-    typical_kink = np.median(kinks[good]) if good.any() else 0.0
-    good &= steps <= max(JUMP_FACTOR * typical, MIN_JUMP)
-    good &= kinks <= max(JUMP_FACTOR * typical_kink, MIN_KINK)
+    good, rates = _continuous(start, q, t0_ns, t_ns, predicted_last_rate[0], dt[0], good)
     if good.any():
         rows = np.flatnonzero(good)
         ok = np.zeros_like(good)
@@ -302,6 +320,56 @@ def shortcut_block(
     n = int(bad[0]) if bad.size else int(good.size)
     # exp(Ω h) = Q_prev · Q⁻¹: the mean rotation vector over each step is minus the rate above.
     return n, q[:n], res[:n], -rates[:n]
+
+
+def shortcut_chain(
+    start: Rotation,
+    omega_body: NDArray[np.float64],
+    t0_ns: int,
+    t_ns: NDArray[np.int64],
+    kinds: NDArray[np.int64],
+    targets_gcrf: NDArray[np.float64],
+    axes_body: NDArray[np.float64],
+    values: NDArray[np.float64],
+    thresholds: NDArray[np.float64],
+    accept: Callable[[NDArray[np.int64], Rotation], NDArray[np.bool_]] | None,
+) -> tuple[int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The shortcut for a law with kinematic setpoints: ``chain_kernel`` epoch after epoch.
+
+    ``kinds`` (3,): ``chain_kernel.GEOMETRIC`` or ``KINEMATIC`` per setpoint; ``values``
+    (K, 3): half-angles (rad) or rates (rad/s); ``targets_gcrf`` rows of kinematic setpoints
+    are unused. The chain's epochs pass the same jump and kink checks as a block's, then
+    ``accept`` (the geometric sensors re-measured).
+
+    Returns:
+        As ``shortcut_block``: (n accepted, quaternions (n, 4), residuals (n, 3), Ω (n, 3)).
+    """
+    from reconstruct.chain_kernel import chain_loop
+
+    h = np.diff(np.concatenate([[t0_ns], t_ns])) * 1e-9
+    n, q, res, omega, _, _ = chain_loop(
+        np.ascontiguousarray(start.as_quat(), dtype=np.float64),
+        np.ascontiguousarray(omega_body, dtype=np.float64),
+        h, np.ascontiguousarray(kinds, dtype=np.int64),
+        np.ascontiguousarray(targets_gcrf, dtype=np.float64),
+        np.ascontiguousarray(axes_body, dtype=np.float64),
+        np.ascontiguousarray(values, dtype=np.float64),
+        np.ascontiguousarray(thresholds, dtype=np.float64),
+        6, MAX_CORRECTION, MAX_CONDITION,
+    )  # fmt: skip
+    q, res, omega = q[:n], res[:n], omega[:n]
+    if n == 0:
+        return 0, q, res, omega
+    first = _extrapolate(start, omega_body, h[:1])[0]
+    good, _ = _continuous(start, q, t0_ns, t_ns[:n], first, float(h[0]), np.ones(n, dtype=bool))
+    if accept is not None and good.any():
+        rows = np.flatnonzero(good)
+        ok = np.zeros_like(good)
+        ok[rows] = accept(rows, Rotation.from_quat(q[rows]))
+        good = ok
+    bad = np.flatnonzero(~good)
+    m = int(bad[0]) if bad.size else n
+    return m, q[:m], res[:m], omega[:m]
 
 
 __all__ = [
@@ -314,4 +382,5 @@ __all__ = [
     'MIN_KINK',
     'refine_geometric',
     'shortcut_block',
+    'shortcut_chain',
 ]

@@ -2,8 +2,8 @@
 
 The three sensors' setpoints are built for all epochs at once (vectorized sensor models),
 then each epoch is resolved from the previous solution: the extrapolated attitude first
-(MARMOTTES §5's shortcut; for geometric laws over whole blocks of epochs at once,
-``block_shortcut``), the full family scan when it fails. Each candidate is re-measured
+(MARMOTTES §5's shortcut over blocks of epochs, ``block_shortcut``: vectorized for geometric
+laws, a compiled chain for laws with kinematic setpoints), the full family scan when it fails. Each candidate is re-measured
 with the sensors and must read the setpoint value (this resolves the half-plane of dihedral,
 right-ascension and Cardan plane cones) and be usable (field of view, inhibitions).
 
@@ -20,7 +20,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from reconstruct.block_shortcut import shortcut_block
+from reconstruct.block_shortcut import shortcut_block, shortcut_chain
+from reconstruct.chain_kernel import GEOMETRIC, KINEMATIC
 from reconstruct.filter_measurements import wrap_angle
 from reconstruct.resolver import (
     Geometric,
@@ -140,6 +141,8 @@ def _block_accept(
     sub = None
     ok = np.ones(rows.size, dtype=bool)
     for j, sensor in enumerate(sensors):
+        if isinstance(setpoints[j], KinematicSetpoint):
+            continue  # a rate the chain met exactly; nothing to re-measure
         if not sensor.setpoint_is_exact or _may_be_unusable(sensor):
             sub = scene.take(rows) if sub is None else sub
         ok &= _reads_and_usable(sensor, setpoints[j], rows, values[rows, j], sub, att)
@@ -216,6 +219,116 @@ def _solve_one(
     return i + 1, prev_att, prev_omega, prev_t
 
 
+def _hidden_epochs(sensors: Sequence[Sensor], scene: Scene) -> NDArray[np.bool_]:
+    """Epochs where a control sensor's target is hidden (eclipsed Sun, station below its mask).
+
+    The sensor cannot be used whatever the attitude there: no need to scan for solutions.
+    """
+    hidden = np.zeros(len(scene), dtype=bool)
+    targets_seen: list = []
+    for sensor in sensors:
+        target = getattr(sensor, 'target', None)
+        # once per distinct target: two Sun sensors share one eclipse test
+        if target is not None and not any(
+            target is t or repr(target) == repr(t) for t in targets_seen
+        ):
+            targets_seen.append(target)
+            hidden |= ~target.visible(scene)
+    return hidden
+
+
+@dataclass(frozen=True)
+class _LawArrays:
+    """The three setpoints as the shortcuts take them: (N, 3, 3) targets and axes, (N, 3) values."""
+
+    kinds: NDArray[np.int64]
+    targets: NDArray[np.float64]
+    axes: NDArray[np.float64]
+    values: NDArray[np.float64]
+    thresholds: NDArray[np.float64]
+
+    @property
+    def geometric(self) -> bool:
+        return bool(np.all(self.kinds == GEOMETRIC))
+
+
+def _law_arrays(sensors: Sequence[Sensor], setpoints: Sequence) -> _LawArrays:
+    n = len(setpoints[0])
+    kinds = np.array(
+        [KINEMATIC if isinstance(sp, KinematicSetpoint) else GEOMETRIC for sp in setpoints]
+    )
+    targets = np.zeros((n, 3, 3))
+    values = np.empty((n, 3))
+    for j, sp in enumerate(setpoints):
+        if kinds[j] == GEOMETRIC:
+            targets[:, j] = sp.target_gcrf
+            values[:, j] = sp.half_angle
+        else:
+            values[:, j] = sp.rate
+    axes = np.stack([sp.axis_body for sp in setpoints], axis=1)
+    thresholds = np.array([max(s.threshold, 1e-12) for s in sensors])
+    return _LawArrays(kinds, targets, axes, values, thresholds)
+
+
+@dataclass
+class _Cursor:
+    """The state a block starts from: the last solved attitude, its rate, its epoch."""
+
+    att: Rotation | None
+    omega: NDArray[np.float64]
+    t_ns: int | None
+    mean_omega: NDArray[np.float64] | None = None
+    block: int = 64
+
+
+def _try_block(
+    i: int,
+    rows: NDArray[np.int64],
+    law: _LawArrays,
+    accept,
+    cursor: _Cursor,
+    series: AttitudeSeries,
+) -> int:
+    """Solve ``rows`` by the shortcut from ``cursor``; write the accepted prefix; its length."""
+    assert cursor.att is not None
+    assert cursor.t_ns is not None
+    t = series.t_ns[rows]
+    if law.geometric:
+        k, qs, block_res, block_omega = shortcut_block(
+            cursor.att, cursor.omega, cursor.t_ns, t, law.targets[rows], law.axes[rows],
+            law.values[rows], law.thresholds, accept, cursor.mean_omega,
+        )  # fmt: skip
+    else:
+        k, qs, block_res, block_omega = shortcut_chain(
+            cursor.att, cursor.omega, cursor.t_ns, t, law.kinds, law.targets[rows],
+            law.axes[rows], law.values[rows], law.thresholds, accept,
+        )  # fmt: skip
+    if k == 0:
+        cursor.block = max(cursor.block // 2, 16)
+        return 0
+    taken = rows[:k]
+    q = make_continuous(np.concatenate([cursor.att.as_quat()[None], qs]))
+    quats = series.body_from_gcrf_xyzw
+    if i > 0 and np.isfinite(quats[i - 1, 0]) and q[0] @ quats[i - 1] < 0:
+        q = -q
+    quats[taken] = q[1:]
+    series.status[taken] = SolutionStatus.SOLVED
+    series.candidates[taken] = 1
+    series.omega_body[taken] = block_omega
+    series.residuals[taken] = block_res
+    span = (int(t[k - 1]) - cursor.t_ns) * 1e-9
+    whole = rotvec_from_xyzw(compose_xyzw(q[0], q[-1] * _CONJ))
+    # The block's mean rate, when it turned well short of π (no aliasing).
+    cursor.mean_omega = whole / span if np.linalg.norm(whole) < 1.0 else None
+    cursor.att = Rotation.from_quat(q[-1])
+    cursor.omega, cursor.t_ns = series.omega_body[taken[-1]], int(t[k - 1])
+    # Grow while whole blocks pass; after a failure, size the next block from where this one
+    # failed (the trouble is likely near) rather than only halving.
+    b = cursor.block
+    cursor.block = min(b * 2, 4096) if k == rows.size else max(min(b // 2, 2 * k), 16)
+    return k
+
+
 def resolve_pass(
     sensors: Sequence[Sensor],
     values: NDArray[np.float64],
@@ -223,9 +336,10 @@ def resolve_pass(
     *,
     initial: Rotation | None = None,
     initial_omega_body: NDArray[np.float64] | None = None,
+    initial_t_ns: int | None = None,
     resolver: ThreeSetpointResolver | None = None,
 ) -> AttitudeSeries:
-    """Resolve a pass epoch by epoch.
+    """Resolve a pass: the shortcut over blocks of epochs, the full scan where it fails.
 
     Args:
         sensors: The three control sensors.
@@ -234,6 +348,9 @@ def resolve_pass(
         initial: Attitude before the first epoch (needed with kinematic sensors; otherwise it
             only guides the choice at the first epoch).
         initial_omega_body: Rotation vector at the start (zero by default).
+        initial_t_ns: The epoch of ``initial`` (UTC int64 ns), before the first epoch; by
+            default 1 ns before it (then a kinematic setpoint cannot be met at the first
+            epoch: a rotation over 1 ns is below float resolution).
         resolver: Resolution settings.
 
     Returns:
@@ -244,50 +361,28 @@ def resolve_pass(
     setpoints: list[GeometricSetpoint | KinematicSetpoint] = [
         s.setpoint(values[:, j], scene) for j, s in enumerate(sensors)
     ]
-    quats = np.full((n, 4), np.nan)
-    omegas = np.full((n, 3), np.nan)
-    status = np.full(n, SolutionStatus.NO_SOLUTION, dtype=np.uint8)
-    counts = np.zeros(n, dtype=np.int64)
-    res = np.full((n, 3), np.nan)
     series = AttitudeSeries(
-        scene.t_ns, quats, omegas, status, counts, res, tuple(s.name for s in sensors)
-    )  # type: ignore[arg-type]
-    prev_att = initial
-    prev_omega = (
-        np.zeros(3) if initial_omega_body is None else np.asarray(initial_omega_body, float)
-    )
-    prev_t = int(scene.t_ns[0]) - 1 if initial is not None else None
+        scene.t_ns, np.full((n, 4), np.nan), np.full((n, 3), np.nan),
+        np.full(n, SolutionStatus.NO_SOLUTION, dtype=np.uint8), np.zeros(n, dtype=np.int64),
+        np.full((n, 3), np.nan), tuple(s.name for s in sensors),  # type: ignore[arg-type]
+    )  # fmt: skip
+    omega0 = np.zeros(3) if initial_omega_body is None else np.asarray(initial_omega_body, float)
+    if initial is not None and initial_t_ns is None:
+        initial_t_ns = int(scene.t_ns[0]) - 1
+    cursor = _Cursor(initial, omega0, None if initial is None else initial_t_ns)
     valid_rows = np.all(np.column_stack([sp.valid for sp in setpoints]), axis=1) & np.all(
         np.isfinite(values), axis=1
     )
-    # A control sensor whose target is hidden (eclipsed Sun, station below its mask) cannot be
-    # used whatever the attitude: no need to scan for solutions there.
-    hidden = np.zeros(n, dtype=bool)
-    targets_seen: list = []
-    for sensor in sensors:
-        target = getattr(sensor, 'target', None)
-        # once per distinct target: two Sun sensors share one eclipse test
-        if target is not None and not any(
-            target is t or repr(target) == repr(t) for t in targets_seen
-        ):
-            targets_seen.append(target)
-            hidden |= ~target.visible(scene)
-    status[hidden & valid_rows] = SolutionStatus.NOT_CONTROLLABLE
-    geometric_law = all(isinstance(sp, GeometricSetpoint) for sp in setpoints)
-    if geometric_law:
-        targets = np.stack([sp.target_gcrf for sp in setpoints], axis=1)  # type: ignore[union-attr]
-        axes = np.stack([sp.axis_body for sp in setpoints], axis=1)  # type: ignore[union-attr]
-        halves = np.stack([sp.half_angle for sp in setpoints], axis=1)  # type: ignore[union-attr]
-        thresholds = np.array([max(s.threshold, 1e-12) for s in sensors])
-    block = 64
-    mean_omega = None
+    hidden = _hidden_epochs(sensors, scene)
+    series.status[hidden & valid_rows] = SolutionStatus.NOT_CONTROLLABLE
+    law = _law_arrays(sensors, setpoints)
     i = 0
     while i < n:
         if hidden[i] and valid_rows[i]:
             i += 1
             continue
-        if geometric_law and prev_att is not None and prev_t is not None and valid_rows[i]:
-            stop = i + block
+        if cursor.att is not None and cursor.t_ns is not None and valid_rows[i]:
+            stop = i + cursor.block
             invalid = np.flatnonzero(~valid_rows[i:stop] | hidden[i:stop])
             if invalid.size:
                 stop = i + int(invalid[0])
@@ -298,53 +393,14 @@ def resolve_pass(
             ) -> NDArray[np.bool_]:
                 return _block_accept(sensors, setpoints, values, scene, rows[local], att)  # type: ignore[arg-type]
 
-            k, qs, block_res, block_omega = shortcut_block(
-                prev_att,
-                prev_omega,
-                prev_t,
-                scene.t_ns[rows],
-                targets[rows],
-                axes[rows],
-                halves[rows],
-                thresholds,
-                accept,
-                mean_omega,
-            )
-            if k > 0:
-                taken = rows[:k]
-                q = make_continuous(np.concatenate([prev_att.as_quat()[None], qs]))
-                if i > 0 and np.isfinite(quats[i - 1, 0]) and q[0] @ quats[i - 1] < 0:
-                    q = -q
-                quats[taken] = q[1:]
-                status[taken] = SolutionStatus.SOLVED
-                counts[taken] = 1
-                t_chain = np.concatenate([[prev_t], scene.t_ns[taken]])
-                omegas[taken] = block_omega
-                res[taken] = block_res
-                span = (t_chain[-1] - t_chain[0]) * 1e-9
-                whole = rotvec_from_xyzw(compose_xyzw(q[0], q[-1] * _CONJ))
-                # The block's mean rate, when it turned well short of π (no aliasing).
-                mean_omega = whole / span if np.linalg.norm(whole) < 1.0 else None
-                prev_att = Rotation.from_quat(q[-1])
-                prev_omega, prev_t = omegas[taken[-1]], int(scene.t_ns[taken[-1]])
+            k = _try_block(i, rows, law, accept, cursor, series)
+            if k:
                 i += k
-                # Grow while whole blocks pass; after a failure, size the next block from where
-                # this one failed (the trouble is likely near) rather than only halving.
-                block = min(block * 2, 4096) if k == rows.size else max(min(block // 2, 2 * k), 16)
                 continue
-            block = max(block // 2, 16)
-        i, prev_att, prev_omega, prev_t = _solve_one(
-            i,
-            sensors,
-            setpoints,
-            values,
-            scene,
-            resolver,
-            prev_att,
-            prev_omega,
-            prev_t,
-            series,
-        )
+        i, cursor.att, cursor.omega, cursor.t_ns = _solve_one(
+            i, sensors, setpoints, values, scene, resolver, cursor.att, cursor.omega,
+            cursor.t_ns, series,
+        )  # fmt: skip
     return series
 
 

@@ -65,6 +65,14 @@ def reconstruct_pass(log: Path, mission_path: Path) -> AttitudeSeries:
     initial = None
     if 'initial_attitude_xyzw' in table:
         initial = Rotation.from_quat(np.asarray(table['initial_attitude_xyzw'], dtype=np.float64))
+    rates = [n for n in names if sensors[n].kind.value == 'kinematic']
+    if initial is None and rates:
+        # a rate integrates from an attitude: without one, not one epoch could be solved
+        raise MissionConfigError(
+            mission.path, '[reconstruct] initial_attitude_xyzw',
+            f'the attitude (body_from_gcrf, x y z w) the rate of {", ".join(rates)} starts from',
+            'none (or run marmotte replay, which starts from the smoothed attitude)',
+        )  # fmt: skip
     return resolve_mission_pass(mission, passed, orbit, names, sensors, initial=initial)
 
 
@@ -110,6 +118,8 @@ def resolve_mission_pass(
     sensors: dict[str, Sensor],
     *,
     initial: Rotation | None = None,
+    initial_omega_body: NDArray[np.float64] | None = None,
+    initial_t_ns: int | None = None,
     correction: dict[str, NDArray[np.float64]] | None = None,
 ) -> AttitudeSeries:
     """Resolve the control sensors' readings at the first one's epochs.
@@ -121,6 +131,8 @@ def resolve_mission_pass(
         names: The three control sensors (each reads the single field of its stream).
         sensors: The catalogue.
         initial: Attitude before the first epoch.
+        initial_omega_body: Its mean rotation vector, rad/s, satellite frame (default zero).
+        initial_t_ns: Its epoch, UTC int64 ns (default 1 ns before the first epoch).
         correction: Per control sensor, values to subtract at the first sensor's epochs (a
             rate gyro's bias as a filter estimated it).
     """
@@ -146,7 +158,10 @@ def resolve_mission_pass(
         if correction and name in correction:
             values[:, j] -= correction[name]
     scene = mission_scene(mission, orbit, t_ns)
-    return resolve_pass([sensors[n] for n in names], values, scene, initial=initial)
+    return resolve_pass(
+        [sensors[n] for n in names], values, scene, initial=initial,
+        initial_omega_body=initial_omega_body, initial_t_ns=initial_t_ns,
+    )  # fmt: skip
 
 
 def mission_scene(mission: Mission, orbit: OrbitSource, t_ns: NDArray[np.int64]) -> Scene:

@@ -17,7 +17,7 @@ another branch than the filter's: its attitude departs from the smoothed one by 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -77,11 +77,9 @@ def solve_setpoints(
             if isinstance(sensors[name], RateGyro):
                 correction[name] = smoothed.bias[k] @ sensors[name].axis_body()
                 removed.append(name)
-    start = np.flatnonzero(np.all(np.isfinite(q_s), axis=1))
-    initial = Rotation.from_quat(q_s[start[0]]) if start.size else None
     series = resolve_mission_pass(
         inputs.mission, inputs.recorded, inputs.orbit, names, sensors,
-        initial=initial, correction=correction,
+        **_initial_state(t_ns, smoothed, first, q_s), correction=correction,
     )  # fmt: skip
     cov = solution_covariance(
         [sensors[n] for n in names], mission_scene(inputs.mission, inputs.orbit, first),
@@ -94,6 +92,30 @@ def solve_setpoints(
     # two independent estimates: their difference has the sum of their covariances
     comparison = Comparison('three_setpoint', first[ok], error, smoothed.p[k[ok], :3, :3] + cov[ok])
     return SetpointSolutions(series, comparison, tuple(removed), cov)
+
+
+def _initial_state(
+    t_ns: NDArray[np.int64], smoothed: SmoothedPass, first: NDArray[np.int64], q_s: NDArray
+) -> dict[str, Any]:
+    """The smoothed attitude one control step before the first epoch, its epoch and its rate.
+
+    A kinematic setpoint needs the step into the first epoch; where the smoothed attitude
+    does not reach that far back, the first epoch's own, 1 ns before it (as before).
+    """
+    start = np.flatnonzero(np.all(np.isfinite(q_s), axis=1))
+    if not start.size:
+        return {'initial': None}
+    step = int(np.median(np.diff(first))) if first.size > 1 else 0
+    t0 = int(first[start[0]])
+    if step > 0 and t0 - 2 * step >= int(t_ns[0]):
+        q2, _ = interpolate_attitude(
+            t_ns, smoothed.q, np.array([t0 - 2 * step, t0 - step]), method='LINEAR'
+        )
+        if np.all(np.isfinite(q2)):
+            r = Rotation.from_quat(q2)
+            omega = -(r[1] * r[0].inv()).as_rotvec() / (step * 1e-9)
+            return {'initial': r[1], 'initial_t_ns': t0 - step, 'initial_omega_body': omega}
+    return {'initial': Rotation.from_quat(q_s[start[0]])}
 
 
 def _residual_bias_variance(names, sensors, correction, smoothed, k) -> NDArray[np.float64]:

@@ -138,9 +138,9 @@ def leo_setpoint_tables(sc: LeoScenario) -> str:
     """Mission tables for a three-setpoint resolution of the ``leo`` pass in the replay.
 
     MARMOTTES's classic Earth-pointing law: the Earth sensor's roll and pitch and the yaw
-    gyro. Not in the scenario's mission file by default: the mixed geometric-kinematic law is
-    solved epoch by epoch (about 45 ms each here), too slow for a whole pass in a routine
-    replay; append it for a cross-check of a span.
+    gyro (a mixed geometric-kinematic law, chained by the shortcut). Not in the scenario's
+    mission file by default; append it to cross-check the filter with the three-setpoint
+    solutions.
     """
     return _LEO_SETPOINTS.format(
         earth=np.degrees(sc.earth_noise), gyro=np.degrees(sc.gyro_arw * np.sqrt(sc.gyro_rate_hz))

@@ -4,7 +4,12 @@
    setpoints (Sun aspect angle, Canopus angle) and one dihedral sun-sensor angle, resolved with
    ``resolve_pass`` (block shortcut first, full scan when it fails), against a per-epoch loop of
    scipy ``Rotation.align_vectors`` on the same two vectors, measured in the same run.
-2. Solutions per second of the full family scan (no shortcut) for each control-law type.
+2. For each law type with kinematic setpoints (GGK: Earth roll, pitch and a yaw gyro; GKK: the
+   Earth roll and two gyros; KKK: three gyros), a 100,000-epoch pass at 10 Hz (the
+   tests' own truth, ``tests/reconstruct/test_chain_shortcut.py``) through the chained
+   shortcut, against the per-epoch resolver (``ThreeSetpointResolver.solve`` from the previous
+   epoch's solution, MARMOTTES's own loop) on its first 300 epochs, in the same run.
+3. Solutions per second of the full family scan (no shortcut) for each control-law type.
 
 Run: python tests/bench/bench_resolver.py [--runs 3] [--epochs 100000]
 """
@@ -62,6 +67,7 @@ def main() -> None:
     )
 
     resolver = ThreeSetpointResolver()
+    _mixed_laws(n, args.runs, resolver)
     rng = np.random.default_rng(0)
 
     def unit() -> np.ndarray:
@@ -93,6 +99,57 @@ def main() -> None:
             resolver.solve(sps, prev)
         rate = len(cases) / (time.perf_counter() - a)
         print(f'full scan {kinds}: {rate:,.1f} solutions/s')
+
+
+def _mixed_laws(n: int, runs: int, resolver) -> None:
+    """Each law with kinematic setpoints over an n-epoch pass: the chain against per-epoch."""
+    from reconstruct.pass_resolution import resolve_pass
+    from reconstruct.resolver import Geometric, Kinematic, PreviousState
+    from sensors.setpoints import KinematicSetpoint
+    from tests.reconstruct.test_chain_shortcut import _earth, _gyro, _pass
+
+    scene, truth, omega = _pass(n)
+    laws = {
+        'GGK': [_earth('roll', [1, 0, 0]), _earth('pitch', [0, 1, 0]), _gyro('yaw', [0, 0, 1])],
+        'GKK': [_earth('roll', [1, 0, 0]), _gyro('gy', [0, 1, 0]), _gyro('gz', [0, 0, 1])],
+        'KKK': [_gyro('gx', [1, 0, 0]), _gyro('gy', [0, 1, 0]), _gyro('gz', [0, 0, 1])],
+    }  # fmt: skip
+    for name, sensors in laws.items():
+        values = np.column_stack(
+            [s.measure_rate(omega) if s.kind.value == 'kinematic' else s.measure(scene, truth)
+             for s in sensors]
+        )  # fmt: skip
+        rates, series = [], None
+        for _ in range(runs):
+            a = time.perf_counter()
+            series = resolve_pass(
+                sensors, values, scene, initial=truth[0], initial_omega_body=omega[0]
+            )
+            rates.append(n / (time.perf_counter() - a))
+        ok = series.solved
+        err = (Rotation.from_quat(series.body_from_gcrf_xyzw[ok]) * truth[ok].inv()).magnitude()
+        # the peer: MARMOTTES's per-epoch loop, each epoch from the previous solution
+        m = 300
+        sps = [s.setpoint(values[:m, j], scene.take(np.arange(m))) for j, s in enumerate(sensors)]
+        prev_att, prev_w = truth[0], omega[0]
+        a = time.perf_counter()
+        for i in range(1, m):
+            row = [
+                Kinematic.from_setpoint(sp, i) if isinstance(sp, KinematicSetpoint)
+                else Geometric.from_setpoint(sp, i, threshold=1e-9)
+                for sp in sps
+            ]  # fmt: skip
+            sol = resolver.solve(row, PreviousState(prev_att, prev_w, 0.1))
+            if sol.body_from_gcrf is not None:
+                prev_att, prev_w = sol.body_from_gcrf, sol.omega_body
+        peer = (m - 1) / (time.perf_counter() - a)
+        o = statistics.median(rates)
+        print(
+            f'{name} pass of {n:,} epochs: {int(ok.sum()):,} solved '
+            f'(statuses {np.bincount(series.status).tolist()}), max error '
+            f'{np.nanmax(err):.1e} rad; shortcut {o:,.0f} epochs/s, per-epoch resolver '
+            f'{peer:,.1f} epochs/s, ratio {o / peer:,.0f}x'
+        )
 
 
 if __name__ == '__main__':

@@ -131,3 +131,55 @@ def test_ambiguity_runs_and_branch_departures_become_events(corrected):
         ('branch_change', int(t[30]), int(t[34])),
     ]
     assert events[0].values == {'epochs': 6, 'max_candidates': 2}
+
+
+def test_a_90_minute_pass_at_10_hz_is_resolved_whole_by_both_commands(tmp_path, capsys):
+    """The mixed law (Earth roll, pitch, yaw gyro) over 54,000 epochs: every epoch solved
+    through the chained shortcut, none off the truth's branch, by ``marmotte reconstruct``
+    (from the truth's first attitude, as a user would give a star tracker's) and the replay."""
+    import dataclasses
+    import time
+
+    import pyarrow.parquet as pq
+
+    from replay.cli import main
+    from replay.simulation.pass_writer import write_scenario
+
+    sc = dataclasses.replace(LeoScenario(planted=()), earth_rate_hz=10.0)
+    path, mission, _ = write_scenario(sc, tmp_path / 'p.mcap')
+    mission.write_text(mission.read_text() + '\n' + leo_setpoint_tables(sc))
+    marks: list[tuple[str, float]] = []
+    t0 = time.perf_counter()
+    res = run_replay(
+        load_replay_inputs(path, mission), progress=lambda m: marks.append((m, time.perf_counter()))
+    )
+    replay_s = time.perf_counter() - t0
+    names = [m for m, _ in marks]
+    k = names.index('three-setpoint solutions')
+    resolution_s = marks[k + 1][1] - marks[k][1]
+    series = res.setpoints.series
+    assert len(series) == 54_000 and series.solved.all()
+    assert not [e for e in res.events if e.kind in ('solution_ambiguity', 'branch_change')]
+    t_q, q = res.inputs.values('truth')
+    truth = q[np.searchsorted(t_q, series.t_ns), :4]
+    err = np.degrees(np.linalg.norm(attitude_error(truth, series.body_from_gcrf_xyzw), axis=1))
+    # a branch jump is a step of degrees; the Earth sensor's noise (0.086°) and the yaw gyro's
+    # drift between bias estimates keep every epoch within a few tenths
+    assert err.max() < 1.0
+    first = ', '.join(repr(float(x)) for x in truth[0])
+    text = mission.read_text().replace(
+        'remove_filter_bias = true', f'remove_filter_bias = true\ninitial_attitude_xyzw = [{first}]'
+    )
+    mission.write_text(text)
+    assert (
+        main(['reconstruct', str(path), '--config', str(mission), '-o', str(tmp_path / 'r')]) == 0
+    )
+    table = pq.read_table(tmp_path / 'r' / 'attitude.parquet')
+    status = table.column('status').to_numpy()
+    with capsys.disabled():
+        print(
+            f'\nmixed law, 54,000 epochs at 10 Hz: three-setpoint step {resolution_s:.2f} s of the '
+            f"replay's {replay_s:.1f} s, max error "
+            f'{err.max():.3f}°; marmotte reconstruct: {int((status == 0).sum()):,} solved'
+        )
+    assert (status == 0).all()
