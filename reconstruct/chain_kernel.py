@@ -28,6 +28,8 @@ KINEMATIC = 1
 #: this, rad: rounding in the step's rotation. Over a step of 1 ns (an initial attitude given
 #: at the first epoch) the rate itself cannot be checked, only that the attitude did not turn.
 ANGLE_FLOOR = 1e-12
+#: A step shorter than this (s) gives no rate: the next step keeps the rate before it.
+MIN_RATE_STEP_S = 1e-3
 
 
 @njit(cache=True, inline='always')
@@ -181,10 +183,11 @@ def chain_loop(
         corr[k] = np.sqrt(tot0 * tot0 + tot1 * tot1 + tot2 * tot2)
         cond[k] = 1.0 / abs(det) if det != 0.0 else np.inf
         q_out[k, 0], q_out[k, 1], q_out[k, 2], q_out[k, 3] = q
-        d = _qmul(q[0], q[1], q[2], q[3], -p[0], -p[1], -p[2], p[3])
-        f = _log(d[0], d[1], d[2], d[3])
-        w = (-f[0] / hk, -f[1] / hk, -f[2] / hk)
-        w_out[k, 0], w_out[k, 1], w_out[k, 2] = w
+        if hk >= MIN_RATE_STEP_S:
+            d = _qmul(q[0], q[1], q[2], q[3], -p[0], -p[1], -p[2], p[3])
+            f = _log(d[0], d[1], d[2], d[3])
+            w = (-f[0] / hk, -f[1] / hk, -f[2] / hk)
+            w_out[k, 0], w_out[k, 1], w_out[k, 2] = w
         if not (ok and corr[k] < max_correction and cond[k] < max_condition):
             return k, q_out, res_out, w_out, corr, cond
         p = q
@@ -237,8 +240,9 @@ def chain_reference(
         res_out[k] = res / scale
         corr[k], cond[k] = np.linalg.norm(total), 1.0 / abs(det) if det else np.inf
         q_out[k] = qq
-        w = -(q * p.inv()).as_rotvec() / hk
-        w_out[k] = w
+        if hk >= MIN_RATE_STEP_S:
+            w = -(q * p.inv()).as_rotvec() / hk
+            w_out[k] = w
         ok = np.all(np.abs(res) <= bound)
         if not (ok and corr[k] < max_correction and cond[k] < max_condition):
             return k, q_out, res_out, w_out, corr, cond
@@ -257,4 +261,11 @@ def _left_jacobian_inverse(phi: NDArray) -> NDArray:
     return np.eye(3) - 0.5 * hat + c * hat @ hat
 
 
-__all__ = ['ANGLE_FLOOR', 'GEOMETRIC', 'KINEMATIC', 'chain_loop', 'chain_reference']
+__all__ = [
+    'ANGLE_FLOOR',
+    'GEOMETRIC',
+    'KINEMATIC',
+    'MIN_RATE_STEP_S',
+    'chain_loop',
+    'chain_reference',
+]

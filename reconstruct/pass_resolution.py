@@ -13,6 +13,7 @@ Epochs are those of the first control sensor; the others' values are interpolate
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -21,8 +22,9 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from reconstruct.block_shortcut import shortcut_block, shortcut_chain
-from reconstruct.chain_kernel import GEOMETRIC, KINEMATIC
+from reconstruct.chain_kernel import GEOMETRIC, KINEMATIC, MIN_RATE_STEP_S
 from reconstruct.filter_measurements import wrap_angle
+from reconstruct.observability import singular_values
 from reconstruct.resolver import (
     Geometric,
     Kinematic,
@@ -51,6 +53,8 @@ class AttitudeSeries:
         candidates: Number of accepted solutions at each epoch.
         residuals: Residual of each control setpoint at the chosen attitude, (N, 3).
         sensors: Names of the three control sensors.
+        singular: Singular values σ1 ≥ σ2 ≥ σ3 of the setpoints' rows at the solution
+            (``reconstruct.observability``), (N, 3); NaN where unsolved.
     """
 
     t_ns: NDArray[np.int64]
@@ -60,9 +64,18 @@ class AttitudeSeries:
     candidates: NDArray[np.int64]
     residuals: NDArray[np.float64]
     sensors: tuple[str, str, str]
+    singular: NDArray[np.float64] | None = None
 
     def __len__(self) -> int:
         return int(self.t_ns.shape[0])
+
+    @property
+    def condition(self) -> NDArray[np.float64]:
+        """σ1/σ3: how much a residual is amplified into attitude error (NaN where unknown)."""
+        if self.singular is None:
+            return np.full(len(self), np.nan)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            return self.singular[:, 0] / self.singular[:, 2]
 
     @property
     def solved(self) -> NDArray[np.bool_]:
@@ -71,6 +84,8 @@ class AttitudeSeries:
 
 
 _CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
+#: A control's readings further apart than this many median steps are a gap (not bridged).
+GAP_FACTOR = 5.0
 
 
 def interpolate_values(
@@ -80,11 +95,23 @@ def interpolate_values(
     *,
     angle: bool,
 ) -> NDArray[np.float64]:
-    """Values at ``t_ns`` by linear interpolation; NaN outside the source span."""
+    """Values at ``t_ns`` by linear interpolation; NaN outside the source span and in its gaps.
+
+    A gap is a step between two source samples longer than ``GAP_FACTOR`` times the median
+    step (a sensor out of view for part of the orbit): nothing is made up across it.
+    """
+    if src_t_ns.size == 0:
+        return np.full(t_ns.shape, np.nan)
     v = np.unwrap(values) if angle else values
     x = (src_t_ns - src_t_ns[0]).astype(np.float64)
     xi = (t_ns - src_t_ns[0]).astype(np.float64)
     out = np.interp(xi, x, v, left=np.nan, right=np.nan)
+    if src_t_ns.size > 2:
+        steps = np.diff(src_t_ns)
+        right = np.clip(np.searchsorted(src_t_ns, t_ns, side='left'), 1, src_t_ns.size - 1)
+        exact = src_t_ns[right] == t_ns
+        wide = steps[right - 1] > GAP_FACTOR * np.median(steps)
+        out[wide & ~exact] = np.nan
     return wrap_angle(out) if angle else out
 
 
@@ -211,8 +238,8 @@ def _solve_one(
             q = -q
         quats[i] = q
         res[i] = sol.residuals
-        if prev is not None:
-            omegas[i] = sol.omega_body
+        if prev is not None and abs(prev.h) >= MIN_RATE_STEP_S:
+            omegas[i] = sol.omega_body  # (a 1 ns step from the initial attitude gives no rate)
             prev_omega = sol.omega_body
         prev_att = sol.body_from_gcrf
         prev_t = int(scene.t_ns[i])
@@ -319,9 +346,13 @@ def _try_block(
     span = (int(t[k - 1]) - cursor.t_ns) * 1e-9
     whole = rotvec_from_xyzw(compose_xyzw(q[0], q[-1] * _CONJ))
     # The block's mean rate, when it turned well short of π (no aliasing).
-    cursor.mean_omega = whole / span if np.linalg.norm(whole) < 1.0 else None
+    ok = np.linalg.norm(whole) < 1.0 and span >= MIN_RATE_STEP_S
+    cursor.mean_omega = whole / span if ok else None
     cursor.att = Rotation.from_quat(q[-1])
-    cursor.omega, cursor.t_ns = series.omega_body[taken[-1]], int(t[k - 1])
+    last = series.omega_body[taken[-1]]
+    if np.all(np.isfinite(last)):  # (none over a 1 ns step from the initial attitude)
+        cursor.omega = last
+    cursor.t_ns = int(t[k - 1])
     # Grow while whole blocks pass; after a failure, size the next block from where this one
     # failed (the trouble is likely near) rather than only halving.
     b = cursor.block
@@ -401,7 +432,18 @@ def resolve_pass(
             i, sensors, setpoints, values, scene, resolver, cursor.att, cursor.omega,
             cursor.t_ns, series,
         )  # fmt: skip
-    return series
+    return _with_singular_values(series, law, initial)
+
+
+def _with_singular_values(
+    series: AttitudeSeries, law: _LawArrays, initial: Rotation | None
+) -> AttitudeSeries:
+    """The series with its observability (the step into each epoch from the epoch before)."""
+    q = series.body_from_gcrf_xyzw
+    first = initial.as_quat()[None] if initial is not None else np.full((1, 4), np.nan)
+    q_prev = np.concatenate([first, q[:-1]])
+    sv = singular_values(law.kinds, law.targets, law.axes, q, q_prev)
+    return dataclasses.replace(series, singular=sv)
 
 
 __all__ = ['AttitudeSeries', 'interpolate_values', 'resolve_pass']

@@ -182,6 +182,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         path, mission, truth = write_pass(
             args.scenario, Path(args.output), fmt=args.format, planted=planted,
             duration_s=args.duration, seed=args.seed, progress=step,
+            three_setpoint=args.three_setpoint,
         )  # fmt: skip
     sys.stdout.write(f'{path}\n{mission}\n')
     for kind in truth.anomalies:

@@ -127,6 +127,11 @@ def command_parser(
         help='anomalies, comma-separated ("" for none): leo bias_step, stuck_mag, star_tracker_dropout, time_jump; hipparcos bias_step, star_tracker_dropout, misexecuted_jet; rendezvous bias_step, star_tracker_dropout, misexecuted_impulse',
     )
     p.add_argument('--duration', type=float, help='pass length, s (default 5400)')
+    p.add_argument(
+        '--three-setpoint', action='store_true',
+        help='leo only: add a side two-axis sun sensor and resolve Earth roll, pitch and the '
+        "Sun's azimuth (three geometric setpoints), fed to the filter",
+    )  # fmt: skip
     p.add_argument('--seed', type=int, help="random seed (default: the scenario's own)")
     p.add_argument('--quiet', action='store_true', help='no progress bar')
     p.add_argument(

@@ -33,6 +33,12 @@ TABLES: tuple[Table, ...] = (
                 "In a replay: subtract the filter's gyro bias from rate-gyro controls",
                 'true',
             ),
+            plain_key(
+                'feed_filter',
+                'bool',
+                "In a replay: filter the solutions in place of the controls' raw readings",
+                'false',
+            ),
         ),
     ),
     Table(

@@ -337,6 +337,39 @@ def compare_with_plan(inputs: ReplayInputs) -> PlanComparison:
 REPLAY_STEPS = 6  # the steps run_replay announces to ``progress``
 
 
+def _filter_and_smooth(inputs: ReplayInputs, fi: FilterInputs, q0, kick, step):
+    """The filter and the smoother; with misalignments estimated, once more without them.
+
+    Returns:
+        (filter inputs as filtered, record, smoothed pass with the misalignment budget,
+        misalignments, whether they were taken out).
+    """
+    rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
+    step('smoother')
+    sm = rts_smooth(rec)
+    misalignments = sensor_misalignments(fi, sm, rec)
+    applied = bool(inputs.settings.estimate_misalignment and misalignments)
+    if applied:
+        # the same pass again with each sensor's misalignment taken out of its readings
+        fi = corrected(fi, misalignments)
+        rec = run_mekf(
+            fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick
+        )
+        sm = rts_smooth(rec)
+    return fi, rec, _with_budget(fi, sm, rec, misalignments, applied), misalignments, applied
+
+
+def _with_budget(fi: FilterInputs, sm, rec, misalignments, applied: bool):
+    """The smoothed pass with the misalignment budget in its covariance (where it matters)."""
+    budget = misalignment_covariance(fi, sm, rec, misalignments, applied=applied)
+    if budget is None:
+        return sm
+    # where only the vector sensors hold the attitude, their misalignment is in its error
+    p = sm.p.copy()
+    p[:, :3, :3] += budget
+    return replace(sm, p=p)
+
+
 def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = None) -> ReplayResult:
     """Filter, smooth, predict, compare and find events (see the module docstring).
 
@@ -351,24 +384,21 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
     step('bias steps')
     steps, kick = bias_step_kicks(inputs, fi.t_ns)
     step('filter')
-    rec = run_mekf(fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick)
-    step('smoother')
-    sm = rts_smooth(rec)
-    misalignments = sensor_misalignments(fi, sm, rec)
-    if inputs.settings.estimate_misalignment and misalignments:
-        # the same pass again with each sensor's misalignment taken out of its readings
-        fi = corrected(fi, misalignments)
-        rec = run_mekf(
-            fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick
-        )
-        sm = rts_smooth(rec)
-    applied = bool(inputs.settings.estimate_misalignment and misalignments)
-    budget = misalignment_covariance(fi, sm, rec, misalignments, applied=applied)
-    if budget is not None:
-        # where only the vector sensors hold the attitude, their misalignment is in its error
-        p = sm.p.copy()
-        p[:, :3, :3] += budget
-        sm = replace(sm, p=p)
+    fi, rec, sm, misalignments, applied = _filter_and_smooth(inputs, fi, q0, kick, step)
+    setpoints = None
+    if 'reconstruct' in inputs.config:
+        from replay.analysis.setpoint_solutions import fed_filter_inputs, solve_setpoints
+
+        step('three-setpoint solutions')
+        setpoints = solve_setpoints(inputs, fi.t_ns, sm)
+        if inputs.config['reconstruct'].get('feed_filter', False):
+            # the solutions in the filter in place of the controls' raw readings, once more
+            step('filter with the three-setpoint solutions')
+            fi = fed_filter_inputs(inputs, fi, setpoints)
+            rec = run_mekf(
+                fi.t_ns, fi.gyro, fi.measurements, q0, settings=inputs.settings, bias_kick=kick
+            )
+            sm = _with_budget(fi, rts_smooth(rec), rec, misalignments, applied)
     step('prediction and comparisons')
     pred = prediction_provider(inputs.mission, inputs.orbit)
     pred_q = None
@@ -388,12 +418,9 @@ def run_replay(inputs: ReplayInputs, progress: Callable[[str], None] | None = No
         name = (inputs.config.get('compare') or {}).get(key)
         if name and name in inputs.recorded:
             res.comparisons[key] = _compare(name, inputs.values(name), fi.t_ns, sm.q, cov)
-    if 'reconstruct' in inputs.config:
-        from replay.analysis.setpoint_solutions import solve_setpoints
-
-        step('three-setpoint solutions')
-        res.setpoints = solve_setpoints(inputs, fi.t_ns, sm)
-        res.comparisons['three_setpoint'] = res.setpoints.comparison
+    if setpoints is not None:
+        res.setpoints = setpoints
+        res.comparisons['three_setpoint'] = setpoints.comparison
     if inputs.plan is not None:
         step('plan comparison')
         res.plan = compare_with_plan(inputs)

@@ -47,6 +47,7 @@ geometry_msgs/Vector3 omega_body
 uint8 status
 uint32 candidates
 float64[3] residuals
+float64[3] singular_values
 """
 
 
@@ -141,6 +142,9 @@ def resolve_mission_pass(
     t_ns = first.t_ns
     values = np.empty((t_ns.size, 3))
     for j, name in enumerate(names):
+        if name not in passed:  # a control that read nothing this pass: no solution anywhere
+            values[:, j] = np.nan
+            continue
         stream = passed[name]
         if len(stream.columns) != 1:
             raise MissionConfigError(
@@ -186,6 +190,10 @@ def _columns(series: AttitudeSeries) -> dict[str, np.ndarray]:
     cols['candidates'] = series.candidates
     for i, name in enumerate(series.sensors):
         cols[f'residual_{name}'] = series.residuals[:, i]
+    sv = series.singular if series.singular is not None else np.full((len(series), 3), np.nan)
+    for i in range(3):
+        cols[f'sigma_{i + 1}'] = sv[:, i]
+    cols['condition'] = series.condition
     return cols
 
 
@@ -218,6 +226,9 @@ def write_attitude_series(series: AttitudeSeries, out_dir: Path) -> list[Path]:
                 'status': series.status,
                 'candidates': series.candidates,
                 'residuals': np.nan_to_num(series.residuals),
+                'singular_values': np.nan_to_num(
+                    series.singular if series.singular is not None else np.zeros((len(series), 3))
+                ),
             }, 'body'),
         ):  # fmt: skip
             cid = writer.add_channel(

@@ -16,6 +16,7 @@ another branch than the filter's: its attitude departs from the smoothed one by 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -23,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from ingest.errors import MissionConfigError
 from reconstruct.pass_resolution import AttitudeSeries
 from replay.prediction.attitude_provider import interpolate_attitude
 from sensors.gyros import RateGyro
@@ -30,7 +32,7 @@ from sensors.gyros import RateGyro
 if TYPE_CHECKING:
     from reconstruct.attitude_smoother import SmoothedPass
     from replay.analysis.attitude_comparison import Comparison
-    from replay.analysis.replay_types import ReplayInputs
+    from replay.analysis.replay_types import FilterInputs, ReplayInputs
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,8 @@ def solve_setpoints(
     if table is None:
         return None
     names, sensors = control_sensors(inputs.mission)
+    if names[0] not in inputs.recorded:
+        return None  # the first control gives the epochs: silent, it leaves none to solve
     first = inputs.recorded[names[0]].t_ns
     q_s, _ = interpolate_attitude(t_ns, smoothed.q, first, method='LINEAR')
     k = np.clip(np.searchsorted(t_ns, first), 0, t_ns.size - 1)
@@ -92,6 +96,62 @@ def solve_setpoints(
     # two independent estimates: their difference has the sum of their covariances
     comparison = Comparison('three_setpoint', first[ok], error, smoothed.p[k[ok], :3, :3] + cov[ok])
     return SetpointSolutions(series, comparison, tuple(removed), cov)
+
+
+def fed_filter_inputs(
+    inputs: ReplayInputs, fi: FilterInputs, sol: SetpointSolutions
+) -> FilterInputs:
+    """The filter's inputs with the solutions in place of the control sensors' raw readings.
+
+    A filter sensor reading a control's topic loses its readings where a solution stands (they
+    are in it: counted twice, the filter would trust them twice), and keeps the others; the solved epochs join as a
+    quaternion measurement with their covariance (``as_filter_measurements``).
+
+    Raises:
+        MissionConfigError: A rate gyro among the controls reads the filter's gyro: the
+            solutions' yaw would be the filter's own integration, counted twice.
+    """
+    from reconstruct.solution_covariance import as_filter_measurements
+    from replay.analysis.reconstruct_command import control_sensors
+
+    mission = inputs.mission
+    names, sensors = control_sensors(mission)
+    topics = set().union(*(_topics(mission, n) for n in names))
+    gyro_topics = _topics(mission, inputs.gyro)
+    rates = [
+        n for n in names if isinstance(sensors[n], RateGyro) and _topics(mission, n) & gyro_topics
+    ]
+    if rates:
+        raise MissionConfigError(
+            mission.path, '[reconstruct] feed_filter',
+            "controls whose readings the filter does not already integrate",
+            f'{", ".join(rates)} reading the filter\'s gyro',
+        )  # fmt: skip
+    fed = as_filter_measurements(sol.series, sol.covariance, fi.t_ns)
+    solved = np.all(np.isfinite(fed.body_from_ref), axis=1)
+    kept = [
+        _without_readings(m, solved) if _topics(mission, m.name) & topics else m
+        for m in fi.measurements
+    ]
+    return dataclasses.replace(fi, measurements=[*kept, fed])
+
+
+def _topics(mission: Any, stream: str) -> set[str]:
+    spec = mission.streams.get(stream)
+    if spec is None:
+        return set()
+    return set(spec.topics or (spec.topic,))
+
+
+def _without_readings(m: Any, rows: NDArray[np.bool_]) -> Any:
+    """A filter sensor without its readings at ``rows`` (grid steps), the others kept."""
+    for data in ('body', 'body_from_ref', 'angles'):
+        if hasattr(m, data):
+            values = np.array(getattr(m, data), dtype=np.float64, copy=True)
+            values[rows] = np.nan
+            return dataclasses.replace(m, **{data: values})
+    msg = f'{m.name}: expected a measurement of a known kind, found {type(m).__name__}'
+    raise TypeError(msg)
 
 
 def _initial_state(
@@ -138,4 +198,4 @@ def _residual_bias_variance(names, sensors, correction, smoothed, k) -> NDArray[
     return out
 
 
-__all__ = ['SetpointSolutions', 'solve_setpoints']
+__all__ = ['SetpointSolutions', 'fed_filter_inputs', 'solve_setpoints']

@@ -4,7 +4,7 @@ Import it in Foxglove (Layouts → Import from file) beside ``replay.mcap`` to g
 building a panel by hand: a 3D panel on the spacecraft-centred frames (``body``,
 ``body_predicted``, ``body_onboard`` in ``gcrf``); plots of each attitude error's angle and
 per-axis error with the smoother's 3σ (deg), of the gyro bias (rad/s) and of each sensor's
-normalized innovation squared; a log panel on ``/events`` (and one on ``/timeline`` with an
+normalized innovation squared; with ``/three_setpoint``, its σ3 and candidate count; a log panel on ``/events`` (and one on ``/timeline`` with an
 attitude timeline). Only channels the replay wrote are
 named: a pass without a truth gets no truth plot.
 
@@ -80,6 +80,9 @@ def foxglove_layout(topics: list[str]) -> dict[str, Any]:
     if '/gyro_bias' in topics:
         series = [(f'/gyro_bias.{a}', f'bias {a}, rad/s') for a in 'xyz']
         plots.append(('Plot!gyro_bias', _plot('gyro bias (rad/s)', series)))
+    if '/three_setpoint' in topics:  # how well the three setpoints fix the attitude
+        series = [('/three_setpoint.sigma_3', 'σ3'), ('/three_setpoint.candidates', 'candidates')]
+        plots.append(('Plot!three_setpoint', _plot('three-setpoint observability', series)))
     residuals = sorted(t for t in topics if t.startswith('/residuals/'))
     if residuals:
         series = [(f'{t}.nis', f'{t.rsplit("/", 1)[-1]} NIS') for t in residuals]

@@ -11,7 +11,8 @@ Figures, in order: attitude in LVLH (3-2-1 Cardan angles) against the prediction
 availability strip (per-sensor readings, expected outages, events); the error against each
 comparison, with the smoother's ±3σ band against the truth and the pointing requirement
 against the prediction and the onboard estimate; the smoother's 3σ per axis; the gyro bias;
-with a plan, the relative position's deviation; per sensor, the normalized innovation with
+with a plan, the relative position's deviation; with three-setpoint solutions, their
+observability (σ3 of the setpoints' rows, candidate counts); per sensor, the normalized innovation with
 the χ² gate it is judged by.
 """
 
@@ -213,7 +214,8 @@ def error_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure]:
     """Per comparison, the error per body axis (deg) and what it is judged against.
 
     Against the truth, the smoother's ±3σ (its largest axis) as a band: a consistent smoother
-    stays inside. Against another estimate (prediction, onboard), the pointing requirement
+    stays inside; against the three-setpoint solutions, the band of both covariances and where
+    the two disagree beyond it. Against another estimate (prediction, onboard), the pointing requirement
     ``[events] pointing_error_deg`` on the total angle: the smoother's covariance says nothing
     of how far a prediction may be.
     """
@@ -223,16 +225,8 @@ def error_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure]:
         x = _ms(c.t_ns)
         err = np.degrees(c.error)
         traces: list = []
-        if key == 'truth':
-            s3 = np.degrees(3 * c.sigma.max(axis=1))
-            xb, up = plot_ready(x, s3)
-            traces += [
-                go.Scatter(x=xb, y=_y(up), mode='lines', line={'width': 0}, showlegend=False, hoverinfo='skip'),
-                go.Scatter(
-                    x=xb, y=_y(-up), mode='lines', line={'width': 0}, fill='tonexty',
-                    fillcolor='rgba(120,120,120,0.25)', name='±3σ (smoother, largest axis)',
-                ),
-            ]  # fmt: skip
+        if key in ('truth', 'three_setpoint'):
+            traces += _sigma_band(x, c, key)
         else:
             traces.append(_line(x, np.degrees(c.angle), 'total angle', '#222222'))
             span = [x[0], x[-1]] if x.size else []
@@ -247,6 +241,32 @@ def error_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure]:
         title = f'attitude error against {what} (body axes)'
         figs.append(_figure(series_layout(f'error-{key}', title, 'error (deg)'), traces, doc, res))
     return figs
+
+
+def _sigma_band(x: Any, c: Any, key: str) -> list:
+    """±3σ of the comparison (its largest axis) as a band, and where an axis is beyond it.
+
+    Against the three-setpoint solutions (two independent estimates, their covariances
+    summed) red markers show the epochs beyond: where the solutions and the filter disagree.
+    """
+    whose = 'smoother' if key == 'truth' else 'smoother + solutions'
+    xb, up = plot_ready(x, np.degrees(3 * c.sigma.max(axis=1)))
+    traces = [
+        go.Scatter(x=xb, y=_y(up), mode='lines', line={'width': 0}, showlegend=False, hoverinfo='skip'),
+        go.Scatter(
+            x=xb, y=_y(-up), mode='lines', line={'width': 0}, fill='tonexty',
+            fillcolor='rgba(120,120,120,0.25)', name=f'±3σ ({whose}, largest axis)',
+        ),
+    ]  # fmt: skip
+    if key == 'three_setpoint':
+        beyond = np.any(np.abs(c.error) > 3 * c.sigma, axis=1)
+        traces.append(
+            go.Scatter(
+                x=x[beyond], y=_y(np.degrees(c.angle[beyond])), mode='markers',
+                name='beyond the combined 3σ', marker={'color': SEVERITY_COLOURS['alarm'], 'size': 5},
+            )
+        )  # fmt: skip
+    return traces
 
 
 def sigma_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
@@ -279,6 +299,20 @@ def plan_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure | None:
     traces = [_line(x, dev[:, i], a, COLOURS[i]) for i, a in enumerate(_AXES)]
     title = 'relative position: flown − planned, target LVLH'
     return _figure(series_layout('plan', title, 'deviation (m)'), traces, doc, res)
+
+
+def observability_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure | None:
+    """With ``[reconstruct]``: σ3 of the setpoints' rows (0 at a tangency) and the candidates."""
+    if res.setpoints is None or res.setpoints.series.singular is None:
+        return None
+    series = res.setpoints.series
+    x = _ms(series.t_ns)
+    traces = [
+        _line(x, series.singular[:, 2], 'σ3 (rad per rad)', COLOURS[0]),
+        _line(x, series.candidates.astype(float), 'candidates', COLOURS[1], dash='dot'),
+    ]
+    title = 'three-setpoint observability: smallest singular value and candidate count'
+    return _figure(series_layout('observability', title, 'σ3 / count'), traces, doc, res)
 
 
 def _innovation_dof(res: ReplayResult) -> dict[str, int]:
@@ -337,9 +371,7 @@ def pass_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure]:
     figs = [attitude_figure(res, doc), availability_figure(res, doc)]
     figs += error_figures(res, doc)
     figs += [sigma_figure(res, doc), bias_figure(res, doc)]
-    plan = plan_figure(res, doc)
-    if plan is not None:
-        figs.append(plan)
+    figs += [f for f in (plan_figure(res, doc), observability_figure(res, doc)) if f is not None]
     figs += innovation_figures(res, doc)
     return figs
 

@@ -134,6 +134,8 @@ def _strings(number: int, values: Any, n: int) -> Part:
 
 def encode_rows(descriptor: Any, columns: dict[str, Any], n: int) -> list[bytes]:
     """Each row's serialized message (see the module docstring for ``columns``)."""
+    if n == 0:
+        return []  # a channel with no message this pass (a comparison without epochs)
     data, used = _encode(descriptor, columns, n)
     flat = data[used].tobytes()
     ends = np.cumsum(used.sum(axis=1)).tolist()

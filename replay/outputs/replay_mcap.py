@@ -27,6 +27,10 @@ Our own channels (messages in package ``marmotte``, schemas embedded like Foxglo
 - ``/gyro_bias`` (``marmotte.GyroBias``): the smoothed bias and its 3σ, rad/s.
 - ``/plan/deviation`` (``marmotte.PlanDeviation``), with a plan: flown − planned relative
   state in the target's LVLH frame, m and m/s, and whether it is outside the terminal box.
+- ``/three_setpoint`` (``marmotte.ThreeSetpoint``), with ``[reconstruct]``: each epoch's
+  status, candidate count, the singular values σ1 ≥ σ2 ≥ σ3 of the setpoints' rows and their
+  condition σ1/σ3 (``reconstruct.observability``: σ3 → 0 at a tangency or bifurcation), and
+  the three residuals (rad, or rad/s for a rate).
 - ``/events`` and ``/expected_outages`` (``foxglove.Log``): one message at each event's start
   (level from its severity; ``name`` is the event kind), and each geometric outage.
 - ``/timeline`` (``foxglove.Log``), with a ``[prediction] timeline``: one message at each leg's
@@ -81,6 +85,18 @@ _MESSAGES: dict[str, list[tuple[str, int]]] = {
         ('vy', _DOUBLE),
         ('vz', _DOUBLE),
         ('outside_box', _DOUBLE),
+    ],
+    'ThreeSetpoint': [
+        ('timestamp', _MESSAGE),
+        ('status', _STRING),
+        ('candidates', _DOUBLE),
+        ('sigma_1', _DOUBLE),
+        ('sigma_2', _DOUBLE),
+        ('sigma_3', _DOUBLE),
+        ('condition', _DOUBLE),
+        ('residual_1', _DOUBLE),
+        ('residual_2', _DOUBLE),
+        ('residual_3', _DOUBLE),
     ],
     'GyroBias': [
         ('timestamp', _MESSAGE),
@@ -316,6 +332,9 @@ def _add_series(res: ReplayResult, queue: _Queue, ctx: Any) -> None:
     )  # fmt: skip
     queue.add(_channel('/gyro_bias', 'GyroBias', ctx), '/gyro_bias', t, messages)
 
+    if res.setpoints is not None:
+        _add_three_setpoint(res.setpoints.series, queue, ctx)
+
     if res.plan is not None:
         d, t_p = res.plan.deviation_lvlh, res.plan.t_utc_ns
         messages = _records(
@@ -325,6 +344,24 @@ def _add_series(res: ReplayResult, queue: _Queue, ctx: Any) -> None:
         queue.add(
             _channel('/plan/deviation', 'PlanDeviation', ctx), '/plan/deviation', t_p, messages
         )
+
+
+def _add_three_setpoint(series: Any, queue: _Queue, ctx: Any) -> None:
+    """``/three_setpoint``: each epoch's status, candidates, observability and residuals."""
+    from reconstruct.status import SolutionStatus
+
+    n = len(series)
+    sv = series.singular if series.singular is not None else np.full((n, 3), np.nan)
+    names = np.array([s.name.lower() for s in SolutionStatus])[series.status]
+    r = series.residuals
+    messages = _records(
+        'ThreeSetpoint', series.t_ns, status=names, candidates=series.candidates.astype(float),
+        sigma_1=sv[:, 0], sigma_2=sv[:, 1], sigma_3=sv[:, 2], condition=series.condition,
+        residual_1=r[:, 0], residual_2=r[:, 1], residual_3=r[:, 2],
+    )  # fmt: skip
+    queue.add(
+        _channel('/three_setpoint', 'ThreeSetpoint', ctx), '/three_setpoint', series.t_ns, messages
+    )
 
 
 def _add_logs(res: ReplayResult, queue: _Queue, ctx: Any) -> None:

@@ -103,7 +103,11 @@ def _comparison_summary(res: ReplayResult) -> dict[str, Any]:
         comparisons[key] = {
             'count': int(c.t_ns.size),
             'angle_deg': _stats(np.degrees(c.angle)),
-            'per_axis_rms_deg': np.degrees(np.sqrt(np.mean(c.error**2, axis=0))).tolist(),
+            'per_axis_rms_deg': (
+                np.degrees(np.sqrt(np.mean(c.error**2, axis=0))).tolist()
+                if c.t_ns.size
+                else [None, None, None]
+            ),
             'inside_3sigma': c.inside_3sigma,
             'inside_3sigma_axes': c.inside_3sigma_axes,
             'mean_nees': float(np.mean(c.nees)) if c.t_ns.size else float('nan'),
@@ -124,6 +128,30 @@ def _setpoint_summary(res: ReplayResult) -> dict[str, Any]:
         'epochs': int(series.t_ns.size),
         'status_counts': {st.name.lower(): int(counts[st]) for st in SolutionStatus},
         'bias_removed': list(res.setpoints.bias_removed),
+        'observability': _observability(series),
+    }
+
+
+#: A condition number above this amplifies the sensors' noise tenfold into attitude error.
+WEAK_CONDITION = 10.0
+
+
+def _observability(series: Any) -> dict[str, Any]:
+    """The solutions' smallest σ3, median and largest condition, epochs beyond WEAK_CONDITION."""
+    cond = series.condition
+    known = np.isfinite(cond)
+    if not known.any():
+        return {
+            'sigma3_min': None,
+            'condition_median': None,
+            'condition_max': None,
+            'weak_epochs': 0,
+        }
+    return {
+        'sigma3_min': float(np.nanmin(series.singular[:, 2])),
+        'condition_median': float(np.median(cond[known])),
+        'condition_max': float(cond[known].max()),
+        'weak_epochs': int((cond[known] > WEAK_CONDITION).sum()),
     }
 
 
@@ -278,7 +306,9 @@ def write_outputs(
     counts = write_replay_mcap(res, out / 'replay.mcap')
     written['mcap'] = out / 'replay.mcap'
     step('foxglove-layout.json')
-    written['layout'] = write_foxglove_layout(sorted(counts), out / 'foxglove-layout.json')
+    # a channel without a message is not in the file: no panel may name it
+    written_topics = sorted(t for t, n in counts.items() if n > 0)
+    written['layout'] = write_foxglove_layout(written_topics, out / 'foxglove-layout.json')
     step('attitude.aem')
     written['aem'] = write_attitude_aem(res, out / 'attitude.aem')
     if isinstance(res.predictor, AttitudeTimeline):  # the plan, leg by leg, for flight dynamics

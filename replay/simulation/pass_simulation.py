@@ -89,6 +89,10 @@ class LeoScenario:
     earth_misalignment_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the same, Earth sensor
     earth_rate_hz: float = 2.0
     earth_noise: float = 1.5e-3  # rad
+    # a fine two-axis sun sensor on the side (boresight +x, the ram face), for a law of three
+    # geometric setpoints (sensors 'side_sun'): its angles' noise and its field's half-angle
+    side_sun_noise: float = 5e-4  # rad
+    side_sun_fov_deg: float = 60.0
     star_rate_hz: float = 2.0
     star_noise: float = 3e-5  # rad, 1σ about each axis across the boresight
     star_roll_noise: float = 2.4e-4  # rad, 1σ about the boresight (8× worse, as trackers are)
@@ -211,6 +215,21 @@ def _attitude_frame(sc: LeoScenario) -> str:
     return 'gcrf' if sc.attitude_reading == 'ros' else 'body'
 
 
+def _side_sun_angles(
+    sc: LeoScenario, q_body_from_gcrf: NDArray, scene: Scene, rng: np.random.Generator
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """The side sun sensor (boresight +x): where it sees the Sun, and its two angles, rad.
+
+    alpha: the Sun's azimuth about body +z from +x, atan2(u·y, u·x); beta: its elevation
+    toward +z, atan2(u·z, u·x) (u the unit Sun direction in body axes), each with noise.
+    """
+    to_sun = scene.sun_gcrf - scene.r_gcrf
+    u = rotate_xyzw(q_body_from_gcrf, to_sun / np.linalg.norm(to_sun, axis=1, keepdims=True))
+    seen = ~in_eclipse(scene) & (u[:, 0] > np.cos(np.radians(sc.side_sun_fov_deg)))
+    angles = np.column_stack([np.arctan2(u[:, 1], u[:, 0]), np.arctan2(u[:, 2], u[:, 0])])
+    return seen, angles + rng.normal(0.0, sc.side_sun_noise, angles.shape)
+
+
 def simulate_attitude_sensors(
     sc: LeoScenario, store: Any = None
 ) -> tuple[list[tuple[str, str, NDArray, NDArray, str]], PlantedTruth]:
@@ -323,6 +342,14 @@ def simulate_attitude_sensors(
         add(
             '/earth_sensor', EARTH_SENSOR_ANGLES, t_e,
             {'roll': angles[:, 0], 'pitch': angles[:, 1]}, 'body',
+        )  # fmt: skip
+    if 'side_sun' in sc.sensors:
+        t_ss = sample_grid(t0, sc.duration_s, sc.sun_rate_hz)
+        q_ss, scene_ss = truth_at(t_ss)
+        seen, angles = _side_sun_angles(sc, q_ss, scene_ss, rng)
+        add(
+            '/side_sun', SUN_SENSOR_ANGLES, t_ss[seen],
+            {'alpha': angles[seen, 0], 'beta': angles[seen, 1]}, 'body',
         )  # fmt: skip
     if 'star_tracker' in sc.sensors:
         # star tracker: blinded by the Sun near its boresight; planted dropout

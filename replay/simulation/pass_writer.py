@@ -45,6 +45,7 @@ def write_pass(
     duration_s: float | None = None,
     seed: int | None = None,
     progress: Callable[[str], None] | None = None,
+    three_setpoint: bool = False,
 ) -> tuple[Path, Path, PlantedTruth]:
     """Simulate a scenario and write the pass, its mission file and what was planted.
 
@@ -59,6 +60,9 @@ def write_pass(
         duration_s: Pass length (default 90 min).
         seed: Random seed.
         progress: Called with the name of each step as it begins.
+        three_setpoint: ``leo`` only: a side two-axis sun sensor and a ``[reconstruct]`` law
+            of three geometric setpoints (Earth roll, pitch, the Sun's azimuth) fed to the
+            filter.
 
     Returns:
         The pass, the mission file (``<stem>.mission.toml`` beside it) and the planted truth
@@ -83,6 +87,11 @@ def write_pass(
         kwargs['duration_s'] = float(duration_s)
     if seed is not None:
         kwargs['seed'] = int(seed)
+    if three_setpoint:
+        if cls is not LeoScenario:
+            msg = f'simulate {scenario}: --three-setpoint is a leo option, found {scenario}'
+            raise ValueError(msg)
+        kwargs['sensors'] = (*LeoScenario().sensors, 'side_sun')
     sc = cls(**kwargs)
     spans = sc.anomaly_spans_s()
     outside = [a for a in sc.planted if a in spans and not spans[a][1] < sc.duration_s]

@@ -15,6 +15,7 @@ import numpy as np
 from replay.simulation.mode_channel import mode_stream_toml
 
 if TYPE_CHECKING:
+    from replay.simulation.hipparcos_scenario import HipparcosScenario
     from replay.simulation.pass_simulation import LeoScenario
 
 _STREAMS = {
@@ -119,6 +120,8 @@ reinit_after_s = {sc.reinit_after_s}        # restart from the tracker or two di
         parts.append(mode_stream)
     compare = 'truth = "truth"\n' + ('onboard = "onboard"\n' if 'onboard' in sc.sensors else '')
     compare += mode_compare
+    if 'side_sun' in sc.sensors:
+        parts.append(leo_three_geometric_tables(sc))
     parts.append(sc.prediction_toml())
     parts.append(f'[compare]\n{compare}')
     parts.append(sc.events_toml())
@@ -142,12 +145,41 @@ def leo_setpoint_tables(sc: LeoScenario) -> str:
     mission file by default; append it to cross-check the filter with the three-setpoint
     solutions.
     """
-    return _LEO_SETPOINTS.format(
-        earth=np.degrees(sc.earth_noise), gyro=np.degrees(sc.gyro_arw * np.sqrt(sc.gyro_rate_hz))
+    earth = f'{np.degrees(sc.earth_noise):.4g}'
+    gyro = np.degrees(sc.gyro_arw * np.sqrt(sc.gyro_rate_hz))
+    return _LEO_EARTH_ANGLES.format(earth=earth) + _LEO_YAW_GYRO.format(gyro=gyro)
+
+
+def leo_three_geometric_tables(sc: LeoScenario) -> str:
+    """Mission tables of a law of three geometric setpoints, fed to the filter (``side_sun``).
+
+    The Earth sensor's roll and pitch fix the nadir direction; the side sun sensor's azimuth
+    (about +z) fixes the yaw, where it sees the Sun (a third of each orbit). The solutions
+    take the Earth sensor's place in the filter (``feed_filter``).
+    """
+    earth = np.degrees(sc.earth_noise)
+    return (
+        _LEO_EARTH_ANGLES.format(earth=f'{earth:.4g}')
+        + f"""[streams.side_sun_azimuth]
+topic = "/side_sun"
+field = "alpha"
+
+[sensors.side_sun_azimuth]
+type = "dihedral"
+target = "sun"
+precision_deg = {np.degrees(sc.side_sun_noise):.4g}
+sensitive = [0, 0, 1]
+zero_reference = [1, 0, 0]
+field_of_view = {{ cone = {{ axis = [1, 0, 0], half_angle_deg = {sc.side_sun_fov_deg - 1:g} }} }}
+
+[reconstruct]
+control = ["earth_roll", "earth_pitch", "side_sun_azimuth"]
+feed_filter = true
+"""
     )
 
 
-_LEO_SETPOINTS = """[streams.earth_roll]
+_LEO_EARTH_ANGLES = """[streams.earth_roll]
 topic = "/earth_sensor"
 field = "roll"
 
@@ -155,21 +187,72 @@ field = "roll"
 topic = "/earth_sensor"
 field = "pitch"
 
-[streams.yaw_gyro]
-topic = "/imu/data"
-field = "angular_velocity.z"
-
 [sensors.earth_roll]
 type = "earth"
-precision_deg = {earth:.4g}
+precision_deg = {earth}
 sensitive = [1, 0, 0]
 zero_reference = [0, 0, 1]
 
 [sensors.earth_pitch]
 type = "earth"
-precision_deg = {earth:.4g}
+precision_deg = {earth}
 sensitive = [0, 1, 0]
 zero_reference = [0, 0, 1]
+
+"""
+
+
+def hipparcos_setpoint_tables(sc: HipparcosScenario) -> str:
+    """A mixed law for the scanner: the two-axis sun sensor's angles and the spin-axis gyro.
+
+    The sun sensor on the spin axis fixes the Sun's direction in the body (the Sun stays 43°
+    off the axis, always in view); the gyro about the axis carries the scan's phase (GGK).
+    """
+    sun = f'{np.degrees(sc.sun_noise):.4g}'
+    gyro = np.degrees(sc.gyro_arw * np.sqrt(sc.gyro_rate_hz))
+    return _HIPPARCOS_SETPOINTS.format(sun=sun, gyro=f'{gyro:.4g}')
+
+
+_HIPPARCOS_SETPOINTS = """[streams.sun_alpha]
+topic = "/sun_sensor"
+field = "alpha"
+
+[streams.sun_beta]
+topic = "/sun_sensor"
+field = "beta"
+
+[streams.spin_gyro]
+topic = "/imu/data"
+field = "angular_velocity.z"
+
+[sensors.sun_alpha]
+type = "dihedral"
+target = "sun"
+precision_deg = {sun}
+sensitive = [1, 0, 0]
+zero_reference = [0, 0, 1]
+
+[sensors.sun_beta]
+type = "dihedral"
+target = "sun"
+precision_deg = {sun}
+sensitive = [0, 1, 0]
+zero_reference = [0, 0, 1]
+
+[sensors.spin_gyro]
+type = "rate_gyro"
+precision_deg = {gyro}       # deg/s
+axis = [0, 0, 1]
+
+[reconstruct]
+control = ["sun_alpha", "sun_beta", "spin_gyro"]
+remove_filter_bias = true
+"""
+
+
+_LEO_YAW_GYRO = """[streams.yaw_gyro]
+topic = "/imu/data"
+field = "angular_velocity.z"
 
 [sensors.yaw_gyro]
 type = "rate_gyro"
@@ -182,4 +265,10 @@ remove_filter_bias = true
 """
 
 
-__all__ = ['leo_mission_toml', 'leo_setpoint_tables', 'mission_toml']
+__all__ = [
+    'hipparcos_setpoint_tables',
+    'leo_mission_toml',
+    'leo_setpoint_tables',
+    'leo_three_geometric_tables',
+    'mission_toml',
+]

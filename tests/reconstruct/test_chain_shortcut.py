@@ -25,7 +25,6 @@ from sensors.frames import lvlh_ccsds_from_gcrf
 from sensors.gyros import RateGyro
 from sensors.orbit import KeplerJ2Orbit
 from sensors.scene import Scene
-from sensors.targets import SunTarget
 from sensors.timescales import utc_ns_from_iso
 from sensors.vector import VectorSensor
 from tests.strategies import seeds
@@ -183,17 +182,51 @@ def test_passes_with_one_or_no_geometric_setpoint(make):
     _check_series(series, truth[1:])
 
 
-def test_a_rate_left_free_is_flagged_ambiguous_not_guessed():
-    """The Sun aspect about +y with gyros on x and z: where the Sun crosses the cone's plane
-    of y the three rows lose rank; those epochs are ambiguous, the others solved."""
+def test_a_rotation_left_free_shows_in_the_observability():
+    """A cone about +y with gyros on x and z: no row constrains the rotation about y (a cone
+    is blind to turns about its own axis), so σ3 stays near zero at every epoch, where the
+    Earth roll with gyros on y and z keeps it near 1; the resolver's ambiguities fall there."""
     scene, truth, omega = _pass(6_000)
-    sensors = [VectorSensor('sun', reference=np.array([0.0, 1.0, 0.0]), precision=1e-9),
-               _gyro('gx', [1, 0, 0]), _gyro('gz', [0, 0, 1])]  # fmt: skip
+    blind = [VectorSensor('sun', reference=np.array([0.0, 1.0, 0.0]), precision=1e-9),
+             _gyro('gx', [1, 0, 0]), _gyro('gz', [0, 0, 1])]  # fmt: skip
+    seeing = [_earth('roll', [1, 0, 0]), _gyro('gy', [0, 1, 0]), _gyro('gz', [0, 0, 1])]
+    weak, good = (_solve(law, scene, truth, omega) for law in (blind, seeing))
+    assert np.nanmax(weak.singular[:, 2]) < 1e-3  # only the rates' second-order terms remain
+    assert np.nanmin(good.singular[:, 2]) > 0.9
+    assert np.nanmax(good.condition) < 1.1
+    assert (weak.status == SolutionStatus.AMBIGUOUS).any()
+
+
+def test_observability_is_the_singular_values_of_the_residuals_jacobian():
+    """σ1..σ3 against the full scan's own residuals (scipy rotations), differentiated centrally."""
+    from reconstruct.resolver import Geometric, Kinematic, PreviousState, residuals
+
+    scene, truth, omega = _pass(40)
+    sensors = [_earth('roll', [1, 0, 0]), _earth('pitch', [0, 1, 0]), _gyro('yaw', [0, 0, 1])]
     series = _solve(sensors, scene, truth, omega)
-    sun = truth[1:].apply(SunTarget().direction_gcrf(scene.take(np.arange(1, len(scene)))))
-    c = np.cross(sun, [0.0, 1.0, 0.0])
-    rank = np.abs(c[:, 1]) / np.linalg.norm(c, axis=1)  # the cone row's share about +y
-    flagged = series.status != SolutionStatus.SOLVED
-    assert 0 < flagged.sum() < 20
-    assert (series.status[flagged] == SolutionStatus.AMBIGUOUS).all()
-    assert rank[flagged].max() < 0.05  # each where the row about y all but vanishes
+    sub = scene.take(np.arange(1, len(scene)))
+    values = np.column_stack(
+        [
+            s.measure_rate(omega[1:]) if isinstance(s, RateGyro) else s.measure(sub, truth[1:])
+            for s in sensors
+        ]
+    )
+    sps = [s.setpoint(values[:, j], sub) for j, s in enumerate(sensors)]
+    q = Rotation.from_quat(series.body_from_gcrf_xyzw)
+    for k in (1, 17, 38):
+        row = [
+            Kinematic.from_setpoint(sp, k) if j == 2 else Geometric.from_setpoint(sp, k)
+            for j, sp in enumerate(sps)
+        ]
+        prev = PreviousState(q[k - 1], np.zeros(3), 0.1)
+        jac = np.empty((3, 3))
+        for i in range(3):
+            d = np.zeros(3)
+            d[i] = 1e-6
+            plus = residuals(row, Rotation.from_rotvec(d) * q[k], prev)[0]
+            minus = residuals(row, Rotation.from_rotvec(-d) * q[k], prev)[0]
+            jac[:, i] = (plus - minus) / 2e-6
+        jac[2] *= 0.1  # the rate's residual as an angle over the step, as the rows take it
+        np.testing.assert_allclose(
+            series.singular[k], np.linalg.svd(jac, compute_uv=False), atol=1e-6
+        )

@@ -166,6 +166,13 @@ def test_a_90_minute_pass_at_10_hz_is_resolved_whole_by_both_commands(tmp_path, 
     # a branch jump is a step of degrees; the Earth sensor's noise (0.086°) and the yaw gyro's
     # drift between bias estimates keep every epoch within a few tenths
     assert err.max() < 1.0
+    # every epoch well observed: the Earth angles and the yaw rate are orthogonal constraints
+    obs = summary(res)['setpoint_solutions']['observability']
+    assert obs['condition_max'] < 1.1 and obs['weak_epochs'] == 0
+    # a rate law without its starting attitude is refused, naming the key
+    out = tmp_path / 'r'
+    assert main(['reconstruct', str(path), '--config', str(mission), '-o', str(out)]) == 1
+    assert '[reconstruct] initial_attitude_xyzw' in capsys.readouterr().err
     first = ', '.join(repr(float(x)) for x in truth[0])
     text = mission.read_text().replace(
         'remove_filter_bias = true', f'remove_filter_bias = true\ninitial_attitude_xyzw = [{first}]'
@@ -183,3 +190,25 @@ def test_a_90_minute_pass_at_10_hz_is_resolved_whole_by_both_commands(tmp_path, 
             f'{err.max():.3f}°; marmotte reconstruct: {int((status == 0).sum()):,} solved'
         )
     assert (status == 0).all()
+
+
+def test_the_hipparcos_scanner_resolved_by_its_sun_angles_and_spin_gyro(tmp_path, capsys):
+    """A mixed law on a spinning spacecraft: the two-axis sun sensor on the spin axis and the
+    gyro about it (GGK), 30 minutes, against the smoother each solution is independent of."""
+    from replay.simulation.hipparcos_scenario import HipparcosScenario
+    from replay.simulation.scenario_mission import hipparcos_setpoint_tables
+
+    path, mission, _ = write_pass('hipparcos', tmp_path / 'h.mcap', duration_s=1800.0, planted=())
+    mission.write_text(mission.read_text() + '\n' + hipparcos_setpoint_tables(HipparcosScenario()))
+    res = run_replay(load_replay_inputs(path, mission))
+    series = res.setpoints.series
+    cmp = res.setpoints.comparison
+    with capsys.disabled():
+        print(
+            f'\nhipparcos GGK: {int(series.solved.sum())} of {len(series)} solved, '
+            f'{100 * cmp.inside_3sigma:.2f} % inside the combined 3σ, mean NEES {np.mean(cmp.nees):.2f}'
+        )
+    assert series.solved.all()
+    assert not [e for e in res.events if e.kind in ('solution_ambiguity', 'branch_change')]
+    assert cmp.inside_3sigma > 0.99
+    assert 1.5 < np.mean(cmp.nees) < 4.5
