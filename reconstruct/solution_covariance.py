@@ -60,6 +60,7 @@ def solution_covariance(
     *,
     initial_covariance: NDArray[np.float64] | None = None,
     bias_variance: NDArray[np.float64] | None = None,
+    backend: str = 'compiled',
 ) -> NDArray[np.float64]:
     """The covariance of each solution's error (see the module), rad², (N, 3, 3).
 
@@ -73,6 +74,7 @@ def solution_covariance(
         bias_variance: Per control sensor, the variance of a rate gyro's residual bias
             ((rad/s)², after whatever correction its readings had; ignored for geometric
             sensors): a constant error whose integral the solutions carry.
+        backend: ``compiled`` (numba) or ``numpy`` (the reference) for the recursion.
 
     Returns:
         (N, 3, 3); NaN where there is no solution, where the three setpoints are nearly
@@ -109,14 +111,25 @@ def solution_covariance(
         return out
     # the error carried from epoch to epoch by the kinematic rows (a short recursion), with
     # each gyro's residual bias β as a constant: x = [δθ, β], β entering as −β Δt
-    kin = np.flatnonzero(kinematic)
-    nb = kin.size
-    m = att.as_matrix()
-    x = np.zeros((3 + nb, 3 + nb))
+    kin = np.flatnonzero(kinematic).astype(np.int64)
+    x0 = np.zeros((3 + kin.size, 3 + kin.size))
     if initial_covariance is not None:
-        x[:3, :3] = initial_covariance
+        x0[:3, :3] = initial_covariance
     if bias_variance is not None:
-        x[3:, 3:] = np.diag(np.asarray(bias_variance, dtype=np.float64)[kin])
+        x0[3:, 3:] = np.diag(np.asarray(bias_variance, dtype=np.float64)[kin])
+    carry = carry_compiled if backend == 'compiled' else carry_reference
+    carried = carry(inv, rows, att.as_matrix(), kin, dt, noise, x0, usable)
+    return carried
+
+
+def carry_reference(
+    inv: NDArray, rows: NDArray, m: NDArray, kin: NDArray, dt: NDArray, noise: NDArray,
+    x0: NDArray, usable: NDArray,
+) -> NDArray[np.float64]:  # fmt: skip
+    """The recursion of the module over the epochs (numpy; the compiled kernel's reference)."""
+    n, nb = rows.shape[0], kin.size
+    out = np.full((n, 3, 3), np.nan)
+    x = x0.copy()
     for k in range(n):
         if not usable[k]:
             break
@@ -134,6 +147,20 @@ def solution_covariance(
         x = x_next
         out[k] = x[:3, :3]
     return out
+
+
+def carry_compiled(
+    inv: NDArray, rows: NDArray, m: NDArray, kin: NDArray, dt: NDArray, noise: NDArray,
+    x0: NDArray, usable: NDArray,
+) -> NDArray[np.float64]:  # fmt: skip
+    """``carry_reference`` compiled (numba): the same arithmetic, no Python per epoch."""
+    from reconstruct.covariance_kernel import carry_loop
+
+    return carry_loop(
+        np.ascontiguousarray(inv), np.ascontiguousarray(rows), np.ascontiguousarray(m),
+        kin, np.ascontiguousarray(dt), np.ascontiguousarray(noise), np.ascontiguousarray(x0),
+        np.ascontiguousarray(usable),
+    )  # fmt: skip
 
 
 def as_filter_measurements(

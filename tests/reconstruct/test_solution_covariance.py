@@ -122,3 +122,27 @@ def test_solutions_fed_to_the_filter_as_quaternions_with_their_covariance(geomet
     assert accepted > 0.99
     assert rms < rms_sol / 5
     assert np.mean(nees <= 14.16) > 0.99
+
+
+def test_the_compiled_recursion_is_its_numpy_reference():
+    """A mixed law's carried covariance: the numba kernel against the plain loop, 1e-12 relative."""
+    from reconstruct.pass_resolution import resolve_pass
+    from tests.reconstruct.test_chain_shortcut import _earth, _gyro, _pass
+
+    scene, truth, omega = _pass(300)
+    sensors = [_earth('roll', [1, 0, 0]), _earth('pitch', [0, 1, 0]), _gyro('yaw', [0, 0, 1])]
+    values = np.column_stack(
+        [
+            s.measure_rate(omega) if k == 2 else s.measure(scene, truth)
+            for k, s in enumerate(sensors)
+        ]
+    )
+    series = resolve_pass(sensors, values, scene, initial=truth[0], initial_omega_body=omega[0])
+    kw = {'initial_covariance': np.eye(3) * 1e-8, 'bias_variance': np.array([0.0, 0.0, 1e-10])}
+    compiled = solution_covariance(sensors, scene, series.body_from_gcrf_xyzw, **kw)
+    reference = solution_covariance(
+        sensors, scene, series.body_from_gcrf_xyzw, **kw, backend='numpy'
+    )
+    assert np.isfinite(compiled).all()
+    np.testing.assert_allclose(compiled, reference, rtol=1e-12, atol=1e-24)
+    assert compiled[-1, 2, 2] > 5 * compiled[0, 2, 2]  # the yaw's random walk and bias drift
