@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from reconstruct.kernel_copies import put1, put2
+
 
 @njit(cache=True)
 def carry_loop(inv, rows, m, kin, dt, noise, x0, usable):
@@ -28,18 +30,18 @@ def carry_loop(inv, rows, m, kin, dt, noise, x0, usable):
         a = np.zeros((3, size))
         for col in range(nb):
             j = kin[col]
-            a[j, :3] = rows[k, j] @ e
+            put1(a[j, :3], rows[k, j] @ e)
             a[j, 3 + col] = -dt[k]
         g = inv[k] @ a
         s = inv[k] @ np.diag(noise[k]) @ np.ascontiguousarray(inv[k].T)
         x_next = np.empty((size, size))
-        x_next[:3, :3] = g @ x @ np.ascontiguousarray(g.T) + s
+        put2(x_next[:3, :3], g @ x @ np.ascontiguousarray(g.T) + s)
         top = g @ np.ascontiguousarray(x[:, 3:])
-        x_next[:3, 3:] = top
-        x_next[3:, :3] = top.T
-        x_next[3:, 3:] = x[3:, 3:]
+        put2(x_next[:3, 3:], top)
+        put2(x_next[3:, :3], top.T)
+        put2(x_next[3:, 3:], x[3:, 3:])
         x = x_next
-        out[k] = x[:3, :3]
+        put2(out[k], x[:3, :3])
     return out
 
 

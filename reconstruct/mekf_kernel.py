@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from reconstruct.kernel_copies import put1, put2
+
 
 @njit(cache=True)
 def _qmul(a, b):
@@ -70,6 +72,12 @@ def _cross_row(g, u):
     out[1] = g[2] * u[0] - g[0] * u[2]
     out[2] = g[0] * u[1] - g[1] * u[0]
     return out
+
+
+@njit(cache=True)
+def _conj(q):
+    """The conjugate of a scalar-last quaternion, a new array."""
+    return np.array([-q[0], -q[1], -q[2], q[3]])
 
 
 @njit(cache=True)
@@ -145,16 +153,16 @@ def mekf_segment(
             q = _qmul(dq, q)
             q /= np.sqrt(np.sum(q * q))
             phi = np.eye(nx)
-            phi[:3, :3] = _qmat(dq)
+            put2(phi[:3, :3], _qmat(dq))
             # −dt (I − ½[ω]× dt) A [I | diag ω | W(ω)]: the rate error −A(δb + δS ω + δM ω)
             t = np.eye(3) * -dt
             t[0, 1], t[0, 2] = -0.5 * dt * dt * w[2], 0.5 * dt * dt * w[1]
             t[1, 0], t[1, 2] = 0.5 * dt * dt * w[2], -0.5 * dt * dt * w[0]
             t[2, 0], t[2, 1] = -0.5 * dt * dt * w[1], 0.5 * dt * dt * w[0]
             if nx == 6:
-                phi[:3, 3:] = t
+                put2(phi[:3, 3:], t)
             else:
-                phi[:3, 3:] = (t @ a) @ calibration_jacobian(w, c, n_scale)
+                put2(phi[:3, 3:], (t @ a) @ calibration_jacobian(w, c, n_scale))
             qd = np.zeros((nx, nx))
             for i in range(3):
                 qd[i, i] = g2 * dt + b2 * dt**3 / 3 + attitude_kick[k]
@@ -162,10 +170,10 @@ def mekf_segment(
                 qd[3 + i, i] = -b2 * dt**2 / 2
                 qd[3 + i, 3 + i] = b2 * dt + bias_kick[k]
             p = phi @ p @ phi.T + qd
-        qp_out[k] = q
-        cp_out[k] = c
-        pp_out[k] = p
-        phi_out[k] = phi
+        put1(qp_out[k], q)
+        put1(cp_out[k], c)
+        put2(pp_out[k], p)
+        put2(phi_out[k], phi)
         if reinit_after_ns > 0 and solvable[k] and t_ns[k] - t_last_ns > reinit_after_ns:
             return k, t_last_ns
         for s in range(ns):
@@ -178,8 +186,7 @@ def mekf_segment(
             kd = kind[s]
             if kd == 1:
                 m = 3
-                qc = q.copy()
-                qc[:3] = -qc[:3]
+                qc = _conj(q)
                 y = -_rotvec(_qmul(zs, qc))
                 hm = np.zeros((3, nx))
                 hm[0, 0], hm[1, 1], hm[2, 2] = 1.0, 1.0, 1.0
@@ -195,7 +202,7 @@ def mekf_segment(
                     sn = u[0] * n0[0] + u[1] * n0[1] + u[2] * n0[2]
                     da = zs[j] - np.arctan2(sn, cs)
                     y[j] = (da + np.pi) % (2 * np.pi) - np.pi
-                    hm[j, :3] = _cross_row((cs * n0 - sn * d0) / (cs * cs + sn * sn), u)
+                    put1(hm[j, :3], _cross_row((cs * n0 - sn * d0) / (cs * cs + sn * sn), u))
             else:
                 m = 3
                 h = _qmat(q) @ refs[s, k]
@@ -206,14 +213,14 @@ def mekf_segment(
                 if heading_only[s]:
                     # only the rotation about the vertical (seen in body axes) is observed
                     v = _qmat(q) @ vertical
-                    hm[:, :3] = np.ascontiguousarray(hm[:, :3]) @ np.outer(v, v)
+                    put2(hm[:, :3], np.ascontiguousarray(hm[:, :3]) @ np.outer(v, v))
                 y = zs[:3] - h
             rm = np.ascontiguousarray(cov[s, k, :m, :m])
             ph = p @ hm.T
             smat = hm @ ph + rm
             sinv = np.linalg.inv(smat)
             nis = y @ (sinv @ y)
-            innov[s, k, :m] = y
+            put1(innov[s, k, :m], y)
             if m < 3:
                 innov[s, k, m:] = 0.0
             nis_out[s, k] = nis
@@ -229,9 +236,9 @@ def mekf_segment(
             q = _qmul(_qexp(-dx[:3]), q)
             q /= np.sqrt(np.sum(q * q))
             c = c + dx[3:]
-        q_out[k] = q
-        c_out[k] = c
-        p_out[k] = p
+        put1(q_out[k], q)
+        put1(c_out[k], c)
+        put2(p_out[k], p)
     return k_end, t_last_ns
 
 
@@ -246,16 +253,15 @@ def rts_loop(q_f, c_f, p_f, q_p, c_p, p_p, gains):
     for k in range(n - 2, -1, -1):
         g = gains[k]
         # δθ = −rotvec(q_s(k+1) ⊗ q_p(k+1)⁻¹)
-        qc = q_p[k + 1].copy()
-        qc[:3] = -qc[:3]
+        qc = _conj(q_p[k + 1])
         d = np.empty(nx)
-        d[:3] = -_rotvec(_qmul(q_s[k + 1], qc))
-        d[3:] = c_s[k + 1] - c_p[k + 1]
+        put1(d[:3], -_rotvec(_qmul(q_s[k + 1], qc)))
+        put1(d[3:], c_s[k + 1] - c_p[k + 1])
         dx = g @ d
         q = _qmul(_qexp(-dx[:3]), q_f[k])
-        q_s[k] = q / np.sqrt(np.sum(q * q))
-        c_s[k] = c_f[k] + dx[3:]
-        p_s[k] = p_f[k] + g @ (p_s[k + 1] - p_p[k + 1]) @ g.T
+        put1(q_s[k], q / np.sqrt(np.sum(q * q)))
+        put1(c_s[k], c_f[k] + dx[3:])
+        put2(p_s[k], p_f[k] + g @ (p_s[k + 1] - p_p[k + 1]) @ g.T)
     return q_s, c_s, p_s
 
 
