@@ -60,6 +60,7 @@ from replay.analysis.pass_events import event_settings
 from replay.analysis.replay_types import FilterInputs, ReplayInputs, ReplayResult, sorted_values
 from replay.analysis.sensor_alignment import corrected, sensor_misalignments
 from replay.analysis.sensor_frames import mounting_of, rotate_into_body
+from replay.analysis.setpoint_solutions import check_feed_filter
 from replay.guidance.plan_comparison import PlanComparison, compare_plan_to_flight
 from replay.prediction.attitude_provider import interpolate_attitude
 from sensors.magnetic_field import bundled_wmm
@@ -87,6 +88,7 @@ def load_replay_inputs(log: Path | str, mission_path: Path | str) -> ReplayInput
     tree = read_static_transforms(log, mission_layouts(mission))
     mount_vector_streams(inputs, tree)
     read_attitude_streams(inputs, tree)
+    check_feed_filter(inputs)
     return inputs
 
 

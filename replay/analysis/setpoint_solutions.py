@@ -104,29 +104,18 @@ def fed_filter_inputs(
     """The filter's inputs with the solutions in place of the control sensors' raw readings.
 
     A filter sensor reading a control's topic loses its readings where a solution stands (they
-    are in it: counted twice, the filter would trust them twice), and keeps the others; the solved epochs join as a
-    quaternion measurement with their covariance (``as_filter_measurements``).
+    are in it: counted twice, the filter would trust them twice), and keeps the others; the
+    solved epochs join as a quaternion measurement with their covariance
+    (``as_filter_measurements``).
 
-    Raises:
-        MissionConfigError: A rate gyro among the controls reads the filter's gyro: the
-            solutions' yaw would be the filter's own integration, counted twice.
+    ``check_feed_filter`` has refused a control reading the filter's gyro.
     """
     from reconstruct.solution_covariance import as_filter_measurements
     from replay.analysis.reconstruct_command import control_sensors
 
     mission = inputs.mission
-    names, sensors = control_sensors(mission)
+    names, _ = control_sensors(mission)
     topics = set().union(*(_topics(mission, n) for n in names))
-    gyro_topics = _topics(mission, inputs.gyro)
-    rates = [
-        n for n in names if isinstance(sensors[n], RateGyro) and _topics(mission, n) & gyro_topics
-    ]
-    if rates:
-        raise MissionConfigError(
-            mission.path, '[reconstruct] feed_filter',
-            "controls whose readings the filter does not already integrate",
-            f'{", ".join(rates)} reading the filter\'s gyro',
-        )  # fmt: skip
     fed = as_filter_measurements(sol.series, sol.covariance, fi.t_ns)
     solved = np.all(np.isfinite(fed.body_from_ref), axis=1)
     kept = [
@@ -134,6 +123,32 @@ def fed_filter_inputs(
         for m in fi.measurements
     ]
     return dataclasses.replace(fi, measurements=[*kept, fed])
+
+
+def check_feed_filter(inputs: ReplayInputs) -> None:
+    """Before any work: with ``feed_filter``, no control rate gyro may read the filter's gyro.
+
+    Raises:
+        MissionConfigError: Naming ``[reconstruct] feed_filter`` and the gyro: the solutions'
+            integrated rate would be the filter's own, counted twice.
+    """
+    from replay.analysis.reconstruct_command import control_sensors
+
+    table = inputs.config.get('reconstruct') or {}
+    if not table.get('feed_filter', False):
+        return
+    mission = inputs.mission
+    names, sensors = control_sensors(mission)
+    gyro_topics = _topics(mission, inputs.gyro)
+    rates = [
+        n for n in names if isinstance(sensors[n], RateGyro) and _topics(mission, n) & gyro_topics
+    ]
+    if rates:
+        raise MissionConfigError(
+            mission.path, '[reconstruct] feed_filter',
+            'controls whose readings the filter does not already integrate',
+            f'{", ".join(rates)} reading the filter\'s gyro',
+        )  # fmt: skip
 
 
 def _topics(mission: Any, stream: str) -> set[str]:
@@ -198,4 +213,4 @@ def _residual_bias_variance(names, sensors, correction, smoothed, k) -> NDArray[
     return out
 
 
-__all__ = ['SetpointSolutions', 'fed_filter_inputs', 'solve_setpoints']
+__all__ = ['SetpointSolutions', 'check_feed_filter', 'fed_filter_inputs', 'solve_setpoints']

@@ -101,3 +101,17 @@ def test_interpolation_bridges_no_gap():
         np.array([5, 15, 500, 1000, 1005], dtype=np.int64), src, np.arange(5.0), angle=False
     )
     np.testing.assert_allclose(got, [0.5, 1.5, np.nan, 3.0, 3.5])
+
+
+def test_feeding_a_law_that_integrates_the_filters_gyro_is_refused_before_any_work(tmp_path):
+    from ingest.errors import MissionConfigError
+    from replay.simulation.pass_writer import write_pass
+    from replay.simulation.scenario_mission import leo_setpoint_tables
+
+    path, mission, _ = write_pass('leo', tmp_path / 'p.mcap', duration_s=60.0, planted=())
+    tables = leo_setpoint_tables(LeoScenario()).replace(
+        'remove_filter_bias = true', 'remove_filter_bias = true\nfeed_filter = true'
+    )
+    mission.write_text(mission.read_text() + '\n' + tables)
+    with pytest.raises(MissionConfigError, match=r'feed_filter: .*yaw_gyro reading the filter'):
+        load_replay_inputs(path, mission)
