@@ -99,7 +99,7 @@ def _row_residual(kind, q, p, target, axis, value, h, row):
 
 
 @njit(cache=True)
-def _solve(rows, res):
+def solve3(rows, res):
     """Solve rows · δ = res by Cramer's rule; returns (δ0, δ1, δ2, det)."""
     c00 = rows[1, 1] * rows[2, 2] - rows[1, 2] * rows[2, 1]
     c01 = rows[1, 2] * rows[2, 0] - rows[1, 0] * rows[2, 2]
@@ -164,7 +164,7 @@ def chain_loop(
                     kinds[j], q, p, targets[k, j], axes[k, j], values[k, j], hk, rows[j]
                 )
                 done = done and abs(res[j]) <= tol[j]
-            d0, d1, d2, det = _solve(rows, res)
+            d0, d1, d2, det = solve3(rows, res)
             if step == iterations or done or det == 0.0:
                 break
             e = _exp(d0, d1, d2)

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from reconstruct.chain_kernel import solve3
+
 
 @njit(cache=True)
 def refine_loop(q_in, targets, axes, halves, tolerance, iterations):
@@ -46,23 +48,9 @@ def refine_loop(q_in, targets, axes, halves, tolerance, iterations):
                 rows[j, 0], rows[j, 1], rows[j, 2] = cx * inv, cy * inv, cz * inv
                 res[j] = r
                 worst = max(worst, abs(r))
-            # cofactors and determinant of the rows
-            c00 = rows[1, 1] * rows[2, 2] - rows[1, 2] * rows[2, 1]
-            c01 = rows[1, 2] * rows[2, 0] - rows[1, 0] * rows[2, 2]
-            c02 = rows[1, 0] * rows[2, 1] - rows[1, 1] * rows[2, 0]
-            det = rows[0, 0] * c00 + rows[0, 1] * c01 + rows[0, 2] * c02
+            d0, d1, d2, det = solve3(rows, res)  # Cramer's rule
             if step == iterations or worst <= tolerance or det == 0.0:
                 break
-            c10 = rows[2, 1] * rows[0, 2] - rows[2, 2] * rows[0, 1]
-            c11 = rows[2, 2] * rows[0, 0] - rows[2, 0] * rows[0, 2]
-            c12 = rows[2, 0] * rows[0, 1] - rows[2, 1] * rows[0, 0]
-            c20 = rows[0, 1] * rows[1, 2] - rows[0, 2] * rows[1, 1]
-            c21 = rows[0, 2] * rows[1, 0] - rows[0, 0] * rows[1, 2]
-            c22 = rows[0, 0] * rows[1, 1] - rows[0, 1] * rows[1, 0]
-            inv_det = 1.0 / det
-            d0 = (res[0] * c00 + res[1] * c10 + res[2] * c20) * inv_det
-            d1 = (res[0] * c01 + res[1] * c11 + res[2] * c21) * inv_det
-            d2 = (res[0] * c02 + res[1] * c12 + res[2] * c22) * inv_det
             angle = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
             f = 0.5 - angle * angle / 48.0 if angle < 1e-6 else np.sin(0.5 * angle) / angle
             dx, dy, dz, dw = d0 * f, d1 * f, d2 * f, np.cos(0.5 * angle)

@@ -181,23 +181,29 @@ def _with_text_modes(src: Path, dst: Path, spans) -> None:
         writer.finish()
 
 
+def _flown_on_plan(tmp_path, seed: int):
+    """A 30-minute pass flying the three-leg plan on time: (pass, mission, stare attitude)."""
+    import dataclasses
+
+    from replay.simulation.pass_simulation import LeoScenario
+    from replay.simulation.pass_writer import write_scenario
+    from tests.replay.analysis.test_attitude_timeline_plan import _three_legs
+
+    base = LeoScenario(duration_s=1800.0, planted=(), seed=seed)
+    flown, stare = _three_legs(base.orbit(), base.t0_ns, 0.0)
+    mcap, mission, _ = write_scenario(dataclasses.replace(base, flown=flown), tmp_path / 'sim.mcap')
+    return mcap, mission, stare
+
+
 @pytest.mark.slow
 def test_the_replay_reads_a_text_mode_channel_and_reports_a_safe_entry(tmp_path):
     """A pass flown on plan, its text mode channel in SAFE for 4 s and in STARE 12 s late."""
-    import dataclasses
     import json
 
     from replay.outputs.replay_outputs import summary, write_outputs
-    from replay.simulation.pass_simulation import LeoScenario
-    from replay.simulation.pass_writer import write_scenario
-    from tests.replay.analysis.test_attitude_timeline_plan import (
-        _replay_against_the_plan,
-        _three_legs,
-    )
+    from tests.replay.analysis.test_attitude_timeline_plan import _replay_against_the_plan
 
-    base = LeoScenario(duration_s=1800.0, planted=(), seed=5)
-    flown, stare = _three_legs(base.orbit(), base.t0_ns, 0.0)
-    mcap, mission, _ = write_scenario(dataclasses.replace(base, flown=flown), tmp_path / 'sim.mcap')
+    mcap, mission, stare = _flown_on_plan(tmp_path, 5)
     spans = [
         ('NADIR', 0, 612),
         ('STARE', 612, 1000),
@@ -231,18 +237,9 @@ def test_the_replay_reads_a_text_mode_channel_and_reports_a_safe_entry(tmp_path)
 @pytest.mark.slow
 def test_undeclared_codes_are_a_convention_mismatch_not_missing_modes(tmp_path):
     """The simulator's integer channel without its ``mode_codes``: flagged once, no mode events."""
-    import dataclasses
+    from tests.replay.analysis.test_attitude_timeline_plan import _replay_against_the_plan
 
-    from replay.simulation.pass_simulation import LeoScenario
-    from replay.simulation.pass_writer import write_scenario
-    from tests.replay.analysis.test_attitude_timeline_plan import (
-        _replay_against_the_plan,
-        _three_legs,
-    )
-
-    base = LeoScenario(duration_s=1800.0, planted=(), seed=6)
-    flown, stare = _three_legs(base.orbit(), base.t0_ns, 0.0)
-    mcap, mission, _ = write_scenario(dataclasses.replace(base, flown=flown), tmp_path / 'sim.mcap')
+    mcap, mission, stare = _flown_on_plan(tmp_path, 6)
     mission.write_text(
         '\n'.join(ln for ln in mission.read_text().splitlines() if not ln.startswith('mode_codes'))
     )
