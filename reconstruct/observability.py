@@ -13,6 +13,7 @@ amplified into attitude error.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from reconstruct.chain_kernel import GEOMETRIC
@@ -66,10 +67,51 @@ def singular_values(
             rows[:, j] = _cone_rows(q, targets[:, j], axes[:, j])
         else:
             rows[:, j] = _rate_rows(q, q_prev, axes[:, j])
-    good = np.all(np.isfinite(rows), axis=(1, 2))
+    return _singular_values_3x3(rows)
+
+
+@njit(cache=True)
+def _singular_values_3x3(rows):
+    """σ1 ≥ σ2 ≥ σ3 of each 3×3 matrix (NaN where a row is unknown), compiled.
+
+    σ1, σ2: √ of the eigenvalues of JᵀJ in closed form (Smith's trigonometric solution); σ3:
+    |det J| / (σ1 σ2), accurate where the rows are nearly dependent.
+    """
+    n = rows.shape[0]
     out = np.full((n, 3), np.nan)
-    if good.any():
-        out[good] = np.linalg.svd(rows[good], compute_uv=False)
+    for k in range(n):
+        j = rows[k]
+        if not np.all(np.isfinite(j)):
+            continue
+        a = j.T @ j
+        p1 = a[0, 1] ** 2 + a[0, 2] ** 2 + a[1, 2] ** 2
+        q = (a[0, 0] + a[1, 1] + a[2, 2]) / 3.0
+        p2 = (a[0, 0] - q) ** 2 + (a[1, 1] - q) ** 2 + (a[2, 2] - q) ** 2 + 2.0 * p1
+        if p2 <= 0.0:
+            e1 = e2 = e3 = q
+        else:
+            pp = np.sqrt(p2 / 6.0)
+            b = (a - q * np.eye(3)) / pp
+            det = (
+                b[0, 0] * (b[1, 1] * b[2, 2] - b[1, 2] * b[2, 1])
+                - b[0, 1] * (b[1, 0] * b[2, 2] - b[1, 2] * b[2, 0])
+                + b[0, 2] * (b[1, 0] * b[2, 1] - b[1, 1] * b[2, 0])
+            )
+            r = min(max(det / 2.0, -1.0), 1.0)
+            phi = np.arccos(r) / 3.0
+            e1 = q + 2.0 * pp * np.cos(phi)
+            e3 = q + 2.0 * pp * np.cos(phi + 2.0 * np.pi / 3.0)
+            e2 = 3.0 * q - e1 - e3
+        s1, s2 = np.sqrt(max(e1, 0.0)), np.sqrt(max(e2, 0.0))
+        out[k, 0], out[k, 1] = s1, s2
+        # σ3 from |det J| = σ1 σ2 σ3: a determinant keeps its relative accuracy near a
+        # bifurcation, where √λ3 would keep only √(rounding of λ1)
+        det_j = (
+            j[0, 0] * (j[1, 1] * j[2, 2] - j[1, 2] * j[2, 1])
+            - j[0, 1] * (j[1, 0] * j[2, 2] - j[1, 2] * j[2, 0])
+            + j[0, 2] * (j[1, 0] * j[2, 1] - j[1, 1] * j[2, 0])
+        )
+        out[k, 2] = abs(det_j) / (s1 * s2) if s1 * s2 > 0.0 else np.sqrt(max(e3, 0.0))
     return out
 
 

@@ -230,3 +230,23 @@ def test_observability_is_the_singular_values_of_the_residuals_jacobian():
         np.testing.assert_allclose(
             series.singular[k], np.linalg.svd(jac, compute_uv=False), atol=1e-6
         )
+
+
+@given(seed=seeds)
+def test_closed_form_singular_values_equal_lapacks(seed):
+    """Random rows and rows nearly dependent (a bifurcation's): within 1e-8 of numpy's SVD."""
+    from reconstruct.observability import _singular_values_3x3
+
+    rng = np.random.default_rng(seed)
+    rows = rng.normal(size=(200, 3, 3))
+    rows[100:, 2] = rows[100:, 0] * rng.normal() + rng.normal(size=(100, 3)) * 10.0 ** rng.uniform(
+        -9, -2, (100, 1)
+    )
+    rows[150] = np.nan
+    got = _singular_values_3x3(rows)
+    want = np.linalg.svd(np.nan_to_num(rows), compute_uv=False)
+    assert np.isnan(got[150]).all()
+    keep = np.arange(200) != 150
+    np.testing.assert_allclose(
+        got[keep], want[keep], atol=1e-8 * np.abs(want[keep]).max(), rtol=1e-9
+    )
