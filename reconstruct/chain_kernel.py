@@ -59,25 +59,32 @@ def _log(x, y, z, w):
 
 
 @njit(cache=True)
+def cone_residual(qx, qy, qz, qw, target, axis, half_angle, row):
+    """angle(Q t, a) − μ of a cone at Q (scalar last); fills ``row`` with (Q t ∧ a)/sin."""
+    tx, ty, tz = target[0], target[1], target[2]
+    ax, ay, az = axis[0], axis[1], axis[2]
+    ux = 2.0 * (qy * tz - qz * ty)
+    uy = 2.0 * (qz * tx - qx * tz)
+    uz = 2.0 * (qx * ty - qy * tx)
+    vx = tx + qw * ux + (qy * uz - qz * uy)
+    vy = ty + qw * uy + (qz * ux - qx * uz)
+    vz = tz + qw * uz + (qx * uy - qy * ux)
+    cx = vy * az - vz * ay
+    cy = vz * ax - vx * az
+    cz = vx * ay - vy * ax
+    s = np.sqrt(cx * cx + cy * cy + cz * cz)
+    inv = 1.0 / max(s, 1e-300)
+    row[0], row[1], row[2] = cx * inv, cy * inv, cz * inv
+    return np.arctan2(s, vx * ax + vy * ay + vz * az) - half_angle
+
+
+@njit(cache=True)
 def _row_residual(kind, q, p, target, axis, value, h, row):
     """Epoch residual of one setpoint at q (p: the previous attitude); fills ``row``."""
     qx, qy, qz, qw = q
     ax, ay, az = axis[0], axis[1], axis[2]
     if kind == GEOMETRIC:
-        tx, ty, tz = target[0], target[1], target[2]
-        ux = 2.0 * (qy * tz - qz * ty)
-        uy = 2.0 * (qz * tx - qx * tz)
-        uz = 2.0 * (qx * ty - qy * tx)
-        vx = tx + qw * ux + (qy * uz - qz * uy)
-        vy = ty + qw * uy + (qz * ux - qx * uz)
-        vz = tz + qw * uz + (qx * uy - qy * ux)
-        cx = vy * az - vz * ay
-        cy = vz * ax - vx * az
-        cz = vx * ay - vy * ax
-        s = np.sqrt(cx * cx + cy * cy + cz * cz)
-        inv = 1.0 / max(s, 1e-300)
-        row[0], row[1], row[2] = cx * inv, cy * inv, cz * inv
-        return np.arctan2(s, vx * ax + vy * ay + vz * az) - value
+        return cone_residual(qx, qy, qz, qw, target, axis, value, row)
     px, py, pz, pw = p
     d = _qmul(qx, qy, qz, qw, -px, -py, -pz, pw)
     f0, f1, f2 = _log(d[0], d[1], d[2], d[3])

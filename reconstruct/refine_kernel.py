@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from reconstruct.chain_kernel import solve3
+from reconstruct.chain_kernel import cone_residual, solve3
 
 
 @njit(cache=True)
@@ -31,21 +31,7 @@ def refine_loop(q_in, targets, axes, halves, tolerance, iterations):
         for step in range(iterations + 1):
             worst = 0.0
             for j in range(3):
-                tx, ty, tz = targets[k, j, 0], targets[k, j, 1], targets[k, j, 2]
-                ux = 2.0 * (qy * tz - qz * ty)
-                uy = 2.0 * (qz * tx - qx * tz)
-                uz = 2.0 * (qx * ty - qy * tx)
-                vx = tx + qw * ux + (qy * uz - qz * uy)
-                vy = ty + qw * uy + (qz * ux - qx * uz)
-                vz = tz + qw * uz + (qx * uy - qy * ux)
-                ax, ay, az = axes[k, j, 0], axes[k, j, 1], axes[k, j, 2]
-                cx = vy * az - vz * ay
-                cy = vz * ax - vx * az
-                cz = vx * ay - vy * ax
-                s = np.sqrt(cx * cx + cy * cy + cz * cz)
-                r = np.arctan2(s, vx * ax + vy * ay + vz * az) - halves[k, j]
-                inv = 1.0 / max(s, 1e-300)
-                rows[j, 0], rows[j, 1], rows[j, 2] = cx * inv, cy * inv, cz * inv
+                r = cone_residual(qx, qy, qz, qw, targets[k, j], axes[k, j], halves[k, j], rows[j])
                 res[j] = r
                 worst = max(worst, abs(r))
             d0, d1, d2, det = solve3(rows, res)  # Cramer's rule
