@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from reconstruct import dual as ad
+from reconstruct import scan_kernel as sk
 from reconstruct.dual import Dual, Vec
 
 TWO_PI = 2.0 * np.pi
@@ -41,7 +42,14 @@ class IllPosed(ValueError):
 
 
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
-    return v / np.linalg.norm(v)
+    return v / np.sqrt(v @ v)
+
+
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A ∧ b for two 3-vectors (np.cross's broadcasting costs ten times more per call)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def _any_perpendicular(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -49,13 +57,13 @@ def _any_perpendicular(a: NDArray[np.float64]) -> NDArray[np.float64]:
     k = int(np.argmin(np.abs(a)))
     e = np.zeros(3)
     e[k] = 1.0
-    return _unit(np.cross(a, e))
+    return _unit(_cross(a, e))
 
 
 def _triad_matrix(u1: NDArray[np.float64], u2: NDArray[np.float64]) -> NDArray[np.float64]:
     t1 = _unit(u1)
-    t2 = _unit(np.cross(u1, u2))
-    return np.column_stack([t1, t2, np.cross(t1, t2)])
+    t2 = _unit(_cross(u1, u2))
+    return np.column_stack([t1, t2, _cross(t1, t2)])
 
 
 def _rotation_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -65,7 +73,7 @@ def _rotation_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray
     if c < -1.0 + 1e-15:
         axis = _any_perpendicular(a)
         return Rotation.from_rotvec(np.pi * axis).as_matrix()
-    v = np.cross(a, b)
+    v = _cross(a, b)
     vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
     return np.eye(3) + vx + vx @ vx / (1.0 + c)
 
@@ -88,7 +96,7 @@ def cone_intersections(
     # Tangent cones: rounding in ``rest`` (~1e-16) would split the touching point into two
     # about 1e-8 apart (a square root of it), so below c = 1e-7 the cones count as tangent.
     c = np.sqrt(max(rest, 0.0) / den)
-    w = np.cross(u, v)
+    w = _cross(u, v)
     if c < max(tol, 1e-7):
         return [_unit(base)]
     return [_unit(base + c * w), _unit(base - c * w)]
@@ -118,6 +126,17 @@ class Family:
         cols = [ad.values(self.image(t, e)) for e in np.eye(3)]
         return Rotation.from_matrix(np.stack(cols, axis=-1))
 
+    def packed(self) -> NDArray[np.float64]:
+        """The family as one row of ``scan_kernel`` (Q(θ) = B C(θ) W)."""
+        raise NotImplementedError
+
+    def _row(self, kind: int, w: NDArray[np.float64]) -> NDArray[np.float64]:
+        row = np.zeros(sk.FAMILY_ROW)
+        row[sk.KIND] = kind
+        row[sk.B0 : sk.B0 + 9] = self.body_from_canonical.ravel()
+        row[sk.W0 : sk.W0 + 9] = w.ravel()
+        return row
+
 
 @dataclass
 class PairFamily(Family):
@@ -131,8 +150,23 @@ class PairFamily(Family):
     alpha: float = 0.0
     branch: int = 1
 
+    inertial: NDArray[np.float64] | None = None  # the TRIAD of (v1_in, v2_in), if known
+
     def __post_init__(self) -> None:
-        self._inertial = _triad_matrix(self.v1_in, self.v2_in)
+        if self.inertial is None:
+            self.inertial = _triad_matrix(self.v1_in, self.v2_in)
+        self._inertial = self.inertial
+
+    def packed(self) -> NDArray[np.float64]:  # noqa: D102
+        row = self._row(sk.PAIR, self._inertial.T)
+        row[sk.MODEL] = sk.MODELS.index(self.model)
+        row[sk.BRANCH] = self.branch
+        row[sk.GAMMA : sk.ALPHA + 1] = self.gamma, self.mu1, self.mu2, self.alpha
+        row[sk.SG : sk.TM2 + 1] = (
+            np.sin(self.gamma), np.cos(self.gamma), np.sin(self.mu1), np.cos(self.mu1),
+            np.sin(self.mu2), np.cos(self.mu2), np.cos(self.alpha), np.tan(self.mu2),
+        )  # fmt: skip
+        return row
 
     def v1(self, theta: Dual) -> Vec:
         """The first target's image in the canonical frame at each θ (§6.1.1)."""
@@ -193,11 +227,16 @@ class FixedFamily(Family):
     axis: NDArray[np.float64] = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     canonical_from_inertial0: NDArray[np.float64] = field(default_factory=lambda: np.eye(3))
 
+    def packed(self) -> NDArray[np.float64]:  # noqa: D102
+        row = self._row(sk.FIXED, self.canonical_from_inertial0)
+        row[sk.P0 : sk.P0 + 3] = self.axis
+        return row
+
     def image_canonical(self, theta: Dual, u_in: NDArray[np.float64]) -> Vec:  # noqa: D102
         w = self.canonical_from_inertial0 @ u_in
         p = self.axis
         c, s = ad.cos(theta), ad.sin(theta)
-        pxw = np.cross(p, w)
+        pxw = _cross(p, w)
         pw = float(p @ w)
         return tuple(c * w[i] + s * pxw[i] + (1.0 - c) * (p[i] * pw) for i in range(3))  # type: ignore[return-value]
 
@@ -210,7 +249,7 @@ def _canonical(
     c = float(np.clip(_unit(a1) @ k, -1.0, 1.0))
     s = np.sqrt(max(0.0, 1.0 - c * c))
     i = _any_perpendicular(k) if s < 1e-12 else (_unit(a1) - c * k) / s
-    j = np.cross(k, i)
+    j = _cross(k, i)
     return np.column_stack([i, j, k]), float(np.arccos(c))
 
 
@@ -333,12 +372,14 @@ def geometric_families(
             )
         return out
 
+    inertial = _triad_matrix(v1_in, v2_in)
+
     def fixed_v1(p: NDArray[np.float64], v2c0: NDArray[np.float64]) -> FixedFamily:
-        base = _triad_matrix(p, v2c0) @ _triad_matrix(v1_in, v2_in).T
+        base = _triad_matrix(p, v2c0) @ inertial.T
         return FixedFamily('fixed_v1', full, body_from_can, axis=p, canonical_from_inertial0=base)
 
     def fixed_v2(p: NDArray[np.float64], v1c0: NDArray[np.float64]) -> FixedFamily:
-        base = _triad_matrix(v1c0, p) @ _triad_matrix(v1_in, v2_in).T
+        base = _triad_matrix(v1c0, p) @ inertial.T
         return FixedFamily('fixed_v2', full, body_from_can, axis=p, canonical_from_inertial0=base)
 
     def pair(model: str, interval: tuple[float, float]) -> list[Family]:
@@ -354,6 +395,7 @@ def geometric_families(
                 gamma=gamma,
                 alpha=alpha,
                 branch=s,
+                inertial=inertial,
             )
             for s in (1, -1)
         ]
@@ -412,6 +454,17 @@ class KinematicFamily:
         """The one interval |θ| ≤ θ_max (empty when |u| > ω_max)."""
         return [(-self.theta_max, self.theta_max)] if self.theta_max >= 0 else []
 
+    def packed(self) -> NDArray[np.float64]:
+        """The family as one row of ``scan_kernel`` (B = I, W = the previous attitude)."""
+        row = np.zeros(sk.FAMILY_ROW)
+        row[sk.KIND] = sk.RATE
+        row[sk.B0 : sk.B0 + 9] = np.eye(3).ravel()
+        row[sk.W0 : sk.W0 + 9] = self.body_from_gcrf_prev.as_matrix().ravel()
+        row[sk.P0 : sk.P0 + 3] = self.u
+        row[sk.V0 : sk.V0 + 3] = self.v
+        row[sk.H] = self.h
+        return row
+
     def omega(self, theta: NDArray[np.float64]) -> NDArray[np.float64]:
         """Ω(θ), rad/s, (K, 3)."""
         return self.u[None, :] + np.asarray(theta)[:, None] * self.v[None, :]
@@ -468,7 +521,7 @@ def kinematic_family(
         msg = 'two rate setpoints about parallel axes are dependent'
         raise IllPosed(msg)
     u = (w1 - w2 * c) / den * a1 + (w2 - w1 * c) / den * a2
-    v = np.cross(a1, a2)
+    v = _cross(a1, a2)
     room = omega_max**2 - float(u @ u)
     theta_max = np.sqrt(room / float(v @ v)) if room >= 0 else -1.0
     return KinematicFamily(u, v, h, body_from_gcrf_prev, float(theta_max))

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from reconstruct import dual as ad
+from reconstruct import scan_kernel as sk
 from reconstruct.dual import Dual
 from reconstruct.families import (
     IllPosed,
@@ -190,6 +191,9 @@ class ThreeSetpointResolver:
         scan_step: Step of the annex-H scan of each family's θ interval, radians (or for the
             kinematic family, in θ units scaled to the interval).
         singular_tol: Tolerance of the equality tests that pick the singular models.
+        compiled: Scan the families and polish the candidates with ``scan_kernel`` (numba);
+            ``False`` runs the numpy reference (``Dual`` arrays, ``zeros.find_zeros``,
+            ``polish``), the same arithmetic, for the tests.
     """
 
     def __init__(
@@ -198,10 +202,12 @@ class ThreeSetpointResolver:
         omega_max: float = 0.4,
         scan_step: float = 2 * np.pi / 720,
         singular_tol: float = 1e-10,
+        compiled: bool = True,
     ) -> None:
         self.omega_max = omega_max
         self.scan_step = scan_step
         self.singular_tol = singular_tol
+        self.compiled = compiled
 
     # -------------------------------------------------------------- two setpoints alone
     def families(self, s1: Setpoint, s2: Setpoint, prev: PreviousState | None = None) -> list:
@@ -257,15 +263,10 @@ class ThreeSetpointResolver:
         if kin and prev is None:
             msg = 'kinematic setpoints need the previous state (attitude, rotation, step)'
             raise ValueError(msg)
-        if prev is not None and self._extrapolation_meets(setpoints, prev):
-            att = prev.extrapolated
-            return Solution(
-                SolutionStatus.SOLVED,
-                att,
-                _step_omega(prev, att),
-                residuals(setpoints, att, prev)[0],
-                [att],
-            )
+        if prev is not None:
+            shortcut = self._extrapolation_meets(setpoints, prev)
+            if shortcut is not None:
+                return shortcut
         try:
             if len(geo) >= 2:
                 candidates = self._solve_geometric_pair(geo[0], geo[1], (geo[2:] + kin)[0], prev)
@@ -277,20 +278,28 @@ class ThreeSetpointResolver:
             return Solution(SolutionStatus.ILL_POSED, reason=str(err))
         return self._choose(setpoints, candidates, prev)
 
-    def _extrapolation_meets(self, setpoints: Sequence[Setpoint], prev: PreviousState) -> bool:
-        att = prev.extrapolated
-        res = residuals(setpoints, att, prev)[0]
-        ok = all(abs(r) <= sp.threshold for r, sp in zip(res, setpoints, strict=True))
-        ok = ok and bool(in_half_planes(setpoints, Rotation.concatenate([att]))[0])
-        if ok:
-            for sp in setpoints:
-                if (
-                    isinstance(sp, Geometric)
-                    and sp.accept is not None
-                    and not bool(np.all(sp.accept(Rotation.concatenate([att]))))
-                ):
-                    return False
-        return ok
+    def _extrapolation_meets(
+        self, setpoints: Sequence[Setpoint], prev: PreviousState
+    ) -> Solution | None:
+        """The extrapolated attitude as the solution, if it meets the three setpoints."""
+        q_prev = prev.body_from_gcrf.as_matrix()
+        ext = sk.extrapolate(q_prev, np.asarray(prev.omega_body, dtype=np.float64), prev.h)
+        rows = np.array([_setpoint_row(sp, prev) for sp in setpoints])
+        res = sk.setpoint_residuals(rows, ext, True)
+        if not all(abs(r) <= sp.threshold for r, sp in zip(res, setpoints, strict=True)):
+            return None
+        if not _inside_half_planes(setpoints, ext[None])[0]:
+            return None
+        att = _rotation(ext)
+        for sp in setpoints:
+            if (
+                isinstance(sp, Geometric)
+                and sp.accept is not None
+                and not bool(np.all(sp.accept(Rotation.concatenate([att]))))
+            ):
+                return None
+        omega = sk.step_rate(q_prev, ext, prev.h)
+        return Solution(SolutionStatus.SOLVED, att, omega, res, _Candidates(ext[None]))
 
     # -------------------------------------------------------------- error functions
     def _third_error(
@@ -354,7 +363,7 @@ class ThreeSetpointResolver:
     # -------------------------------------------------------------- the pairs
     def _solve_geometric_pair(
         self, s1: Geometric, s2: Geometric, third: Setpoint, prev: PreviousState | None
-    ) -> list[Rotation]:
+    ) -> list[Rotation] | NDArray[np.float64]:
         families = geometric_families(
             s1.target_gcrf,
             s1.axis_body,
@@ -367,6 +376,9 @@ class ThreeSetpointResolver:
         if s1.sector_body is not None:
             # §6.1.4: the first setpoint's half-plane cuts the θ domain before the scan.
             families = restrict_to_sector(families, s1.sector_body)
+        if self.compiled:
+            steps = [[(lo, hi, self.scan_step) for lo, hi in fam.intervals] for fam in families]
+            return _compiled_zeros(families, steps, third, prev)
         out: list[Rotation] = []
         for fam in families:
             f, thr = self._third_error(third, fam.image, prev)
@@ -377,7 +389,7 @@ class ThreeSetpointResolver:
 
     def _solve_kinematic_pair(
         self, k1: Kinematic, k2: Kinematic, third: Geometric, prev: PreviousState | None
-    ) -> list[Rotation]:
+    ) -> list[Rotation] | NDArray[np.float64]:
         assert prev is not None
         fam: KinematicFamily = kinematic_family(
             k1.axis_body,
@@ -388,19 +400,25 @@ class ThreeSetpointResolver:
             prev.body_from_gcrf,
             self.omega_max,
         )
-        f, thr = self._third_error(third, fam.image, prev)
-        out = []
+        steps = []
         for lo, hi in fam.intervals:
             # Scale the step to the turn rate of the family: one revolution per 2π/(h|v|) in θ.
             turn = abs(prev.h) * float(np.linalg.norm(fam.v))
-            step = min(self.scan_step / max(turn, 1e-12), (hi - lo) / 16 if hi > lo else 1.0)
+            steps.append(
+                (lo, hi, min(self.scan_step / max(turn, 1e-12), (hi - lo) / 16 if hi > lo else 1.0))
+            )
+        if self.compiled:
+            return _compiled_zeros([fam], [steps], third, prev)
+        f, thr = self._third_error(third, fam.image, prev)
+        out = []
+        for lo, hi, step in steps:
             for theta in find_zeros(f, lo, hi, thr, step=step):
                 out.append(fam.attitude(np.array([theta])))
         return out
 
     def _solve_three_kinematic(
         self, kin: list[Kinematic], prev: PreviousState | None
-    ) -> list[Rotation]:
+    ) -> NDArray[np.float64]:
         assert prev is not None
         a = np.array([k.axis_body for k in kin])
         w = np.array([k.rate for k in kin])
@@ -409,56 +427,151 @@ class ThreeSetpointResolver:
             raise IllPosed(msg)
         omega = np.linalg.solve(a, w)
         if np.linalg.norm(omega) > self.omega_max:
-            return []
-        return [Rotation.from_rotvec(-omega * prev.h) * prev.body_from_gcrf]
+            return np.empty((0, 3, 3))
+        return sk.extrapolate(prev.body_from_gcrf.as_matrix(), omega, prev.h)[None]
 
     # -------------------------------------------------------------- the choice
     def _choose(
-        self, setpoints: Sequence[Setpoint], candidates: list[Rotation], prev: PreviousState | None
+        self,
+        setpoints: Sequence[Setpoint],
+        candidates: list[Rotation] | NDArray[np.float64],
+        prev: PreviousState | None,
     ) -> Solution:
-        if not candidates:
+        mats = _matrices(candidates)
+        if len(mats) == 0:
             return Solution(
                 SolutionStatus.NO_SOLUTION, reason='no attitude meets the three setpoints'
             )
-        att, res = polish(setpoints, Rotation.concatenate(candidates), prev)
+        if self.compiled:
+            mats, res = _polish_compiled(setpoints, mats, prev)
+        else:
+            att, res = polish(setpoints, Rotation.from_matrix(mats), prev)
+            mats = att.as_matrix().reshape(-1, 3, 3)
         thr = np.array([sp.threshold for sp in setpoints])
-        ok = np.all(
-            np.abs(res) <= thr * 10.0 + 1e-15, axis=1
-        )  # zeros converged on the third; the pair holds by construction
-        att, res = att[ok], res[ok]
-        if len(att) == 0:
+        # zeros converged on the third; the pair holds by construction
+        ok = np.all(np.abs(res) <= thr * 10.0 + 1e-15, axis=1)
+        mats, res = mats[ok], res[ok]
+        if len(mats) == 0:
             return Solution(
                 SolutionStatus.NO_SOLUTION, reason='candidates did not meet the setpoints'
             )
-        att, res = _unique(att, res)
-        inside = in_half_planes(setpoints, att)  # an attitude off a half-plane meets no setpoint
-        att, res = att[inside], res[inside]
-        if len(att) == 0:
+        # families share solutions at their junctions
+        keep = sk.distinct(np.ascontiguousarray(mats), 1e-8)
+        mats, res = mats[keep], res[keep]
+        inside = _inside_half_planes(setpoints, mats)  # off a half-plane, no setpoint is met
+        mats, res = mats[inside], res[inside]
+        if len(mats) == 0:
             return Solution(
                 SolutionStatus.NO_SOLUTION,
                 reason='no attitude meets the three setpoints in their half-planes',
             )
-        keep = np.ones(len(att), dtype=bool)
-        for sp in setpoints:
-            if isinstance(sp, Geometric) and sp.accept is not None:
-                keep &= sp.accept(att)
-        rejected = int((~keep).sum())
-        att, res = att[keep], res[keep]
-        if len(att) == 0:
+        mats, res, rejected = _accepted(setpoints, mats, res)
+        if len(mats) == 0:
             return Solution(
                 SolutionStatus.NOT_CONTROLLABLE,
                 rejected=rejected,
                 reason='every solution is outside a field of view or half-plane',
             )
+        omega = np.full(3, np.nan)
         if prev is not None:
-            order = np.argsort((att * prev.extrapolated.inv()).magnitude(), kind='stable')
-        else:
-            order = np.arange(len(att))
-        att, res = att[order], res[order]
-        chosen = att[0]
-        status = SolutionStatus.SOLVED if len(att) == 1 else SolutionStatus.AMBIGUOUS
-        omega = _step_omega(prev, chosen) if prev is not None else np.full(3, np.nan)
-        return Solution(status, chosen, omega, res[0], [att[i] for i in range(len(att))], rejected)
+            q_prev = prev.body_from_gcrf.as_matrix()
+            ext = sk.extrapolate(q_prev, np.asarray(prev.omega_body, dtype=np.float64), prev.h)
+            order = np.argsort(sk.angles_to(np.ascontiguousarray(mats), ext), kind='stable')
+            mats, res = mats[order], res[order]
+            omega = sk.step_rate(q_prev, np.ascontiguousarray(mats[0]), prev.h)
+        status = SolutionStatus.SOLVED if len(mats) == 1 else SolutionStatus.AMBIGUOUS
+        chosen = _rotation(mats[0])
+        return Solution(status, chosen, omega, res[0], _Candidates(mats), rejected)
+
+
+class _Candidates(Sequence[Rotation]):
+    """The accepted attitudes (K, 3, 3) as ``body_from_gcrf`` rotations, made when read."""
+
+    def __init__(self, mats: NDArray[np.float64]) -> None:
+        self._mats = mats
+
+    def __len__(self) -> int:
+        return len(self._mats)
+
+    def __getitem__(self, i):  # type: ignore[override]
+        if isinstance(i, slice):
+            return [_rotation(m) for m in self._mats[i]]
+        return _rotation(self._mats[i])
+
+
+def _rotation(mats: NDArray[np.float64]) -> Rotation:
+    """``Rotation`` of one (3, 3) or many (K, 3, 3) orthonormal matrices, by their quaternions.
+
+    scipy's ``from_matrix`` costs 90 µs a call here (checks these matrices need not).
+    """
+    m = np.ascontiguousarray(mats, dtype=np.float64)
+    q = sk.quaternions(m.reshape(-1, 3, 3))
+    return Rotation.from_quat(q[0] if m.ndim == 2 else q)
+
+
+def _matrices(candidates: list[Rotation] | NDArray[np.float64]) -> NDArray[np.float64]:
+    """Candidates as (K, 3, 3) ``body_from_gcrf`` matrices."""
+    if isinstance(candidates, np.ndarray):
+        return candidates
+    if not candidates:
+        return np.empty((0, 3, 3))
+    return Rotation.concatenate(candidates).as_matrix().reshape(-1, 3, 3)
+
+
+def _accepted(
+    setpoints: Sequence[Setpoint], mats: NDArray[np.float64], res: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    """The candidates every ``accept`` callback keeps (fields of view), and how many it drops."""
+    checks = [sp.accept for sp in setpoints if isinstance(sp, Geometric) and sp.accept is not None]
+    if not checks:
+        return mats, res, 0
+    att = _rotation(mats)
+    keep = np.ones(len(mats), dtype=bool)
+    for accept in checks:
+        keep &= accept(att)
+    return mats[keep], res[keep], int((~keep).sum())
+
+
+def _setpoint_row(sp: Setpoint, prev: PreviousState | None) -> NDArray[np.float64]:
+    """A setpoint as ``scan_kernel``'s row (a rate setpoint's residual needs ``prev``)."""
+    row = np.zeros(sk.THIRD_ROW)
+    if isinstance(sp, Geometric):
+        row[0] = sk.CONE
+        row[1:4], row[4:7], row[7] = sp.target_gcrf, sp.axis_body, sp.half_angle
+        return row
+    row[0] = sk.RATE_SETPOINT
+    row[1:4], row[7] = sp.axis_body, sp.rate
+    if prev is not None:
+        row[8] = prev.h
+        row[9:18] = prev.body_from_gcrf.as_matrix().ravel()
+    return row
+
+
+def _polish_compiled(
+    setpoints: Sequence[Setpoint], mats: NDArray[np.float64], prev: PreviousState | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``polish`` by ``scan_kernel.polish_candidates``, on (K, 3, 3) matrices."""
+    rows = np.array([_setpoint_row(sp, prev) for sp in setpoints])
+    return sk.polish_candidates(
+        rows, np.ascontiguousarray(mats), prev is not None, 4, _POLISH_STEP, _POLISH_MOVE
+    )
+
+
+def _compiled_zeros(
+    families: Sequence,
+    steps: Sequence[Sequence[tuple[float, float, float]]],
+    third: Setpoint,
+    prev: PreviousState | None,
+) -> NDArray[np.float64]:
+    """``body_from_gcrf`` (K, 3, 3) at every zero of the third setpoint's error, compiled."""
+    rows = [(i, lo, hi, step) for i, fam in enumerate(steps) for lo, hi, step in fam]
+    if not rows:
+        return np.empty((0, 3, 3))
+    table = np.array([fam.packed() for fam in families])
+    _, _, att = sk.scan_families(
+        table, np.array(rows, dtype=np.float64), _setpoint_row(third, prev), third.threshold
+    )
+    return att
 
 
 def in_half_planes(setpoints: Sequence[Setpoint], att: Rotation) -> NDArray[np.bool_]:
@@ -468,11 +581,17 @@ def in_half_planes(setpoints: Sequence[Setpoint], att: Rotation) -> NDArray[np.b
     Cardan plane's) holds only where the target's body image v has v · sector_body ≥ 0,
     wherever the setpoint stands in the triple (the first one's also cuts the scan, §6.1.4).
     """
-    keep = np.ones(len(att), dtype=bool)
+    return _inside_half_planes(setpoints, att.as_matrix().reshape(-1, 3, 3))
+
+
+def _inside_half_planes(
+    setpoints: Sequence[Setpoint], mats: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """``in_half_planes`` on (K, 3, 3) ``body_from_gcrf`` matrices."""
+    keep = np.ones(len(mats), dtype=bool)
     for sp in setpoints:
         if isinstance(sp, Geometric) and sp.sector_body is not None:
-            seen = np.atleast_2d(att.apply(sp.target_gcrf))
-            keep &= seen @ sp.sector_body >= -1e-12
+            keep &= (mats @ sp.target_gcrf) @ sp.sector_body >= -1e-12
     return keep
 
 
@@ -522,17 +641,6 @@ def polish(
         att = Rotation.from_rotvec(rv)
         res = np.where(better[:, None], trial_res, res)
     return att, res
-
-
-def _unique(
-    att: Rotation, res: NDArray[np.float64], tol: float = 1e-8
-) -> tuple[Rotation, NDArray[np.float64]]:
-    """Merge candidates closer than ``tol`` rad (families share solutions at their junctions)."""
-    keep: list[int] = []
-    for i in range(len(att)):
-        if all((att[i] * att[j].inv()).magnitude() > tol for j in keep):
-            keep.append(i)
-    return att[keep], res[keep]
 
 
 __all__ = [

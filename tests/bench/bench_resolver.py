@@ -9,7 +9,10 @@
    tests' own truth, ``tests/reconstruct/test_chain_shortcut.py``) through the chained
    shortcut, against the per-epoch resolver (``ThreeSetpointResolver.solve`` from the previous
    epoch's solution, MARMOTTES's own loop) on its first 300 epochs, in the same run.
-3. Solutions per second of the full family scan (no shortcut) for each control-law type.
+3. Solutions per second of the full family scan (no shortcut) for each control-law type, 100
+   random triples each (a poor extrapolation, so every one is scanned), compiled
+   (``scan_kernel``) against the numpy reference (``ThreeSetpointResolver(compiled=False)``,
+   the same arithmetic on ``Dual`` arrays, as the resolver ran before) in the same run.
 
 Run: python tests/bench/bench_resolver.py [--runs 3] [--epochs 100000]
 """
@@ -74,9 +77,10 @@ def main() -> None:
         u = rng.normal(size=3)
         return u / np.linalg.norm(u)
 
+    reference = ThreeSetpointResolver(compiled=False)
     for kinds in ('GGG', 'GGK', 'GKK', 'KKK'):
         cases = []
-        for _ in range(30):
+        for _ in range(100):
             q0 = Rotation.random(random_state=rng)
             omega = unit() * 0.1
             truth1 = Rotation.from_rotvec(-omega * 0.5) * q0
@@ -94,11 +98,23 @@ def main() -> None:
                 else:
                     sps.append(Kinematic(ax, float(omega @ ax), 1e-12))
             cases.append((sps, prev))
-        a = time.perf_counter()
-        for sps, prev in cases:
+        for sps, prev in cases[:3]:  # compiled before the clock starts
             resolver.solve(sps, prev)
-        rate = len(cases) / (time.perf_counter() - a)
-        print(f'full scan {kinds}: {rate:,.1f} solutions/s')
+        ours, peer = [], []
+        for _ in range(args.runs):
+            a = time.perf_counter()
+            for sps, prev in cases:
+                resolver.solve(sps, prev)
+            ours.append(len(cases) / (time.perf_counter() - a))
+            a = time.perf_counter()
+            for sps, prev in cases[:20]:
+                reference.solve(sps, prev)
+            peer.append(20 / (time.perf_counter() - a))
+        o, p = statistics.median(ours), statistics.median(peer)
+        print(
+            f'full scan {kinds}: {o:,.0f} solutions/s compiled (scan_kernel), numpy reference '
+            f'{p:,.1f} solutions/s, ratio {o / p:.0f}x (median of {args.runs} runs)'
+        )
 
 
 def _mixed_laws(n: int, runs: int, resolver) -> None:
