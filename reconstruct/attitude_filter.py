@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import chi2
+from scipy.special import chdtri  # χ² quantiles without importing scipy.stats (0.5 s)
 
 from reconstruct.deterministic_attitude import (
     MIN_DIRECTION_SINE,
@@ -383,7 +383,7 @@ def run_mekf(
     measurements = sorted(measurements, key=lambda m: rank.get(type(m), 2))
     packed = pack(measurements, n)
     ns = len(measurements)
-    gates = np.asarray(chi2.ppf(s.gate_probability, [1, 2, 3]), dtype=np.float64)
+    gates = np.asarray(chdtri([1, 2, 3], 1.0 - s.gate_probability), dtype=np.float64)  # χ² ppf
     q = np.asarray(q0_xyzw, float) / np.linalg.norm(q0_xyzw)
     layout = s.gyro_parameters
     b = np.zeros(layout.size)

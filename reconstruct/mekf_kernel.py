@@ -98,7 +98,7 @@ def gyro_correction(c, n_scale):
                 if i != j:
                     a[i, j] += c[off + col]
                     col += 1
-    return np.ascontiguousarray(np.linalg.inv(a))
+    return _inverse(a)
 
 
 @njit(cache=True)
@@ -124,6 +124,240 @@ def calibration_jacobian(w, c, n_scale):
 
 
 @njit(cache=True)
+def _matvec(a, v):
+    """The product of a 3×3 matrix and a 3-vector."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = a[i, 0] * v[0] + a[i, 1] * v[1] + a[i, 2] * v[2]
+    return out
+
+
+@njit(cache=True)
+def _dot(a, b):
+    """The matrix product a · b in loops (numba's np.dot compiles, per layout, in seconds)."""
+    n, m, r = a.shape[0], a.shape[1], b.shape[1]
+    out = np.zeros((n, r))
+    for i in range(n):
+        for k in range(m):
+            aik = a[i, k]
+            for j in range(r):
+                out[i, j] += aik * b[k, j]
+    return out
+
+
+@njit(cache=True)
+def _inverse(s):
+    """The inverse of an m × m matrix, m ≤ 3 (an innovation covariance), by its adjugate."""
+    m = s.shape[0]
+    out = np.empty((m, m))
+    if m == 1:
+        out[0, 0] = 1.0 / s[0, 0]
+    elif m == 2:
+        det = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
+        out[0, 0], out[0, 1] = s[1, 1] / det, -s[0, 1] / det
+        out[1, 0], out[1, 1] = -s[1, 0] / det, s[0, 0] / det
+    else:
+        for i in range(3):
+            for j in range(3):
+                # cofactor C[j, i] of the transposed position: the adjugate
+                i1, i2 = (j + 1) % 3, (j + 2) % 3
+                j1, j2 = (i + 1) % 3, (i + 2) % 3
+                out[i, j] = s[i1, j1] * s[i2, j2] - s[i1, j2] * s[i2, j1]
+        det = s[0, 0] * out[0, 0] + s[0, 1] * out[1, 0] + s[0, 2] * out[2, 0]
+        for i in range(3):
+            for j in range(3):
+                out[i, j] /= det
+    return out
+
+
+@njit(cache=True)
+def _transition(q, c, gyro_prev, dt, n_scale, nx):
+    """One gyro step: the propagated attitude and the transition Φ = [[R, T], [0, I]].
+
+    R rotates the attitude error with the step; T = −dt (I − ½[ω]× dt) A [I | diag ω | W(ω)]:
+    the rate error −A(δb + δS ω + δM ω) integrated over the step.
+    """
+    a = gyro_correction(c, n_scale)
+    rate = np.empty(3)
+    for i in range(3):
+        rate[i] = gyro_prev[i] - c[i]
+    w = _matvec(a, rate)
+    step = np.empty(3)
+    for i in range(3):
+        step[i] = -w[i] * dt
+    dq = _qexp(step)
+    q = _qmul(dq, q)
+    norm = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    for i in range(4):
+        q[i] /= norm
+    phi = np.eye(nx)
+    put2(phi[:3, :3], _qmat(dq))
+    t = np.zeros((3, 3))
+    t[0, 0], t[1, 1], t[2, 2] = -dt, -dt, -dt
+    t[0, 1], t[0, 2] = -0.5 * dt * dt * w[2], 0.5 * dt * dt * w[1]
+    t[1, 0], t[1, 2] = 0.5 * dt * dt * w[2], -0.5 * dt * dt * w[0]
+    t[2, 0], t[2, 1] = -0.5 * dt * dt * w[1], 0.5 * dt * dt * w[0]
+    if nx == 6:
+        put2(phi[:3, 3:], t)
+    else:
+        put2(phi[:3, 3:], _dot(_dot(t, a), calibration_jacobian(w, c, n_scale)))
+    return q, phi
+
+
+@njit(cache=True)
+def _propagated_covariance(p, phi, q_att, q_cross, q_bias):
+    """Φ P Φᵀ + Q_d for Φ = [[R, T], [0, I]], in O(3 nx²) (Φ's lower rows are the identity's).
+
+    With Z = Φ[:3] P (3 × nx): the attitude block is Z Φ[:3]ᵀ, the attitude-parameter blocks
+    are Z[:, 3:] and its transpose, the parameter block is P's. Q_d: ``q_att`` on the attitude
+    diagonal, ``q_cross`` between attitude and bias, ``q_bias`` on the bias diagonal.
+    """
+    nx = p.shape[0]
+    z = np.zeros((3, nx))
+    for i in range(3):
+        for m in range(nx):
+            f = phi[i, m]
+            if f != 0.0:
+                for j in range(nx):
+                    z[i, j] += f * p[m, j]
+    out = p.copy()
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for m in range(nx):
+                acc += z[i, m] * phi[j, m]
+            out[i, j] = acc
+        for j in range(3, nx):
+            out[i, j] = z[i, j]
+            out[j, i] = z[i, j]
+    for i in range(3):
+        out[i, i] += q_att
+        out[i, 3 + i] += q_cross
+        out[3 + i, i] += q_cross
+        out[3 + i, 3 + i] += q_bias
+    return out
+
+
+@njit(cache=True)
+def _observation(kd, zs, q, ref, d_planes, heading, vertical):
+    """The innovation y (m) and the attitude columns h (m × 3) of one sensor's reading.
+
+    Kinds: 1 an attitude quaternion, 2 a dihedral pair (two angles about planes), else a
+    vector; H = [h | 0]: a reading depends on the attitude error alone.
+    """
+    if kd == 1:
+        y = -_rotvec(_qmul(zs, _conj(q)))
+        h = np.eye(3)
+        return y, h
+    u = _matvec(_qmat(q), ref)
+    if kd == 2:
+        y = np.empty(2)
+        h = np.empty((2, 3))
+        for j in range(2):
+            d0 = d_planes[2 * j]
+            n0 = d_planes[2 * j + 1]
+            cs = u[0] * d0[0] + u[1] * d0[1] + u[2] * d0[2]
+            sn = u[0] * n0[0] + u[1] * n0[1] + u[2] * n0[2]
+            da = zs[j] - np.arctan2(sn, cs)
+            y[j] = (da + np.pi) % (2 * np.pi) - np.pi
+            g = np.empty(3)
+            for i in range(3):
+                g[i] = (cs * n0[i] - sn * d0[i]) / (cs * cs + sn * sn)
+            put1(h[j], _cross_row(g, u))
+        return y, h
+    h = np.zeros((3, 3))
+    h[0, 1], h[0, 2] = -u[2], u[1]
+    h[1, 0], h[1, 2] = u[2], -u[0]
+    h[2, 0], h[2, 1] = -u[1], u[0]
+    if heading:
+        # only the rotation about the vertical (seen in body axes) is observed
+        v = _matvec(_qmat(q), vertical)
+        vv = np.empty((3, 3))
+        for i in range(3):
+            for j in range(3):
+                vv[i, j] = v[i] * v[j]
+        h = _dot(h, vv)
+    y = np.empty(3)
+    for i in range(3):
+        y[i] = zs[i] - u[i]
+    return y, h
+
+
+@njit(cache=True)
+def _joseph(p, kg, h, rm):
+    """(I − K H) P (I − K H)ᵀ + K R Kᵀ for H = [h | 0], in O(m nx²)."""
+    nx, m = kg.shape[0], kg.shape[1]
+    hp = np.zeros((m, nx))  # H P
+    for r in range(m):
+        for col in range(3):
+            f = h[r, col]
+            for j in range(nx):
+                hp[r, j] += f * p[col, j]
+    a = p.copy()  # (I − K H) P
+    for i in range(nx):
+        for r in range(m):
+            f = kg[i, r]
+            for j in range(nx):
+                a[i, j] -= f * hp[r, j]
+    ah = np.zeros((nx, m))  # (I − K H) P Hᵀ
+    for i in range(nx):
+        for r in range(m):
+            ah[i, r] = a[i, 0] * h[r, 0] + a[i, 1] * h[r, 1] + a[i, 2] * h[r, 2]
+    kr = _dot(kg, rm)
+    out = a.copy()
+    for i in range(nx):
+        for j in range(nx):
+            acc = out[i, j]
+            for r in range(m):
+                acc += (kr[i, r] - ah[i, r]) * kg[j, r]
+            out[i, j] = acc
+    return out
+
+
+@njit(cache=True)
+def _update(p, h, y, rm, gate):
+    """The gated update of one reading: (NIS, accepted, δx, the updated covariance)."""
+    nx, m = p.shape[0], h.shape[0]
+    ph = np.zeros((nx, m))  # P Hᵀ
+    for i in range(nx):
+        for r in range(m):
+            ph[i, r] = p[i, 0] * h[r, 0] + p[i, 1] * h[r, 1] + p[i, 2] * h[r, 2]
+    smat = rm.copy()  # H P Hᵀ + R
+    for r in range(m):
+        for c in range(m):
+            smat[r, c] += h[r, 0] * ph[0, c] + h[r, 1] * ph[1, c] + h[r, 2] * ph[2, c]
+    sinv = _inverse(smat)
+    nis = 0.0
+    for r in range(m):
+        for c in range(m):
+            nis += y[r] * sinv[r, c] * y[c]
+    if nis > gate:
+        return nis, False, np.zeros(nx), p
+    kg = _dot(ph, sinv)
+    dx = np.zeros(nx)
+    for i in range(nx):
+        for r in range(m):
+            dx[i] += kg[i, r] * y[r]
+    return nis, True, dx, _joseph(p, kg, h, rm)
+
+
+@njit(cache=True)
+def _corrected(q, c, dx):
+    """The state corrected by δx: q ← exp(−δθ) q (normalized), the parameters c ← c + δc."""
+    step = np.empty(3)
+    for i in range(3):
+        step[i] = -dx[i]
+    q = _qmul(_qexp(step), q)
+    norm = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    for i in range(4):
+        q[i] /= norm
+    out = np.empty(c.shape[0])
+    for i in range(c.shape[0]):
+        out[i] = c[i] + dx[3 + i]
+    return q, out
+
+
+@njit(cache=True)
 def mekf_segment(
     k0, k_end, t_ns, dts, gyro, kind, z, refs, cov, planes, usable, heading_only, vertical,
     gates, g2, b2, bias_kick, attitude_kick, solvable, reinit_after_ns, t_last_ns, n_scale, q,
@@ -142,34 +376,15 @@ def mekf_segment(
     q_out, c_out, p_out, qp_out, cp_out, pp_out, phi_out, innov, nis_out, decision = out
     ns = kind.shape[0]
     nx = p.shape[0]
-    eye = np.eye(nx)
     phi = np.eye(nx)
     for k in range(k0, k_end):
         if k > 0:
             dt = dts[k - 1]
-            a = gyro_correction(c, n_scale)
-            w = a @ (gyro[k - 1] - c[:3])
-            dq = _qexp(-w * dt)
-            q = _qmul(dq, q)
-            q /= np.sqrt(np.sum(q * q))
-            phi = np.eye(nx)
-            put2(phi[:3, :3], _qmat(dq))
-            # −dt (I − ½[ω]× dt) A [I | diag ω | W(ω)]: the rate error −A(δb + δS ω + δM ω)
-            t = np.eye(3) * -dt
-            t[0, 1], t[0, 2] = -0.5 * dt * dt * w[2], 0.5 * dt * dt * w[1]
-            t[1, 0], t[1, 2] = 0.5 * dt * dt * w[2], -0.5 * dt * dt * w[0]
-            t[2, 0], t[2, 1] = -0.5 * dt * dt * w[1], 0.5 * dt * dt * w[0]
-            if nx == 6:
-                put2(phi[:3, 3:], t)
-            else:
-                put2(phi[:3, 3:], (t @ a) @ calibration_jacobian(w, c, n_scale))
-            qd = np.zeros((nx, nx))
-            for i in range(3):
-                qd[i, i] = g2 * dt + b2 * dt**3 / 3 + attitude_kick[k]
-                qd[i, 3 + i] = -b2 * dt**2 / 2
-                qd[3 + i, i] = -b2 * dt**2 / 2
-                qd[3 + i, 3 + i] = b2 * dt + bias_kick[k]
-            p = phi @ p @ phi.T + qd
+            q, phi = _transition(q, c, gyro[k - 1], dt, n_scale, nx)
+            p = _propagated_covariance(
+                p, phi, g2 * dt + b2 * dt**3 / 3 + attitude_kick[k], -b2 * dt**2 / 2,
+                b2 * dt + bias_kick[k],
+            )  # fmt: skip
         put1(qp_out[k], q)
         put1(cp_out[k], c)
         put2(pp_out[k], p)
@@ -182,60 +397,24 @@ def mekf_segment(
             if usable[s, k] == 2:
                 decision[s, k] = 2
                 continue
-            zs = z[s, k]
-            kd = kind[s]
-            if kd == 1:
-                m = 3
-                qc = _conj(q)
-                y = -_rotvec(_qmul(zs, qc))
-                hm = np.zeros((3, nx))
-                hm[0, 0], hm[1, 1], hm[2, 2] = 1.0, 1.0, 1.0
-            elif kd == 2:
-                m = 2
-                u = _qmat(q) @ refs[s, k]
-                y = np.empty(2)
-                hm = np.zeros((2, nx))
-                for j in range(2):
-                    d0 = planes[s, 2 * j]
-                    n0 = planes[s, 2 * j + 1]
-                    cs = u[0] * d0[0] + u[1] * d0[1] + u[2] * d0[2]
-                    sn = u[0] * n0[0] + u[1] * n0[1] + u[2] * n0[2]
-                    da = zs[j] - np.arctan2(sn, cs)
-                    y[j] = (da + np.pi) % (2 * np.pi) - np.pi
-                    put1(hm[j, :3], _cross_row((cs * n0 - sn * d0) / (cs * cs + sn * sn), u))
-            else:
-                m = 3
-                h = _qmat(q) @ refs[s, k]
-                hm = np.zeros((3, nx))
-                hm[0, 1], hm[0, 2] = -h[2], h[1]
-                hm[1, 0], hm[1, 2] = h[2], -h[0]
-                hm[2, 0], hm[2, 1] = -h[1], h[0]
-                if heading_only[s]:
-                    # only the rotation about the vertical (seen in body axes) is observed
-                    v = _qmat(q) @ vertical
-                    put2(hm[:, :3], np.ascontiguousarray(hm[:, :3]) @ np.outer(v, v))
-                y = zs[:3] - h
-            rm = np.ascontiguousarray(cov[s, k, :m, :m])
-            ph = p @ hm.T
-            smat = hm @ ph + rm
-            sinv = np.linalg.inv(smat)
-            nis = y @ (sinv @ y)
-            put1(innov[s, k, :m], y)
-            if m < 3:
-                innov[s, k, m:] = 0.0
+            y, h = _observation(
+                kind[s], z[s, k], q, refs[s, k], planes[s], heading_only[s], vertical
+            )
+            m = y.shape[0]
+            rm = np.empty((m, m))
+            for i in range(m):
+                for j in range(m):
+                    rm[i, j] = cov[s, k, i, j]
+            nis, accepted, dx, p = _update(p, h, y, rm, gates[m - 1])
+            for i in range(3):
+                innov[s, k, i] = y[i] if i < m else 0.0
             nis_out[s, k] = nis
-            if nis > gates[m - 1]:
+            if not accepted:
                 decision[s, k] = 1
                 continue
             decision[s, k] = 0
             t_last_ns = t_ns[k]
-            kg = ph @ sinv
-            dx = kg @ y
-            ikh = eye - kg @ hm
-            p = ikh @ p @ ikh.T + kg @ rm @ kg.T
-            q = _qmul(_qexp(-dx[:3]), q)
-            q /= np.sqrt(np.sum(q * q))
-            c = c + dx[3:]
+            q, c = _corrected(q, c, dx)
         put1(q_out[k], q)
         put1(c_out[k], c)
         put2(p_out[k], p)
@@ -250,18 +429,34 @@ def rts_loop(q_f, c_f, p_f, q_p, c_p, p_p, gains):
     q_s = q_f.copy()
     c_s = c_f.copy()
     p_s = p_f.copy()
+    d = np.empty(nx)
     for k in range(n - 2, -1, -1):
         g = gains[k]
         # δθ = −rotvec(q_s(k+1) ⊗ q_p(k+1)⁻¹)
-        qc = _conj(q_p[k + 1])
-        d = np.empty(nx)
-        put1(d[:3], -_rotvec(_qmul(q_s[k + 1], qc)))
-        put1(d[3:], c_s[k + 1] - c_p[k + 1])
-        dx = g @ d
-        q = _qmul(_qexp(-dx[:3]), q_f[k])
-        put1(q_s[k], q / np.sqrt(np.sum(q * q)))
-        put1(c_s[k], c_f[k] + dx[3:])
-        put2(p_s[k], p_f[k] + g @ (p_s[k + 1] - p_p[k + 1]) @ g.T)
+        rv = _rotvec(_qmul(q_s[k + 1], _conj(q_p[k + 1])))
+        for i in range(3):
+            d[i] = -rv[i]
+        for i in range(3, nx):
+            d[i] = c_s[k + 1, i - 3] - c_p[k + 1, i - 3]
+        dx = np.zeros(nx)
+        for i in range(nx):
+            for j in range(nx):
+                dx[i] += g[i, j] * d[j]
+        q, c = _corrected(q_f[k], c_f[k], dx)
+        put1(q_s[k], q)
+        put1(c_s[k], c)
+        # P_s(k) = P_f(k) + G (P_s(k+1) − P_p(k+1)) Gᵀ
+        diff = np.empty((nx, nx))
+        for i in range(nx):
+            for j in range(nx):
+                diff[i, j] = p_s[k + 1, i, j] - p_p[k + 1, i, j]
+        gd = _dot(g, diff)
+        for i in range(nx):
+            for j in range(nx):
+                acc = p_f[k, i, j]
+                for m in range(nx):
+                    acc += gd[i, m] * g[j, m]
+                p_s[k, i, j] = acc
     return q_s, c_s, p_s
 
 

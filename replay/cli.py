@@ -16,8 +16,11 @@ import argparse
 import json
 import os
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
+
+_STARTED = time.perf_counter()  # for --profile: the imports before the first step
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 1
@@ -217,10 +220,13 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from replay.outputs.replay_outputs import OUTPUT_STEPS, write_outputs
     from replay.shared.events import Severity
 
+    started = time.perf_counter() - _STARTED
     with _steps(args, 'replay', 1 + REPLAY_STEPS + OUTPUT_STEPS) as step:
         step('read the pass')
         res = run_replay(load_replay_inputs(Path(args.file), Path(args.config)), progress=step)
         written = write_outputs(res, Path(args.out), progress=step)
+    if args.profile:
+        sys.stderr.write(_profile_text({'start-up (imports)': started, **step.durations}))
     for w in res.inputs.recorded.warnings:  # salvaged data is said where it is seen, always
         sys.stderr.write(f'marmotte replay: warning: {w}\n')
     if not (args.quiet or args.json):
@@ -246,6 +252,22 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if args.strict and res.inputs.recorded.warnings:
         return EXIT_SALVAGED
     return EXIT_OK
+
+
+def _profile_text(durations: dict[str, float]) -> str:
+    """``--profile``: each step's wall time and share, and the process's peak resident memory."""
+    import resource
+
+    total = sum(durations.values())
+    lines = ['marmotte replay: profile (wall time of each step)']
+    for name, dt in durations.items():
+        lines.append(f'  {name:<42} {dt:7.3f} s  {100 * dt / total if total else 0:5.1f} %')
+    # ru_maxrss is in kB on Linux (bytes on macOS)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    peak_mb = peak / 1024**2 if sys.platform == 'darwin' else peak / 1024
+    lines.append(f'  {"total":<42} {total:7.3f} s')
+    lines.append(f'  peak resident memory {peak_mb:,.0f} MB')
+    return '\n'.join(lines) + '\n'
 
 
 def cmd_draft_mission(args: argparse.Namespace) -> int:

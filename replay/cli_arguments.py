@@ -163,6 +163,10 @@ def command_parser(
         '--strict', action='store_true',
         help='exit with 5 if data was lost reading a damaged pass (outputs still written)',
     )  # fmt: skip
+    p.add_argument(
+        '--profile', action='store_true',
+        help="print each step's time and the process's peak memory on stderr (even with --quiet)",
+    )  # fmt: skip
     p.set_defaults(func=commands['replay'])
 
     p = sub.add_parser(

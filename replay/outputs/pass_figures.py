@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import plotly.graph_objects as go
 from numpy.typing import NDArray
-from scipy.stats import chi2
+from scipy.special import chdtri  # χ² quantiles without importing scipy.stats (0.5 s)
 
 from replay.analysis.attitude_comparison import lvlh_cardan_angles
 from replay.analysis.replay_types import ReplayResult
@@ -352,7 +352,7 @@ def innovation_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure
                     }
                 )
                 traces.append(go.Scatter(x=xs, y=_y(ys), name=label, **style))
-        gate = float(np.sqrt(chi2.ppf(p_gate, dof.get(name, 3))))
+        gate = float(np.sqrt(chdtri(dof.get(name, 3), 1.0 - p_gate)))  # χ²(dof) quantile p_gate
         traces.append(
             go.Scatter(
                 x=[x[0], x[-1]], y=[gate, gate], mode='lines',

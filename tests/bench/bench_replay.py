@@ -3,6 +3,8 @@
 Both are timed as fresh processes (start-up, imports and numba's cached kernels included).
 The peer is reading the same pass with the mcap library's own ROS 2 decoder (``mcap_ros2``,
 one Python object per message), the step a replay written in plain Python would start with.
+Then one more replay with ``--profile`` prints each step's time and the peak resident memory
+of the process.
 
 Run: python tests/bench/bench_replay.py [--runs 3]
 """
@@ -53,6 +55,10 @@ def main() -> None:
             return time.perf_counter() - a
 
         theirs = statistics.median(peer() for _ in range(args.runs))
+        profile = subprocess.run(
+            [*cmd, '--out', f'{d}/profiled', '--quiet', '--profile'],
+            check=True, capture_output=True, text=True,
+        ).stderr  # fmt: skip
         helps = statistics.median(
             _timed([sys.executable, '-m', 'replay.cli', '--help']) for _ in range(args.runs)
         )
@@ -61,6 +67,7 @@ def main() -> None:
         f'(median of {args.runs}); decoding alone with mcap_ros2: {theirs:.2f} s, ratio {theirs / ours:.2f}x'
     )
     print(f'marmotte --help: {helps:.3f} s (median of {args.runs})')
+    print(profile, end='')
 
 
 if __name__ == '__main__':

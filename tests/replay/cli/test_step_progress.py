@@ -40,3 +40,35 @@ def test_a_failing_step_is_not_counted_done():
     with pytest.raises(RuntimeError, match='boom'):
         _fail(step)
     assert step.durations == {}
+
+
+def test_replay_profile_names_every_step_and_the_peak_memory(tmp_path, capsys):
+    """``replay --profile``: one line per step (the outputs included), a total, the peak RSS."""
+    import re
+
+    from replay.cli import main
+
+    p = tmp_path / 'p.mcap'
+    assert main(['simulate', 'leo', '--duration', '300', '-o', str(p), '--quiet']) == 0
+    capsys.readouterr()
+    mission = tmp_path / 'p.mission.toml'
+    out = tmp_path / 'out'
+    assert (
+        main(['replay', str(p), '--config', str(mission), '-o', str(out), '--quiet', '--profile'])
+        == 0
+    )
+    err = capsys.readouterr().err
+    rows = dict(re.findall(r'^  (\S.*?)\s+([0-9.]+) s', err, re.M))
+    for step in (
+        'start-up (imports)',
+        'read the pass',
+        'filter',
+        'smoother',
+        'replay.mcap',
+        'report.html',
+        'total',
+    ):
+        assert step in rows, err
+    total = float(rows.pop('total'))
+    assert abs(sum(map(float, rows.values())) - total) < 0.01  # each line is rounded to 1 ms
+    assert re.search(r'peak resident memory [0-9,]+ MB', err)
