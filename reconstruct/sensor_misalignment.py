@@ -77,8 +77,9 @@ def _plane(u: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _solve(h, r, w) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Weighted least squares over rows: h (N, 2, 3), r (N, 2), w (N, 2, 2) → (m, cov)."""
-    normal = np.einsum('nai,nab,nbj->ij', h, w, h)
-    rhs = np.einsum('nai,nab,nb->i', h, w, r)
+    hw = np.swapaxes(h, 1, 2) @ w  # (N, 3, 2): hᵀ w per row, then summed over rows
+    normal = (hw @ h).sum(axis=0)
+    rhs = (hw @ r[:, :, None]).sum(axis=0)[:, 0]
     cov = np.linalg.pinv(normal)
     return cov @ rhs, cov
 
@@ -118,7 +119,8 @@ def estimate_misalignment(
     sk = _skew(u)
     h = -np.einsum('nai,nij->naj', e, sk)
     r = np.einsum('nai,ni->na', e, b - u)
-    att = np.einsum('nai,nij,njk,nlk,nbl->nab', e, sk, attitude_cov[ok], sk, e)
+    es = e @ sk  # (N, 2, 3); the attitude error's covariance seen in the plane: es P esᵀ
+    att = es @ attitude_cov[ok] @ np.swapaxes(es, 1, 2)
     w = np.linalg.inv(att + np.eye(2) * sigma_rad**2)
     keep = np.ones(len(u), dtype=bool)
     for _ in range(2):
