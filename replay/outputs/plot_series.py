@@ -70,13 +70,18 @@ def thin(
     col = np.minimum(((t - t[0]) / span * columns).astype(np.int64), columns - 1)
     key = run * columns + col
     ok = np.flatnonzero(~brk)
-    # per (run, column) bucket: sorted by value, its first is the minimum, its last the maximum
-    order = ok[np.lexsort((y[ok], key[ok]))]
-    k = key[order]
-    first = np.r_[True, k[1:] != k[:-1]]
-    last = np.r_[k[1:] != k[:-1], True]
-    picked = np.union1d(order[first], order[last])
-    picked = np.union1d(picked, np.flatnonzero(brk))
+    # t increases, so each (run, column) bucket is a contiguous stretch of ``ok``: per stretch,
+    # the first sample at its minimum and the last at its maximum (no sort needed)
+    k, v = key[ok], y[ok]
+    starts = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
+    seg = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, v.size]))
+    at_min = np.flatnonzero(v == np.minimum.reduceat(v, starts)[seg])
+    at_max = np.flatnonzero(v == np.maximum.reduceat(v, starts)[seg])
+    firsts = at_min[np.r_[True, seg[at_min][1:] != seg[at_min][:-1]]]
+    lasts = at_max[np.r_[seg[at_max][1:] != seg[at_max][:-1], True]]
+    picked = brk.copy()  # the breaks, the extremes, in time order
+    picked[ok[firsts]] = True
+    picked[ok[lasts]] = True
     return t[picked], y[picked]
 
 
