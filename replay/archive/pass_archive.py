@@ -18,7 +18,9 @@ The catalog, rewritten atomically after each run:
   queries across the mission.
 
 The work runs on a Dask ``LocalCluster`` (``workers`` processes, one thread each: the filter
-is compiled code that holds the GIL) or on an existing scheduler.
+is compiled code that holds the GIL) or on an existing scheduler. Local workers are forked from
+a server that imported the replay once (where the platform has ``forkserver``), and the passes
+go largest first.
 """
 
 from __future__ import annotations
@@ -150,15 +152,42 @@ class ArchiveReport:
         return sum(s == status for s in self.outcomes.values())
 
 
+#: What a worker imports before its first pass: forked from a server that imported them once
+#: (a spawned worker spends 1–2 s on these imports, as long as a whole 15-minute pass takes).
+WARM_MODULES = ('replay.analysis.pass_replay', 'replay.outputs.replay_outputs')
+
+
 def _client(scheduler: str | None, workers: int):
+    import multiprocessing
+
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
         return Client(scheduler), None
-    cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-    )
+    method = 'spawn'
+    if 'forkserver' in multiprocessing.get_all_start_methods():
+        import multiprocessing.forkserver
+
+        method = 'forkserver'  # not fork: this process may hold threads (numba, the SDK)
+        # started here with our modules: dask sets its own preload list, which only a server
+        # not yet running would take
+        multiprocessing.get_context(method).set_forkserver_preload(
+            ['distributed', __name__, *WARM_MODULES]
+        )
+        multiprocessing.forkserver.ensure_running()
+    with dask.config.set({'distributed.worker.multiprocessing-method': method}):
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
     return Client(cluster), cluster
+
+
+def _size(path: Path) -> int:
+    """Bytes of a pass: a file, or a ROS 2 bag directory's files."""
+    if path.is_dir():
+        return sum(f.stat().st_size for f in path.rglob('*') if f.is_file())
+    return path.stat().st_size
 
 
 def archive(
@@ -195,6 +224,8 @@ def archive(
         else:
             todo.append((name, str(p), str(out), digest))
     say(f'{len(passes)} passes: {len(todo)} to replay, {len(passes) - len(todo)} unchanged')
+    # largest first, so that no worker starts a long pass when the others are nearly done
+    todo.sort(key=lambda t: -_size(Path(t[1])))
     report.replayed_now = len(todo)
     if todo:
         client, cluster = _client(scheduler, workers)
