@@ -171,12 +171,13 @@ def _inverse(s):
 
 
 @njit(cache=True)
-def _transition(q, c, gyro_prev, dt, n_scale, nx):
-    """One gyro step: the propagated attitude and the transition Φ = [[R, T], [0, I]].
+def _transition(q, c, gyro_prev, dt, n_scale, phi):
+    """One gyro step: the propagated attitude, and the transition Φ = [[R, T], [0, I]] in ``phi``.
 
     R rotates the attitude error with the step; T = −dt (I − ½[ω]× dt) A [I | diag ω | W(ω)]:
     the rate error −A(δb + δS ω + δM ω) integrated over the step.
     """
+    nx = phi.shape[0]
     a = gyro_correction(c, n_scale)
     rate = np.empty(3)
     for i in range(3):
@@ -190,37 +191,43 @@ def _transition(q, c, gyro_prev, dt, n_scale, nx):
     norm = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
     for i in range(4):
         q[i] /= norm
-    phi = np.eye(nx)
+    for i in range(3):  # Φ's lower rows stay the identity's
+        for j in range(nx):
+            phi[i, j] = 0.0
     put2(phi[:3, :3], _qmat(dq))
+    h2 = 0.5 * dt * dt
     t = np.zeros((3, 3))
     t[0, 0], t[1, 1], t[2, 2] = -dt, -dt, -dt
-    t[0, 1], t[0, 2] = -0.5 * dt * dt * w[2], 0.5 * dt * dt * w[1]
-    t[1, 0], t[1, 2] = 0.5 * dt * dt * w[2], -0.5 * dt * dt * w[0]
-    t[2, 0], t[2, 1] = -0.5 * dt * dt * w[1], 0.5 * dt * dt * w[0]
+    t[0, 1], t[0, 2] = -h2 * w[2], h2 * w[1]
+    t[1, 0], t[1, 2] = h2 * w[2], -h2 * w[0]
+    t[2, 0], t[2, 1] = -h2 * w[1], h2 * w[0]
     if nx == 6:
         put2(phi[:3, 3:], t)
     else:
         put2(phi[:3, 3:], _dot(_dot(t, a), calibration_jacobian(w, c, n_scale)))
-    return q, phi
+    return q
 
 
 @njit(cache=True)
-def _propagated_covariance(p, phi, q_att, q_cross, q_bias):
-    """Φ P Φᵀ + Q_d for Φ = [[R, T], [0, I]], in O(3 nx²) (Φ's lower rows are the identity's).
+def _propagate_covariance(p, phi, z, out, q_att, q_cross, q_bias):
+    """``out`` = Φ P Φᵀ + Q_d for Φ = [[R, T], [0, I]], in O(3 nx²) (``z``: 3 × nx scratch).
 
-    With Z = Φ[:3] P (3 × nx): the attitude block is Z Φ[:3]ᵀ, the attitude-parameter blocks
-    are Z[:, 3:] and its transpose, the parameter block is P's. Q_d: ``q_att`` on the attitude
-    diagonal, ``q_cross`` between attitude and bias, ``q_bias`` on the bias diagonal.
+    With Z = Φ[:3] P: the attitude block is Z Φ[:3]ᵀ, the attitude-parameter blocks are Z[:, 3:]
+    and its transpose, the parameter block is P's. Q_d: ``q_att`` on the attitude diagonal,
+    ``q_cross`` between attitude and bias, ``q_bias`` on the bias diagonal.
     """
     nx = p.shape[0]
-    z = np.zeros((3, nx))
     for i in range(3):
+        for j in range(nx):
+            z[i, j] = 0.0
         for m in range(nx):
             f = phi[i, m]
             if f != 0.0:
                 for j in range(nx):
                     z[i, j] += f * p[m, j]
-    out = p.copy()
+    for i in range(3, nx):
+        for j in range(3, nx):
+            out[i, j] = p[i, j]
     for i in range(3):
         for j in range(3):
             acc = 0.0
@@ -235,7 +242,6 @@ def _propagated_covariance(p, phi, q_att, q_cross, q_bias):
         out[i, 3 + i] += q_cross
         out[3 + i, i] += q_cross
         out[3 + i, 3 + i] += q_bias
-    return out
 
 
 @njit(cache=True)
@@ -284,61 +290,58 @@ def _observation(kd, zs, q, ref, d_planes, heading, vertical):
 
 
 @njit(cache=True)
-def _joseph(p, kg, h, rm):
-    """(I − K H) P (I − K H)ᵀ + K R Kᵀ for H = [h | 0], in O(m nx²)."""
-    nx, m = kg.shape[0], kg.shape[1]
-    hp = np.zeros((m, nx))  # H P
-    for r in range(m):
-        for col in range(3):
-            f = h[r, col]
-            for j in range(nx):
-                hp[r, j] += f * p[col, j]
-    a = p.copy()  # (I − K H) P
-    for i in range(nx):
-        for r in range(m):
-            f = kg[i, r]
-            for j in range(nx):
-                a[i, j] -= f * hp[r, j]
-    ah = np.zeros((nx, m))  # (I − K H) P Hᵀ
-    for i in range(nx):
-        for r in range(m):
-            ah[i, r] = a[i, 0] * h[r, 0] + a[i, 1] * h[r, 1] + a[i, 2] * h[r, 2]
-    kr = _dot(kg, rm)
-    out = a.copy()
-    for i in range(nx):
-        for j in range(nx):
-            acc = out[i, j]
-            for r in range(m):
-                acc += (kr[i, r] - ah[i, r]) * kg[j, r]
-            out[i, j] = acc
-    return out
+def _update(p, h, y, rm, gate, ph, hp, a, kg, dx):
+    """The gated update of one reading, P in place; returns (NIS, accepted), δx in ``dx``.
 
-
-@njit(cache=True)
-def _update(p, h, y, rm, gate):
-    """The gated update of one reading: (NIS, accepted, δx, the updated covariance)."""
+    H = [h | 0] (m × nx, m = len(y)): every product below is O(m nx²). The covariance takes
+    Joseph's form (I − K H) P (I − K H)ᵀ + K R Kᵀ. ``ph`` (nx × 3), ``hp`` (3 × nx), ``a``
+    (nx × nx) and ``kg`` (nx × 3) are scratch.
+    """
     nx, m = p.shape[0], h.shape[0]
-    ph = np.zeros((nx, m))  # P Hᵀ
-    for i in range(nx):
+    for i in range(nx):  # P Hᵀ
         for r in range(m):
             ph[i, r] = p[i, 0] * h[r, 0] + p[i, 1] * h[r, 1] + p[i, 2] * h[r, 2]
-    smat = rm.copy()  # H P Hᵀ + R
+    smat = np.empty((m, m))  # H P Hᵀ + R
     for r in range(m):
         for c in range(m):
-            smat[r, c] += h[r, 0] * ph[0, c] + h[r, 1] * ph[1, c] + h[r, 2] * ph[2, c]
+            smat[r, c] = rm[r, c] + h[r, 0] * ph[0, c] + h[r, 1] * ph[1, c] + h[r, 2] * ph[2, c]
     sinv = _inverse(smat)
     nis = 0.0
     for r in range(m):
         for c in range(m):
             nis += y[r] * sinv[r, c] * y[c]
     if nis > gate:
-        return nis, False, np.zeros(nx), p
-    kg = _dot(ph, sinv)
-    dx = np.zeros(nx)
-    for i in range(nx):
+        return nis, False
+    for i in range(nx):  # K = P Hᵀ S⁻¹, δx = K y
+        dx[i] = 0.0
+        for c in range(m):
+            acc = 0.0
+            for r in range(m):
+                acc += ph[i, r] * sinv[r, c]
+            kg[i, c] = acc
+            dx[i] += acc * y[c]
+    for r in range(m):  # H P
+        for j in range(nx):
+            hp[r, j] = h[r, 0] * p[0, j] + h[r, 1] * p[1, j] + h[r, 2] * p[2, j]
+    for i in range(nx):  # A = (I − K H) P
+        for j in range(nx):
+            acc = p[i, j]
+            for r in range(m):
+                acc -= kg[i, r] * hp[r, j]
+            a[i, j] = acc
+    for i in range(nx):  # A Hᵀ − K R, into ph (P Hᵀ is no longer needed)
         for r in range(m):
-            dx[i] += kg[i, r] * y[r]
-    return nis, True, dx, _joseph(p, kg, h, rm)
+            acc = a[i, 0] * h[r, 0] + a[i, 1] * h[r, 1] + a[i, 2] * h[r, 2]
+            for c in range(m):
+                acc -= kg[i, c] * rm[c, r]
+            ph[i, r] = acc
+    for i in range(nx):  # P = A − (A Hᵀ − K R) Kᵀ
+        for j in range(nx):
+            acc = a[i, j]
+            for r in range(m):
+                acc -= ph[i, r] * kg[j, r]
+            p[i, j] = acc
+    return nis, True
 
 
 @njit(cache=True)
@@ -377,14 +380,21 @@ def mekf_segment(
     ns = kind.shape[0]
     nx = p.shape[0]
     phi = np.eye(nx)
+    # the step's scratch, allocated once: the covariance and its next value swap buffers
+    p = p.copy()
+    p_next = np.empty((nx, nx))
+    zp = np.empty((3, nx))
+    ph, hp, a, kg, dx = np.empty((nx, 3)), np.empty((3, nx)), np.empty((nx, nx)), \
+        np.empty((nx, 3)), np.empty(nx)  # fmt: skip
     for k in range(k0, k_end):
         if k > 0:
             dt = dts[k - 1]
-            q, phi = _transition(q, c, gyro[k - 1], dt, n_scale, nx)
-            p = _propagated_covariance(
-                p, phi, g2 * dt + b2 * dt**3 / 3 + attitude_kick[k], -b2 * dt**2 / 2,
+            q = _transition(q, c, gyro[k - 1], dt, n_scale, phi)
+            _propagate_covariance(
+                p, phi, zp, p_next, g2 * dt + b2 * dt**3 / 3 + attitude_kick[k], -b2 * dt**2 / 2,
                 b2 * dt + bias_kick[k],
             )  # fmt: skip
+            p, p_next = p_next, p
         put1(qp_out[k], q)
         put1(cp_out[k], c)
         put2(pp_out[k], p)
@@ -398,14 +408,11 @@ def mekf_segment(
                 decision[s, k] = 2
                 continue
             y, h = _observation(
-                kind[s], z[s, k], q, refs[s, k], planes[s], heading_only[s], vertical
-            )
+                kind[s], z[s, k], q, refs[s, k], planes[s],
+                heading_only[s], vertical,
+            )  # fmt: skip
             m = y.shape[0]
-            rm = np.empty((m, m))
-            for i in range(m):
-                for j in range(m):
-                    rm[i, j] = cov[s, k, i, j]
-            nis, accepted, dx, p = _update(p, h, y, rm, gates[m - 1])
+            nis, accepted = _update(p, h, y, cov[s, k], gates[m - 1], ph, hp, a, kg, dx)
             for i in range(3):
                 innov[s, k, i] = y[i] if i < m else 0.0
             nis_out[s, k] = nis
