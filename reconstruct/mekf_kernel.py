@@ -229,11 +229,12 @@ def _propagate_covariance(p, phi, z, out, q_att, q_cross, q_bias):
         for j in range(3, nx):
             out[i, j] = p[i, j]
     for i in range(3):
-        for j in range(3):
+        for j in range(i, 3):  # (the attitude block mirrored, as the update's)
             acc = 0.0
             for m in range(nx):
                 acc += z[i, m] * phi[j, m]
             out[i, j] = acc
+            out[j, i] = acc
         for j in range(3, nx):
             out[i, j] = z[i, j]
             out[j, i] = z[i, j]
@@ -335,12 +336,15 @@ def _update(p, h, y, rm, gate, ph, hp, a, kg, dx):
             for c in range(m):
                 acc -= kg[i, c] * rm[c, r]
             ph[i, r] = acc
-    for i in range(nx):  # P = A − (A Hᵀ − K R) Kᵀ
-        for j in range(nx):
+    # P = A − (A Hᵀ − K R) Kᵀ, one triangle mirrored: the form is symmetric but its rounding
+    # is not, and an asymmetry left in P grows where P is nearly singular (a diverging filter)
+    for i in range(nx):
+        for j in range(i, nx):
             acc = a[i, j]
             for r in range(m):
                 acc -= ph[i, r] * kg[j, r]
             p[i, j] = acc
+            p[j, i] = acc
     return nis, True
 
 

@@ -38,16 +38,17 @@ Part = tuple[NDArray[np.uint8], NDArray[np.bool_]]
 
 
 def _varint(values: NDArray[np.uint64]) -> Part:
-    """Base-128 varints of non-negative integers (10 bytes wide, each row using its length)."""
+    """Base-128 varints of non-negative integers (as wide as the largest, each row its length)."""
     v = np.asarray(values, dtype=np.uint64)
-    shifts = np.arange(10, dtype=np.uint64) * np.uint64(7)
+    top = int(v.max(initial=0))
+    width = max(1, (top.bit_length() + 6) // 7)  # bytes of the largest value's varint
+    shifts = np.arange(width, dtype=np.uint64) * np.uint64(7)
     groups = ((v[:, None] >> shifts[None, :]) & np.uint64(0x7F)).astype(np.uint8)
-    # one byte per started group of 7 bits: 1 + how many of 2⁷, 2¹⁴, … 2⁶³ the value reaches
+    # one byte per started group of 7 bits: 1 + how many of 2⁷, 2¹⁴, … the value reaches
     lengths = 1 + (v[:, None] >= (np.uint64(1) << shifts[1:])[None, :]).sum(axis=1)
-    used = np.arange(10)[None, :] < lengths[:, None]
-    groups[np.arange(10)[None, :] < (lengths[:, None] - 1)] |= 0x80
-    width = int(lengths.max(initial=1))
-    return groups[:, :width], used[:, :width]
+    used = np.arange(width)[None, :] < lengths[:, None]
+    groups[np.arange(width)[None, :] < (lengths[:, None] - 1)] |= 0x80
+    return groups, used
 
 
 def _fixed(values: NDArray, dtype: str, n: int) -> Part:
@@ -132,14 +133,21 @@ def _strings(number: int, values: Any, n: int) -> Part:
     return _length_delimited(number, body, None)
 
 
+def encode_columns(
+    descriptor: Any, columns: dict[str, Any], n: int
+) -> tuple[bytes, NDArray[np.int64]]:
+    """Every row's serialized message, concatenated, and each row's end offset in them."""
+    if n == 0:
+        return b'', np.zeros(0, np.int64)  # a channel with no message this pass
+    data, used = _encode(descriptor, columns, n)
+    return data[used].tobytes(), np.cumsum(used.sum(axis=1), dtype=np.int64)
+
+
 def encode_rows(descriptor: Any, columns: dict[str, Any], n: int) -> list[bytes]:
     """Each row's serialized message (see the module docstring for ``columns``)."""
-    if n == 0:
-        return []  # a channel with no message this pass (a comparison without epochs)
-    data, used = _encode(descriptor, columns, n)
-    flat = data[used].tobytes()
-    ends = np.cumsum(used.sum(axis=1)).tolist()
-    return [flat[a:b] for a, b in zip([0, *ends[:-1]], ends, strict=True)]
+    flat, ends = encode_columns(descriptor, columns, n)
+    bounds = ends.tolist()
+    return [flat[a:b] for a, b in zip([0, *bounds[:-1]], bounds, strict=True)]
 
 
 def timestamp_columns(t_ns: NDArray[np.int64]) -> dict[str, NDArray[np.int64]]:
@@ -148,4 +156,4 @@ def timestamp_columns(t_ns: NDArray[np.int64]) -> dict[str, NDArray[np.int64]]:
     return {'seconds': sec, 'nanos': nsec}
 
 
-__all__ = ['encode_rows', 'timestamp_columns']
+__all__ = ['encode_columns', 'encode_rows', 'timestamp_columns']

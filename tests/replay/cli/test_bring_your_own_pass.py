@@ -11,6 +11,7 @@ smoothed attitude error under 0.01° RMS against the generator's truth (the star
 import json
 import re
 import tomllib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -108,7 +109,11 @@ def test_conventions_declared_wrong_raise_the_warning(drafted, tmp_path):
     text = text.replace('scalar = "first"', 'scalar = "last"')
     wrong = tmp_path / 'wrong.toml'
     wrong.write_text(text)
-    doc = _replay(log, wrong, tmp_path / 'out')
+    # the filter led off by the wrong convention keeps a positive covariance: an asymmetry
+    # left by the update's rounding once grew here into negative variances (sqrt warnings)
+    with warnings.catch_warnings():
+        warnings.simplefilter('error', RuntimeWarning)
+        doc = _replay(log, wrong, tmp_path / 'out')
     flagged = {
         s for e in doc['events'] if e['kind'] == 'convention_mismatch' for s in e['channels']
     }

@@ -1,0 +1,267 @@
+"""An indexed, zstd-chunked MCAP written from columns: every channel's messages at once.
+
+The ``mcap`` library and the Foxglove SDK write a message per call (about 1.2 µs each in the
+SDK, most of it the record and index bookkeeping); a replay's 400,000 messages then cost half
+a second before any encoding. Here a channel's messages come as arrays (log times, and their
+encoded payloads as one buffer with end offsets); the message records of each chunk are laid
+out with array operations, chunks are compressed on a thread pool (zstd releases the GIL), and
+every other record (header, schemas, channels, metadata, chunks, indexes, statistics, summary
+offsets, footer) is the ``mcap`` library's own (``mcap.records``).
+
+Layout (MCAP v0): magic, header, the schemas and channels, the metadata, then chunks in time
+order, each followed by its message indexes; the data end; a summary repeating schemas and
+channels, with the statistics, chunk indexes and metadata indexes, and the summary offsets;
+the footer and magic. The messages are sorted by log time across channels (stable: messages
+of one epoch keep the order they were given in), so no chunk goes back in time.
+"""
+
+from __future__ import annotations
+
+import itertools
+import struct
+import zlib
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import IO
+
+import numpy as np
+from numpy.typing import NDArray
+
+MAGIC = b'\x89MCAP0\r\n'
+#: A message record's fixed part: opcode, record length, channel, sequence, log and publish time.
+_MESSAGE = np.dtype(
+    [('op', 'u1'), ('length', '<u8'), ('channel', '<u2'), ('sequence', '<u4'),
+     ('log_time', '<u8'), ('publish_time', '<u8')]
+)  # fmt: skip
+_MESSAGE_OPCODE, _MESSAGE_INDEX_OPCODE = 0x05, 0x07
+CHUNK_BYTES = 1 << 20  # uncompressed records per chunk, as the mcap library's default
+
+
+@dataclass(frozen=True)
+class ChannelMessages:
+    """One channel's messages: log times (int64 ns) and payloads (one buffer, end offsets)."""
+
+    channel_id: int
+    log_time: NDArray[np.int64]
+    payload: bytes
+    ends: NDArray[np.int64]
+
+    @classmethod
+    def from_list(cls, channel_id: int, log_time: NDArray[np.int64], messages: Sequence[bytes]):
+        """From one ``bytes`` per message."""
+        ends = np.cumsum([len(m) for m in messages], dtype=np.int64)
+        return cls(channel_id, np.asarray(log_time, np.int64), b''.join(messages), ends)
+
+
+def _message_records(
+    channel: NDArray[np.uint16], log_time: NDArray[np.int64], sequence: NDArray[np.uint32],
+    payload: NDArray[np.uint8], src_start: NDArray[np.int64], size: NDArray[np.int64],
+) -> tuple[NDArray[np.uint8], NDArray[np.int64]]:  # fmt: skip
+    """The records of a chunk's messages, in order, and each record's offset in them."""
+    fixed = _MESSAGE.itemsize
+    head = np.empty(len(size), _MESSAGE)
+    head['op'] = _MESSAGE_OPCODE
+    head['length'] = fixed - 9 + size  # everything after the opcode and the length itself
+    head['channel'] = channel
+    head['sequence'] = sequence
+    head['log_time'] = log_time
+    head['publish_time'] = log_time
+    record = fixed + size
+    start = np.cumsum(record) - record
+    out = np.empty(int(record.sum()), np.uint8)
+    is_head = np.zeros(out.size, bool)
+    where = (start[:, None] + np.arange(fixed)[None, :]).ravel()
+    out[where] = head.view(np.uint8)
+    is_head[where] = True
+    # each payload byte's source: its message's start in the payload buffer plus its rank
+    rank = np.arange(int(size.sum())) - np.repeat(np.cumsum(size) - size, size)
+    out[~is_head] = payload[np.repeat(src_start, size) + rank]
+    return out, start
+
+
+def _message_indexes(channel, log_time, offsets) -> bytes:
+    """The chunk's MessageIndex records, one per channel: (log time, record offset) pairs."""
+    parts = []
+    for ch in np.unique(channel):
+        pick = channel == ch
+        pairs = np.column_stack([log_time[pick], offsets[pick]]).astype('<u8').tobytes()
+        body = struct.pack('<HI', int(ch), len(pairs)) + pairs
+        parts.append(struct.pack('<BQ', _MESSAGE_INDEX_OPCODE, len(body)) + body)
+    return b''.join(parts)
+
+
+def _plan_chunks(record_bytes: NDArray[np.int64], chunk_bytes: int) -> list[tuple[int, int]]:
+    """[start, end) message ranges whose records fill about ``chunk_bytes`` each."""
+    bounds = [0]
+    total = np.cumsum(record_bytes)
+    while bounds[-1] < len(record_bytes):
+        base = total[bounds[-1] - 1] if bounds[-1] else 0
+        bounds.append(max(bounds[-1] + 1, int(np.searchsorted(total, base + chunk_bytes))))
+    bounds[-1] = len(record_bytes)
+    return list(itertools.pairwise(bounds))
+
+
+def write_mcap_columns(
+    stream: IO[bytes],
+    schemas: Sequence[tuple[int, str, str, bytes]],
+    channels: Sequence[tuple[int, str, int, str]],
+    messages: Sequence[ChannelMessages],
+    *,
+    metadata: Sequence[tuple[str, dict[str, str]]] = (),
+    library: str = 'marmotte',
+    chunk_bytes: int = CHUNK_BYTES,
+    workers: int = 2,
+) -> dict[int, int]:
+    """Write the file; returns the message count per channel id.
+
+    Args:
+        stream: A binary stream opened for writing at offset 0.
+        schemas: (id ≥ 1, name, encoding, data) of each schema.
+        channels: (id, topic, schema id, message encoding) of each channel.
+        messages: Each channel's messages (see ``ChannelMessages``).
+        metadata: (name, key-value strings) records.
+        library: The header's library field.
+        chunk_bytes: Uncompressed records per chunk, about.
+        workers: Threads compressing chunks.
+    """
+    import zstandard
+    from mcap.data_stream import RecordBuilder
+    from mcap.opcode import Opcode
+    from mcap.records import (
+        Channel,
+        Chunk,
+        ChunkIndex,
+        DataEnd,
+        Footer,
+        Header,
+        Metadata,
+        MetadataIndex,
+        Schema,
+        Statistics,
+        SummaryOffset,
+    )
+
+    schema_records = [Schema(id=i, name=n, encoding=e, data=d) for i, n, e, d in schemas]
+    channel_records = [
+        Channel(id=i, topic=t, message_encoding=enc, schema_id=s, metadata={})
+        for i, t, s, enc in channels
+    ]
+    out = RecordBuilder()
+    stream.write(MAGIC)
+    Header(profile='', library=library).write(out)
+    for record in (*schema_records, *channel_records):
+        record.write(out)
+    written = len(MAGIC) + out.count
+    stream.write(out.end())
+    metadata_indexes = []
+    for name, values in metadata:
+        Metadata(name=name, metadata=dict(values)).write(out)
+        metadata_indexes.append(MetadataIndex(offset=written, length=out.count, name=name))
+        written += out.count
+        stream.write(out.end())
+
+    # every message, sorted by log time across channels (stable)
+    log_time = np.concatenate([m.log_time for m in messages]) if messages else np.zeros(0, int)
+    channel = np.concatenate(
+        [np.full(len(m.log_time), m.channel_id, np.uint16) for m in messages]
+    ) if messages else np.zeros(0, np.uint16)  # fmt: skip
+    sequence = np.concatenate(
+        [np.arange(len(m.log_time), dtype=np.uint32) for m in messages]
+    ) if messages else np.zeros(0, np.uint32)  # fmt: skip
+    # each message's start in the joined payloads, and its size
+    base = np.cumsum([0, *(len(m.payload) for m in messages[:-1])])
+    starts = np.concatenate(
+        [np.concatenate([[0], m.ends[:-1]]) + b for m, b in zip(messages, base, strict=False)]
+    ) if messages else np.zeros(0, np.int64)  # fmt: skip
+    size = np.concatenate(
+        [np.diff(np.concatenate([[0], m.ends])) for m in messages]
+    ) if messages else np.zeros(0, np.int64)  # fmt: skip
+    payload = np.frombuffer(b''.join(m.payload for m in messages), np.uint8)
+    order = np.argsort(log_time, kind='stable')
+    log_time, channel, sequence = log_time[order], channel[order], sequence[order]
+    src, size = starts[order], size[order]
+    ranges = _plan_chunks(_MESSAGE.itemsize + size, chunk_bytes)
+
+    def build(r: tuple[int, int]):
+        a, b = r
+        records, offsets = _message_records(
+            channel[a:b], log_time[a:b], sequence[a:b], payload, src[a:b], size[a:b]
+        )
+        data = records.tobytes()
+        return data, zlib.crc32(data), zstandard.ZstdCompressor().compress(data), offsets
+
+    chunk_indexes = []
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        for (a, b), (data, crc, packed, offsets) in zip(
+            ranges, pool.map(build, ranges), strict=True
+        ):
+            t0, t1 = int(log_time[a:b].min()), int(log_time[a:b].max())
+            Chunk(
+                message_start_time=t0, message_end_time=t1, uncompressed_size=len(data),
+                uncompressed_crc=crc, compression='zstd', data=packed,
+            ).write(out)  # fmt: skip
+            chunk_start, chunk_length = written, out.count
+            written += out.count
+            stream.write(out.end())
+            index = _message_indexes(channel[a:b], log_time[a:b], offsets)
+            per_channel = {}
+            pos = written
+            for ch in np.unique(channel[a:b]).tolist():
+                per_channel[ch] = pos
+                pos += 9 + 6 + 16 * int((channel[a:b] == ch).sum())
+            stream.write(index)
+            written += len(index)
+            chunk_indexes.append(
+                ChunkIndex(
+                    message_start_time=t0, message_end_time=t1, chunk_start_offset=chunk_start,
+                    chunk_length=chunk_length, message_index_offsets=per_channel,
+                    message_index_length=len(index), compression='zstd',
+                    compressed_size=len(packed), uncompressed_size=len(data),
+                )
+            )  # fmt: skip
+    DataEnd(data_section_crc=0).write(out)
+    written += out.count
+    stream.write(out.end())
+
+    counts = {c.id: 0 for c in channel_records}
+    ids, n = np.unique(channel, return_counts=True)
+    counts.update(dict(zip(ids.tolist(), n.tolist(), strict=True)))
+    statistics = Statistics(
+        message_count=len(log_time), schema_count=len(schema_records),
+        channel_count=len(channel_records), attachment_count=0,
+        metadata_count=len(metadata_indexes), chunk_count=len(chunk_indexes),
+        message_start_time=int(log_time.min()) if len(log_time) else 0,
+        message_end_time=int(log_time.max()) if len(log_time) else 0,
+        channel_message_counts=counts,
+    )  # fmt: skip
+    summary_start = written
+    summary = RecordBuilder()
+    offsets = []
+    groups = [
+        (Opcode.SCHEMA, schema_records), (Opcode.CHANNEL, channel_records),
+        (Opcode.STATISTICS, [statistics]), (Opcode.CHUNK_INDEX, chunk_indexes),
+        (Opcode.METADATA_INDEX, metadata_indexes),
+    ]  # fmt: skip
+    for opcode, records in groups:
+        if not records:
+            continue
+        start = summary.count
+        for record in records:
+            record.write(summary)
+        offsets.append(SummaryOffset(opcode, summary_start + start, summary.count - start))
+    summary_offset_start = summary_start + summary.count
+    for offset in offsets:
+        offset.write(summary)
+    summary_data = summary.end()
+    footer_fields = struct.pack('<BQQQ', Opcode.FOOTER, 20, summary_start, summary_offset_start)
+    crc = zlib.crc32(footer_fields, zlib.crc32(summary_data))
+    stream.write(summary_data)
+    Footer(summary_start=summary_start, summary_offset_start=summary_offset_start,
+           summary_crc=crc).write(out)  # fmt: skip
+    stream.write(out.end())
+    stream.write(MAGIC)
+    return counts
+
+
+__all__ = ['CHUNK_BYTES', 'ChannelMessages', 'write_mcap_columns']
