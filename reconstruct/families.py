@@ -330,6 +330,43 @@ def restrict_to_sector(families: list[Family], sector1_body: NDArray[np.float64]
     return out
 
 
+def _aligned_families(
+    v1_in: NDArray[np.float64],
+    a1c: NDArray[np.float64],
+    mu1: float,
+    k2: NDArray[np.float64],
+    mu2: float,
+    body_from_can: NDArray[np.float64],
+    tol: float,
+) -> list[Family]:
+    """Aligned targets: v1 lies on both (a1, μ1) and (k2 = ±a2, μ2); the attitude turns about it.
+
+    ``a1c`` is a1 in the canonical frame. Annex F gives v1 at the cones' intersections.
+
+    Raises:
+        IllPosed: Equal cones on the one target.
+    """
+    if abs(abs(float(a1c @ k2)) - 1.0) < tol:
+        same = (float(a1c @ k2) > 0 and abs(mu1 - mu2) < tol) or (
+            float(a1c @ k2) < 0 and abs(mu1 - (np.pi - mu2)) < tol
+        )
+        if same:
+            msg = 'two setpoints on one target with equal cones leave two degrees of freedom'
+            raise IllPosed(msg)
+        return []
+    full = [(-np.pi, np.pi)]
+    return [
+        FixedFamily(
+            'aligned',
+            full,
+            body_from_can,
+            axis=p,
+            canonical_from_inertial0=_rotation_between(v1_in, p),
+        )
+        for p in cone_intersections(a1c, mu1, k2, mu2, tol)
+    ]
+
+
 def geometric_families(
     v1_in: NDArray[np.float64],
     a1: NDArray[np.float64],
@@ -354,23 +391,8 @@ def geometric_families(
     full = [(-np.pi, np.pi)]
 
     if alpha < tol or alpha > np.pi - tol:
-        # Aligned targets: v1 lies on both (a1, μ1) and (±a2, μ2); the attitude turns about it.
         k2 = k if alpha < tol else -k
-        if abs(abs(float(a1c @ k2)) - 1.0) < tol:
-            same = (float(a1c @ k2) > 0 and abs(mu1 - mu2) < tol) or (
-                float(a1c @ k2) < 0 and abs(mu1 - (np.pi - mu2)) < tol
-            )
-            if same:
-                msg = 'two setpoints on one target with equal cones leave two degrees of freedom'
-                raise IllPosed(msg)
-            return []
-        out: list[Family] = []
-        for p in cone_intersections(a1c, mu1, k2, mu2, tol):
-            base = _rotation_between(v1_in, p)
-            out.append(
-                FixedFamily('aligned', full, body_from_can, axis=p, canonical_from_inertial0=base)
-            )
-        return out
+        return _aligned_families(v1_in, a1c, mu1, k2, mu2, body_from_can, tol)
 
     inertial = _triad_matrix(v1_in, v2_in)
 

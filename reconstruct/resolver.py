@@ -18,16 +18,24 @@ backward integration, e.g. from a thrust attitude back to its initialisation).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from reconstruct import candidate_kernel as ck
 from reconstruct import dual as ad
 from reconstruct import scan_kernel as sk
 from reconstruct.dual import Dual
+from reconstruct.epoch_setpoints import (
+    Geometric,
+    Kinematic,
+    PreviousState,
+    Setpoint,
+    Solution,
+    residuals,
+)  # fmt: skip
 from reconstruct.families import (
     IllPosed,
     KinematicFamily,
@@ -37,113 +45,8 @@ from reconstruct.families import (
 )
 from reconstruct.status import SolutionStatus
 from reconstruct.zeros import find_zeros
-from sensors.setpoints import GeometricSetpoint, KinematicSetpoint
 
 T = TypeVar('T')
-
-#: Accepts candidate attitudes (body_from_gcrf, (K,)) → mask (K,): fields of view, half-planes.
-Acceptor = Callable[[Rotation], NDArray[np.bool_]]
-
-
-@dataclass(frozen=True)
-class Geometric:
-    """One epoch of a geometric setpoint: target (GCRF unit), axis (satellite unit), half-angle.
-
-    ``threshold`` (rad) is the zero finding's convergence on this setpoint's residual, the
-    notes' tenth of the sensor's precision (1e-7 rad by default): it decides which zeros are
-    found and accepted (a candidate must meet every setpoint to 10× its threshold). It does not
-    limit the solution's accuracy: every candidate is then polished by Newton steps on the
-    three residuals (``polish``), to about 1e-12 rad where the cones cross cleanly (measured
-    on 100 random triples against an independent scan, worst 1.2e-12 rad; at the threshold
-    alone, 1.9e-8 rad from the truth and residuals of 4e-9).
-    """
-
-    target_gcrf: NDArray[np.float64]
-    axis_body: NDArray[np.float64]
-    half_angle: float
-    threshold: float = 1e-7
-    accept: Acceptor | None = None
-    sector_body: NDArray[np.float64] | None = None
-
-    @classmethod
-    def from_setpoint(
-        cls, sp: GeometricSetpoint, i: int, threshold: float = 1e-7, accept: Acceptor | None = None
-    ) -> Geometric:
-        """Row i of a vectorized setpoint."""
-        sector = None if sp.sector_body is None else sp.sector_body[i]
-        return cls(
-            sp.target_gcrf[i], sp.axis_body[i], float(sp.half_angle[i]), threshold, accept, sector
-        )
-
-    def residual(self, attitude: Rotation) -> NDArray[np.float64]:
-        """Angle from the cone, radians, at each candidate attitude."""
-        seen = attitude.apply(self.target_gcrf)
-        seen = np.atleast_2d(seen)
-        c = np.clip(seen @ self.axis_body, -1.0, 1.0)
-        return np.arccos(c) - self.half_angle
-
-
-@dataclass(frozen=True)
-class Kinematic:
-    """One epoch of a rate setpoint: Ω · axis_body = rate (rad/s) over the step.
-
-    ``threshold`` (rad/s) plays the part of ``Geometric.threshold`` for the rate.
-    """
-
-    axis_body: NDArray[np.float64]
-    rate: float
-    threshold: float = 1e-9
-
-    @classmethod
-    def from_setpoint(cls, sp: KinematicSetpoint, i: int, threshold: float = 1e-9) -> Kinematic:
-        """Row i of a vectorized setpoint."""
-        return cls(sp.axis_body[i], float(sp.rate[i]), threshold)
-
-
-Setpoint = Geometric | Kinematic
-
-
-@dataclass(frozen=True)
-class PreviousState:
-    """The state the kinematic setpoints and the choice among solutions start from.
-
-    Attributes:
-        body_from_gcrf: Attitude at the previous epoch.
-        omega_body: Mean rotation vector over the previous step, satellite frame, rad/s.
-        h: Time from the previous epoch to this one, seconds (negative backward).
-    """
-
-    body_from_gcrf: Rotation
-    omega_body: NDArray[np.float64]
-    h: float
-
-    @property
-    def extrapolated(self) -> Rotation:
-        """The previous attitude carried on by its rotation: exp(−Ω h) · Q."""
-        return Rotation.from_rotvec(-self.omega_body * self.h) * self.body_from_gcrf
-
-
-@dataclass
-class Solution:
-    """The outcome at one epoch.
-
-    Attributes:
-        status: What happened.
-        body_from_gcrf: The chosen attitude (``None`` when there is none).
-        omega_body: Mean rotation vector since the previous epoch (NaN without a previous state).
-        residuals: Error of each setpoint at the chosen attitude (rad, or rad/s for rates).
-        candidates: Every accepted solution (the chosen one first).
-        rejected: Solutions dropped by an ``accept`` callback.
-        reason: A sentence for the non-solved statuses.
-    """
-
-    status: SolutionStatus
-    body_from_gcrf: Rotation | None = None
-    omega_body: NDArray[np.float64] = field(default_factory=lambda: np.full(3, np.nan))
-    residuals: NDArray[np.float64] = field(default_factory=lambda: np.full(3, np.nan))
-    candidates: list[Rotation] = field(default_factory=list)
-    rejected: int = 0
-    reason: str = ''
 
 
 def _quiet(fun: Callable[..., T]) -> Callable[..., T]:
@@ -158,29 +61,6 @@ def _quiet(fun: Callable[..., T]) -> Callable[..., T]:
             return fun(*args)
 
     return wrapped
-
-
-def _step_omega(prev: PreviousState, attitude: Rotation) -> NDArray[np.float64]:
-    """Mean rotation vector over the step that takes the previous attitude to ``attitude``."""
-    # gcrf_from_body(t + h) = gcrf_from_body(t) · exp(Ω h) ⇒ exp(Ω h) = Q_prev · Q⁻¹
-    return (prev.body_from_gcrf * attitude.inv()).as_rotvec() / prev.h
-
-
-def residuals(
-    setpoints: Sequence[Setpoint], attitude: Rotation, prev: PreviousState | None
-) -> NDArray[np.float64]:
-    """(K, 3) residuals of the three setpoints at K candidate attitudes."""
-    cols = []
-    for sp in setpoints:
-        if isinstance(sp, Geometric):
-            cols.append(sp.residual(attitude))
-        else:
-            if prev is None:
-                cols.append(np.full(len(attitude) if not attitude.single else 1, np.nan))
-                continue
-            omega = np.atleast_2d(_step_omega(prev, attitude))
-            cols.append(omega @ sp.axis_body - sp.rate)
-    return np.column_stack(cols)
 
 
 class ThreeSetpointResolver:
@@ -283,9 +163,9 @@ class ThreeSetpointResolver:
     ) -> Solution | None:
         """The extrapolated attitude as the solution, if it meets the three setpoints."""
         q_prev = prev.body_from_gcrf.as_matrix()
-        ext = sk.extrapolate(q_prev, np.asarray(prev.omega_body, dtype=np.float64), prev.h)
+        ext = ck.extrapolate(q_prev, np.asarray(prev.omega_body, dtype=np.float64), prev.h)
         rows = np.array([_setpoint_row(sp, prev) for sp in setpoints])
-        res = sk.setpoint_residuals(rows, ext, True)
+        res = ck.setpoint_residuals(rows, ext, True)
         if not all(abs(r) <= sp.threshold for r, sp in zip(res, setpoints, strict=True)):
             return None
         if not _inside_half_planes(setpoints, ext[None])[0]:
@@ -298,7 +178,7 @@ class ThreeSetpointResolver:
                 and not bool(np.all(sp.accept(Rotation.concatenate([att]))))
             ):
                 return None
-        omega = sk.step_rate(q_prev, ext, prev.h)
+        omega = ck.step_rate(q_prev, ext, prev.h)
         return Solution(SolutionStatus.SOLVED, att, omega, res, _Candidates(ext[None]))
 
     # -------------------------------------------------------------- error functions
@@ -428,7 +308,7 @@ class ThreeSetpointResolver:
         omega = np.linalg.solve(a, w)
         if np.linalg.norm(omega) > self.omega_max:
             return np.empty((0, 3, 3))
-        return sk.extrapolate(prev.body_from_gcrf.as_matrix(), omega, prev.h)[None]
+        return ck.extrapolate(prev.body_from_gcrf.as_matrix(), omega, prev.h)[None]
 
     # -------------------------------------------------------------- the choice
     def _choose(
@@ -456,7 +336,7 @@ class ThreeSetpointResolver:
                 SolutionStatus.NO_SOLUTION, reason='candidates did not meet the setpoints'
             )
         # families share solutions at their junctions
-        keep = sk.distinct(np.ascontiguousarray(mats), 1e-8)
+        keep = ck.distinct(np.ascontiguousarray(mats), 1e-8)
         mats, res = mats[keep], res[keep]
         inside = _inside_half_planes(setpoints, mats)  # off a half-plane, no setpoint is met
         mats, res = mats[inside], res[inside]
@@ -475,10 +355,10 @@ class ThreeSetpointResolver:
         omega = np.full(3, np.nan)
         if prev is not None:
             q_prev = prev.body_from_gcrf.as_matrix()
-            ext = sk.extrapolate(q_prev, np.asarray(prev.omega_body, dtype=np.float64), prev.h)
-            order = np.argsort(sk.angles_to(np.ascontiguousarray(mats), ext), kind='stable')
+            ext = ck.extrapolate(q_prev, np.asarray(prev.omega_body, dtype=np.float64), prev.h)
+            order = np.argsort(ck.angles_to(np.ascontiguousarray(mats), ext), kind='stable')
             mats, res = mats[order], res[order]
-            omega = sk.step_rate(q_prev, np.ascontiguousarray(mats[0]), prev.h)
+            omega = ck.step_rate(q_prev, np.ascontiguousarray(mats[0]), prev.h)
         status = SolutionStatus.SOLVED if len(mats) == 1 else SolutionStatus.AMBIGUOUS
         chosen = _rotation(mats[0])
         return Solution(status, chosen, omega, res[0], _Candidates(mats), rejected)
@@ -505,7 +385,7 @@ def _rotation(mats: NDArray[np.float64]) -> Rotation:
     scipy's ``from_matrix`` costs 90 µs a call here (checks these matrices need not).
     """
     m = np.ascontiguousarray(mats, dtype=np.float64)
-    q = sk.quaternions(m.reshape(-1, 3, 3))
+    q = ck.quaternions(m.reshape(-1, 3, 3))
     return Rotation.from_quat(q[0] if m.ndim == 2 else q)
 
 
@@ -534,12 +414,12 @@ def _accepted(
 
 def _setpoint_row(sp: Setpoint, prev: PreviousState | None) -> NDArray[np.float64]:
     """A setpoint as ``scan_kernel``'s row (a rate setpoint's residual needs ``prev``)."""
-    row = np.zeros(sk.THIRD_ROW)
+    row = np.zeros(ck.THIRD_ROW)
     if isinstance(sp, Geometric):
-        row[0] = sk.CONE
+        row[0] = ck.CONE
         row[1:4], row[4:7], row[7] = sp.target_gcrf, sp.axis_body, sp.half_angle
         return row
-    row[0] = sk.RATE_SETPOINT
+    row[0] = ck.RATE_SETPOINT
     row[1:4], row[7] = sp.axis_body, sp.rate
     if prev is not None:
         row[8] = prev.h
@@ -552,7 +432,7 @@ def _polish_compiled(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``polish`` by ``scan_kernel.polish_candidates``, on (K, 3, 3) matrices."""
     rows = np.array([_setpoint_row(sp, prev) for sp in setpoints])
-    return sk.polish_candidates(
+    return ck.polish_candidates(
         rows, np.ascontiguousarray(mats), prev is not None, 4, _POLISH_STEP, _POLISH_MOVE
     )
 

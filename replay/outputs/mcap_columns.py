@@ -80,15 +80,20 @@ def _message_records(
     return out, start
 
 
-def _message_indexes(channel, log_time, offsets) -> bytes:
-    """The chunk's MessageIndex records, one per channel: (log time, record offset) pairs."""
-    parts = []
-    for ch in np.unique(channel):
+def _message_indexes(channel, log_time, offsets) -> tuple[bytes, dict[int, int]]:
+    """The chunk's MessageIndex records and where each channel's record starts in them.
+
+    One record per channel, of (log time, record offset in the chunk) pairs.
+    """
+    parts, starts, at = [], {}, 0
+    for ch in np.unique(channel).tolist():
         pick = channel == ch
         pairs = np.column_stack([log_time[pick], offsets[pick]]).astype('<u8').tobytes()
-        body = struct.pack('<HI', int(ch), len(pairs)) + pairs
+        body = struct.pack('<HI', ch, len(pairs)) + pairs
         parts.append(struct.pack('<BQ', _MESSAGE_INDEX_OPCODE, len(body)) + body)
-    return b''.join(parts)
+        starts[ch] = at
+        at += len(parts[-1])
+    return b''.join(parts), starts
 
 
 def _plan_chunks(record_bytes: NDArray[np.int64], chunk_bytes: int) -> list[tuple[int, int]]:
@@ -204,12 +209,8 @@ def write_mcap_columns(
             chunk_start, chunk_length = written, out.count
             written += out.count
             stream.write(out.end())
-            index = _message_indexes(channel[a:b], log_time[a:b], offsets)
-            per_channel = {}
-            pos = written
-            for ch in np.unique(channel[a:b]).tolist():
-                per_channel[ch] = pos
-                pos += 9 + 6 + 16 * int((channel[a:b] == ch).sum())
+            index, starts = _message_indexes(channel[a:b], log_time[a:b], offsets)
+            per_channel = {ch: written + at for ch, at in starts.items()}
             stream.write(index)
             written += len(index)
             chunk_indexes.append(
