@@ -335,9 +335,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
             f'marmotte serve: warning: listening on {args.host}, reachable from other machines; '
             'the pass is served without authentication\n'
         )
-    from replay.console.log_rate import quiet_sdk_logging
+    from replay.console.log_rate import quiet_server_logging
 
-    quiet_sdk_logging()  # before the server starts: the SDK's warnings rate-limited on stderr
+    quiet_server_logging()  # before the server starts: its warnings rate-limited on stderr
     paths = serve_paths(Path(args.target))
     damage: list = []
     recording = load_recording(paths, damage)

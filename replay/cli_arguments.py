@@ -209,11 +209,11 @@ def command_parser(
     )
     p.add_argument(
         '--backlog', type=int, default=4096,
-        help="messages queued per client at most; a slow client loses its oldest first",
+        help="data frames queued per client at most (default 4096); a slow client loses its oldest first",
     )  # fmt: skip
     p.add_argument('--max-clients', type=int, default=32, help='clients at once (default 32)')
     p.add_argument(
-        '--max-buffer-mb', type=int, default=4, help='unsent MiB held per client (default 4)'
+        '--max-buffer-mb', type=int, default=4, help='MiB queued per client at most (default 4)'
     )
     p.add_argument(
         '--http-port', type=int, default=8766,

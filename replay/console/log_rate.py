@@ -1,7 +1,7 @@
-"""The SDK's log lines on stderr, rate-limited: a flood of one message is a count, not a flood.
+"""The server's log lines on stderr, rate-limited: a flood of one message is a count, not a flood.
 
-foxglove-sdk logs one warning per invalid frame a client sends (2,000 lines in 0.03 s from
-one hostile client). ``RateLimit`` lets through at most ``burst`` records of one logger and
+The WebSocket server logs one warning per invalid frame a client sends (2,000 frames in
+0.03 s from one hostile client). ``RateLimit`` lets through at most ``burst`` records of one logger and
 level per ``window_s``; the rest are counted, and the first record after the window says how
 many were suppressed.
 """
@@ -41,19 +41,17 @@ class RateLimit(logging.Filter):
         return keep
 
 
-def quiet_sdk_logging(burst: int = 5, window_s: float = 1.0) -> RateLimit:
-    """A stderr handler for the SDK's loggers with ``RateLimit``; the SDK told to log warnings."""
-    import foxglove
-
+def quiet_server_logging(burst: int = 5, window_s: float = 1.0) -> RateLimit:
+    """Warnings of the server's loggers (``marmotte.serve``) on stderr, through ``RateLimit``."""
     limit = RateLimit(burst, window_s)
     handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter('marmotte serve: %(name)s: %(message)s'))
+    handler.setFormatter(logging.Formatter('marmotte serve: %(message)s'))
     handler.addFilter(limit)
-    logger = logging.getLogger('foxglove')
+    logger = logging.getLogger('marmotte.serve')
     logger.addHandler(handler)
+    logger.setLevel(logging.WARNING)
     logger.propagate = False
-    foxglove.set_log_level('WARNING')
     return limit
 
 
-__all__ = ['RateLimit', 'quiet_sdk_logging']
+__all__ = ['RateLimit', 'quiet_server_logging']

@@ -2,19 +2,19 @@
 
 The messages of the replay's ``replay.mcap`` (frames, poses, residuals, errors, bias, events)
 and, when it is an MCAP, of the recorded pass itself are loaded once, in log-time order, and
-played by one thread on a foxglove-sdk WebSocket server that advertises the ``time`` and
-``playbackControl`` capabilities. Playback time advances at ``speed`` × wall time; each tick
+played by one thread on a Foxglove WebSocket server (``replay.console.foxglove_server``) that
+advertises the ``time`` and ``playbackControl`` capabilities. Playback time advances at ``speed`` × wall time; each tick
 sends every message whose log time has come (never a message outside the pass's range) and
 the server time. A client's playback request plays, pauses, changes the speed or seeks; after
 a seek the playback state carries ``did_seek`` (the protocol's clear), and messages resume at
 the seek time, so no channel ever goes back in time without it. At the end of the data the
 player stops (``Ended``) or, with ``loop``, starts again from the beginning (a seek).
 
-Bounds: the server binds 127.0.0.1 unless told otherwise; at most ``max_clients`` clients are
-served at once (``replay.console.connection_limit`` refuses the next with HTTP 503); each client has at
-most ``max_buffer_bytes`` unsent in front of the SDK and ``backlog`` messages queued in it (the
-SDK drops a slow client's oldest data first), so memory stays bounded however many clients
-connect and however slow they are.
+Bounds: the server binds 127.0.0.1 unless told otherwise, on one port; at most
+``max_clients`` clients are served at once (the next is refused with HTTP 503); each client
+has at most ``max_buffer_bytes`` and ``backlog`` data frames queued (a slow client loses its
+oldest data first), so memory stays bounded however many clients connect and however slow
+they are.
 """
 
 from __future__ import annotations
@@ -24,12 +24,12 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from replay.console.connection_limit import ConnectionLimiter
+from replay.console import foxglove_wire as wire
+from replay.console.foxglove_server import FoxgloveServer
 
 #: Wall time between two playback ticks, s.
 TICK_S = 0.02
@@ -106,7 +106,7 @@ def load_recording(paths: list[Path], warnings: list | None = None) -> Recording
 
 
 class Player:
-    """Plays a recording on a Foxglove WebSocket server (see the module docstring).
+    """Plays a recording to Foxglove WebSocket clients (see the module docstring).
 
     Args:
         recording: What to play.
@@ -114,10 +114,10 @@ class Player:
         port: Port (0: any free port; ``port`` tells which).
         speed: Initial speed, × real time.
         loop: Start again at the end.
-        backlog: Messages queued per client at most in the SDK's server.
+        backlog: Data frames queued per client at most (a slow client loses its oldest).
         playing: Start playing at once (else paused at the start).
-        max_clients: Clients served at once; more are refused (``replay.console.connection_limit``).
-        max_buffer_bytes: Unsent bytes held for one client in front of the SDK's queue.
+        max_clients: Clients served at once; more are refused with HTTP 503.
+        max_buffer_bytes: Bytes queued for one client at most.
     """
 
     def __init__(
@@ -133,9 +133,6 @@ class Player:
         max_clients: int = 32,
         max_buffer_bytes: int = 4 << 20,
     ) -> None:
-        import foxglove
-        from foxglove.websocket import Capability, ServerListener
-
         self.rec = recording
         self.start_ns, self.end_ns = recording.span
         self.speed = float(speed)
@@ -147,52 +144,25 @@ class Player:
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._wall = time.monotonic()
-        # the context and its channels must live as long as the server: collected, they close
-        self._context = ctx = foxglove.Context()
-        self._channel_objects = [
-            foxglove.Channel(
-                topic,
-                schema=foxglove.Schema(name=name, encoding=schema_encoding, data=schema)
-                if name
-                else None,
-                message_encoding=encoding,
-                context=ctx,
-            )
-            for topic, encoding, name, schema_encoding, schema in recording.channels
-        ]
-        self._channels = [c.base for c in self._channel_objects]
-        player = self
-
-        class Listener(ServerListener):
-            def on_playback_control_request(self, request):
-                return player.control(request)
-
-        # the SDK's server on a loopback port of its own, the capped front on the public one
-        self.server = foxglove.start_server(
-            name='marmotte', host='127.0.0.1', port=0, context=ctx,
-            capabilities=[Capability.Time, Capability.PlaybackControl],
-            server_listener=Listener(), playback_time_range=(self.start_ns, self.end_ns),
-            message_backlog_size=backlog,
+        self.server = FoxgloveServer(
+            [wire.ChannelSpec(*c) for c in recording.channels], name='marmotte', host=host,
+            port=port, time_range=(self.start_ns, self.end_ns), on_playback=self.control,
+            max_clients=max_clients, max_buffer_bytes=max_buffer_bytes, backlog=backlog,
         )  # fmt: skip
-        self.front = ConnectionLimiter(
-            host, port, self.server.port, max_clients=max_clients, max_buffer_bytes=max_buffer_bytes
-        )
         self._thread = threading.Thread(target=self._run, name='marmotte-player', daemon=True)
         self._thread.start()
 
     @property
     def port(self) -> int:
         """The port clients connect to."""
-        return self.front.port
+        return self.server.port
 
-    def _state(self, request_id: str | None, did_seek: bool) -> Any:
-        from foxglove.websocket import PlaybackState, PlaybackStatus
-
+    def _state(self, request_id: str, did_seek: bool) -> wire.PlaybackState:
         if self.position_ns >= self.end_ns and not self.playing:
-            status = PlaybackStatus.Ended
+            status = wire.ENDED
         else:
-            status = PlaybackStatus.Playing if self.playing else PlaybackStatus.Paused
-        return PlaybackState(status, int(self.position_ns), self.speed, did_seek, request_id)
+            status = wire.PLAYING if self.playing else wire.PAUSED
+        return wire.PlaybackState(status, int(self.position_ns), self.speed, did_seek, request_id)
 
     def _seek(self, t_ns: int) -> None:
         self.position_ns = int(min(max(t_ns, self.start_ns), self.end_ns))
@@ -200,18 +170,16 @@ class Player:
         self.next_index = int(np.searchsorted(self.rec.log_time_ns, self.position_ns, 'left'))
         self._wall = time.monotonic()
 
-    def control(self, request: Any) -> Any:
+    def control(self, request: wire.PlaybackRequest) -> wire.PlaybackState:
         """Answer a client's playback request: play or pause, speed, seek."""
-        from foxglove.websocket import PlaybackCommand
-
         with self._lock:
             self._advance()
-            did_seek = request.seek_time is not None
-            if did_seek:
-                self._seek(int(request.seek_time))
-            if request.playback_speed and request.playback_speed > 0:
-                self.speed = float(request.playback_speed)
-            self.playing = request.playback_command == PlaybackCommand.Play
+            did_seek = request.seek_ns is not None
+            if request.seek_ns is not None:
+                self._seek(request.seek_ns)
+            if request.speed > 0 and np.isfinite(request.speed):
+                self.speed = float(request.speed)
+            self.playing = request.play
             if self.playing and self.position_ns >= self.end_ns:
                 self._seek(self.start_ns)  # play at the end: from the start again
                 did_seek = True
@@ -228,10 +196,11 @@ class Player:
         self._wall = now
         stop = int(np.searchsorted(self.rec.log_time_ns, self.position_ns, 'right'))
         if stop > self.next_index:
-            times = self.rec.log_time_ns[self.next_index : stop].tolist()
-            chans = self.rec.channel[self.next_index : stop].tolist()
-            for k, t, c in zip(range(self.next_index, stop), times, chans, strict=True):
-                self._channels[c].log(self.rec.data[k], t, None)
+            self.server.log_batch(
+                self.rec.channel[self.next_index : stop].tolist(),
+                self.rec.log_time_ns[self.next_index : stop].tolist(),
+                self.rec.data[self.next_index : stop],
+            )
             self.sent += stop - self.next_index
             self.next_index = stop
         self.server.broadcast_time(int(self.position_ns))
@@ -252,8 +221,7 @@ class Player:
         """Stop playing and stop the server."""
         self._stop.set()
         self._thread.join(timeout=5)
-        self.front.close()
-        self.server.stop()
+        self.server.close()
 
 
 def serve_paths(target: Path) -> list[Path]:

@@ -46,7 +46,7 @@ def test_the_replay_and_the_recorded_pass_are_served(served):
     assert [p.name for p in paths] == ['replay.mcap', 'leo.mcap']
     topics = {c[0] for c in recording.channels}
     assert {'/tf', '/attitude/reconstructed', '/events', '/imu/data', '/star_tracker'} <= topics
-    assert player.port > 0 and player.server.port != player.port  # clients reach the front
+    assert player.port > 0 and player.server.port == player.port  # one listener
 
 
 def test_play_seek_speed_and_pause(served):
@@ -83,7 +83,7 @@ def test_play_seek_speed_and_pause(served):
     # every message is one of the served files' own, bytes for bytes
     assert all((topic, t, data) in truth for topic, t, data in msgs)
     # Time never goes back on a channel except once, at the backward seek, and then to the seek
-    # time (the SDK queues data and states apart, so the restart is found in the data itself)
+    # time (found in the data itself, not from the states)
     t = np.array([t for _, t, _ in msgs])
     restart = int(np.flatnonzero(t < np.maximum.accumulate(t) - 10**9)[0])
     assert t[restart] >= start + 5 * 10**9 and t[:restart].max() > start + 10 * 10**9
@@ -153,7 +153,7 @@ def test_clients_beyond_the_cap_are_refused_and_a_freed_place_is_taken(served):
         with pytest.raises(InvalidStatus) as err:
             FoxgloveClient(url, 1)
         assert err.value.response.status_code == 503
-        assert small.front.refused == 1
+        assert small.server.refused == 1
         first.close()
         import time
 
