@@ -74,9 +74,12 @@ def _message_records(
     where = (start[:, None] + np.arange(fixed)[None, :]).ravel()
     out[where] = head.view(np.uint8)
     is_head[where] = True
-    # each payload byte's source: its message's start in the payload buffer plus its rank
-    rank = np.arange(int(size.sum())) - np.repeat(np.cumsum(size) - size, size)
-    out[~is_head] = payload[np.repeat(src_start, size) + rank]
+    # each payload byte's source: its message's start in the payload buffer plus its rank in
+    # the message, that is its place among all payload bytes less the message's first place
+    src = np.repeat(src_start - (np.cumsum(size) - size), size)
+    src += np.arange(src.size)
+    np.logical_not(is_head, out=is_head)
+    out[is_head] = payload[src]
     return out, start
 
 

@@ -32,9 +32,11 @@ _FIXED = {
 }  # fmt: skip
 _VARINT_TYPES = {_INT64, _UINT64, _INT32, _BOOL, _UINT32, _ENUM}
 
-# (N, W) bytes and the (N, W) mask of those each row uses, in order: concatenating two parts
-# stacks both side by side, and nothing is packed until the very end
-Part = tuple[NDArray[np.uint8], NDArray[np.bool_]]
+# (N, W) bytes and how many of them each row uses, always the first ones (an int when every
+# row uses all W). A message is a flat list of parts side by side (a nested message's parts
+# among its parent's, after its key and length): they are laid out once, for the whole
+# message, and packed at the very end.
+Part = tuple[NDArray[np.uint8], NDArray[np.int64] | int]
 
 
 def _varint(values: NDArray[np.uint64]) -> Part:
@@ -42,48 +44,49 @@ def _varint(values: NDArray[np.uint64]) -> Part:
     v = np.asarray(values, dtype=np.uint64)
     top = int(v.max(initial=0))
     width = max(1, (top.bit_length() + 6) // 7)  # bytes of the largest value's varint
-    shifts = np.arange(width, dtype=np.uint64) * np.uint64(7)
-    groups = ((v[:, None] >> shifts[None, :]) & np.uint64(0x7F)).astype(np.uint8)
-    # one byte per started group of 7 bits: 1 + how many of 2⁷, 2¹⁴, … the value reaches
-    lengths = 1 + (v[:, None] >= (np.uint64(1) << shifts[1:])[None, :]).sum(axis=1)
-    used = np.arange(width)[None, :] < lengths[:, None]
-    groups[np.arange(width)[None, :] < (lengths[:, None] - 1)] |= 0x80
-    return groups, used
+    groups = np.empty((len(v), width), np.uint8)
+    lengths = np.ones(len(v), np.int64)
+    for k in range(width):  # a column at a time: width is at most 10
+        groups[:, k] = (v >> np.uint64(7 * k)) & np.uint64(0x7F)
+        if k:  # one byte per started group of 7 bits
+            lengths += v >= (np.uint64(1) << np.uint64(7 * k))
+    for k in range(width - 1):  # the continuation bit on every byte but a row's last
+        groups[:, k] |= (lengths > k + 1).astype(np.uint8) << 7
+    return groups, lengths
 
 
 def _fixed(values: NDArray, dtype: str, n: int) -> Part:
     data = (
         np.broadcast_to(np.asarray(values, dtype=dtype), (n,)).copy().view(np.uint8).reshape(n, -1)
     )
-    return data, np.ones(data.shape, dtype=bool)
+    return data, data.shape[1]
 
 
-def _concat(parts: list[Part], n: int) -> Part:
-    if not parts:
-        return np.zeros((n, 0), np.uint8), np.zeros((n, 0), bool)
-    return np.hstack([p[0] for p in parts]), np.hstack([p[1] for p in parts])
+def _row_bytes(parts: list[Part], n: int) -> NDArray[np.int64]:
+    """Bytes each row uses in ``parts``."""
+    size = np.zeros(n, np.int64)
+    for _, used in parts:
+        size += used
+    return size
 
 
 def _key(number: int, wire: int, n: int) -> Part:
     """A field's key, the same in every row: encoded once, repeated as a view."""
     data, used = _varint(np.array([(number << 3) | wire], dtype=np.uint64))
-    width = int(used.sum())
-    return (
-        np.broadcast_to(data[:, :width], (n, width)),
-        np.broadcast_to(used[:, :width], (n, width)),
-    )
+    width = int(used[0])
+    return np.broadcast_to(data[:, :width], (n, width)), width
 
 
-def _length_delimited(number: int, body: Part, present: NDArray[np.bool_] | None) -> Part:
-    n = body[0].shape[0]
-    size = body[1].sum(axis=1).astype(np.uint64)
-    data, used = _concat([_key(number, 2, n), _varint(size), body], n)
-    if present is not None:
-        used = used & present[:, None]
-    return data, used
+def _length_delimited(
+    number: int, body: list[Part], present: NDArray[np.bool_] | None, n: int
+) -> list[Part]:
+    parts = [_key(number, 2, n), _varint(_row_bytes(body, n).astype(np.uint64)), *body]
+    if present is not None:  # absent rows: none of the field's bytes used
+        parts = [(data, np.where(present, used, 0)) for data, used in parts]
+    return parts
 
 
-def _encode(descriptor: Any, columns: dict[str, Any], n: int) -> Part:
+def _encode(descriptor: Any, columns: dict[str, Any], n: int) -> list[Part]:
     parts = []
     for fd in sorted(descriptor.fields, key=lambda f: f.number):
         if fd.name not in columns:
@@ -92,24 +95,26 @@ def _encode(descriptor: Any, columns: dict[str, Any], n: int) -> Part:
         if fd.type == _MESSAGE and is_repeated(fd):  # repeated message: optional elements
             for present, sub in value:
                 body = _encode(fd.message_type, sub, n)
-                parts.append(_length_delimited(fd.number, body, np.asarray(present, bool)))
+                parts += _length_delimited(fd.number, body, np.asarray(present, bool), n)
         elif fd.type == _MESSAGE:
-            parts.append(_length_delimited(fd.number, _encode(fd.message_type, value, n), None))
+            parts += _length_delimited(fd.number, _encode(fd.message_type, value, n), None, n)
         elif fd.type == _STRING:
             if isinstance(value, str):  # one string for every row: encoded once, repeated
-                parts.append(_strings(fd.number, np.array([value]), 1))
-                parts[-1] = (np.repeat(parts[-1][0], n, axis=0), np.repeat(parts[-1][1], n, axis=0))
+                parts += [
+                    (np.broadcast_to(d, (n, d.shape[1])), int(np.asarray(u).reshape(-1)[0]))
+                    for d, u in _strings(fd.number, np.array([value]), 1)
+                ]
             else:
-                parts.append(_strings(fd.number, value, n))
+                parts += _strings(fd.number, value, n)
         elif fd.type in _FIXED:
             dtype, wire = _FIXED[fd.type]
-            parts.append(_concat([_key(fd.number, wire, n), _fixed(value, dtype, n)], n))
+            parts += [_key(fd.number, wire, n), _fixed(value, dtype, n)]
         elif fd.type in _VARINT_TYPES:
             v = np.broadcast_to(np.asarray(value), (n,))
             if np.any(v < 0):
                 msg = f'{descriptor.full_name}.{fd.name}: negative varints are not encoded here'
                 raise ValueError(msg)
-            parts.append(_concat([_key(fd.number, 0, n), _varint(v.astype(np.uint64))], n))
+            parts += [_key(fd.number, 0, n), _varint(v.astype(np.uint64))]
         else:
             msg = f'{descriptor.full_name}.{fd.name}: field type {fd.type} is not encoded here'
             raise TypeError(msg)
@@ -117,10 +122,10 @@ def _encode(descriptor: Any, columns: dict[str, Any], n: int) -> Part:
     if unknown:
         msg = f'{descriptor.full_name}: no field {sorted(unknown)[0]!r}'
         raise KeyError(msg)
-    return _concat(parts, n)
+    return parts
 
 
-def _strings(number: int, values: Any, n: int) -> Part:
+def _strings(number: int, values: Any, n: int) -> list[Part]:
     """A string field that takes one of a few values per row (each encoded once)."""
     uniques, index = np.unique(np.asarray(values), return_inverse=True)
     encoded = [str(u).encode() for u in uniques]
@@ -129,8 +134,8 @@ def _strings(number: int, values: Any, n: int) -> Part:
     for i, e in enumerate(encoded):
         table[i, : len(e)] = np.frombuffer(e, np.uint8)
     lens = np.array([len(e) for e in encoded], np.int64)
-    body = (table[index], np.arange(width)[None, :] < lens[index][:, None])
-    return _length_delimited(number, body, None)
+    body = (table[index], lens[index])
+    return _length_delimited(number, [body], None, len(index))
 
 
 def encode_columns(
@@ -139,8 +144,20 @@ def encode_columns(
     """Every row's serialized message, concatenated, and each row's end offset in them."""
     if n == 0:
         return b'', np.zeros(0, np.int64)  # a channel with no message this pass
-    data, used = _encode(descriptor, columns, n)
-    return data[used].tobytes(), np.cumsum(used.sum(axis=1), dtype=np.int64)
+    parts = _encode(descriptor, columns, n)
+    width = sum(d.shape[1] for d, _ in parts)
+    data = np.empty((n, width), np.uint8)
+    used = np.empty((n, width), bool)
+    at = 0
+    for d, u in parts:  # laid out side by side, each part's bytes a prefix of its columns
+        w = d.shape[1]
+        data[:, at : at + w] = d
+        if isinstance(u, int):
+            used[:, at : at + w] = u == w or np.arange(w) < u
+        else:
+            np.less(np.arange(w)[None, :], u[:, None], out=used[:, at : at + w])
+        at += w
+    return data[used].tobytes(), np.cumsum(_row_bytes(parts, n), dtype=np.int64)
 
 
 def encode_rows(descriptor: Any, columns: dict[str, Any], n: int) -> list[bytes]:

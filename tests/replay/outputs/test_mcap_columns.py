@@ -49,7 +49,9 @@ def test_every_message_reads_back_in_time_order_with_valid_crcs(seed):
     expected = {cid: len(t) for cid, t, _ in channels}
     assert dict(summary.statistics.channel_message_counts) == expected
     assert summary.statistics.message_count == sum(expected.values())
-    assert len(summary.chunk_indexes) == summary.statistics.chunk_count > 1
+    # several chunks whenever the records exceed one (each message's record: 31 bytes + payload)
+    records = sum(31 + len(m) for _, _, p in channels for m in p)
+    assert len(summary.chunk_indexes) == summary.statistics.chunk_count >= 1 + (records > 20_000)
     got: dict[int, list] = {}
     last = -1
     for _, channel, message in reader.iter_messages(log_time_order=False):

@@ -22,9 +22,9 @@ def test_varints_are_the_library_s():
     rng = np.random.default_rng(0)
     edges = [0, 1, 127, 128, 16383, 16384, 2**31 - 1, 2**32, 2**56 - 1, 2**56, 2**63 - 1, 2**64 - 1]
     values = np.array(edges + rng.integers(0, 2**62, 200).tolist(), dtype=np.uint64)
-    data, used = _varint(values)
-    for v, row, mask in zip(values.tolist(), data, used, strict=True):
-        assert bytes(row[mask]) == encoder._VarintBytes(v), v
+    data, used = _varint(values)  # each row's bytes, and how many of them are its varint
+    for v, row, n in zip(values.tolist(), data, used.tolist(), strict=True):
+        assert bytes(row[:n]) == encoder._VarintBytes(v), v
 
 
 def test_frame_transforms_with_optional_elements_parse_back():
