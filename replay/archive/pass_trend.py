@@ -35,7 +35,7 @@ def _trend_figures(good: list[dict[str, Any]]) -> list[Any]:
         ]
         layout = series_layout(fid, title, y_title)
         layout['xaxis']['title'] = {'text': 'pass start (UTC)'}
-        return go.Figure(traces, layout)
+        return go.Figure(traces, {**layout, 'template': 'plotly_white'})
 
     keys = list(good[0])
     sensors = [

@@ -18,10 +18,11 @@ the χ² gate it is judged by.
 
 from __future__ import annotations
 
+import base64
+from functools import cache
 from typing import Any
 
 import numpy as np
-import plotly.graph_objects as go
 from numpy.typing import NDArray
 from scipy.special import chdtri  # χ² quantiles without importing scipy.stats (0.5 s)
 
@@ -40,6 +41,48 @@ _COMPARED = {
 }
 
 
+# A figure as plotly.js takes it, a plain dict ({'data': [trace, …], 'layout': {…}}): built
+# through plotly's graph objects, every figure was validated and its template deep-copied,
+# 0.4 s of a replay. ``figures_json`` writes them; plotly's own validation reads them in the
+# tests (tests/replay/outputs/test_pass_figures.py).
+Figure = dict[str, Any]
+Trace = dict[str, Any]
+_TYPED = {'f4', 'f8', 'i1', 'i2', 'i4', 'u1', 'u2', 'u4'}  # plotly.js's typed-array dtypes
+
+
+def _typed_array(v: NDArray) -> Any:
+    """A numeric array as plotly.js's typed array; anything else as it is.
+
+    Little-endian bytes in base64 under ``bdata``, as plotly's own validators write one.
+    """
+    a = np.asarray(v)
+    code = f'{a.dtype.kind}{a.dtype.itemsize}'
+    if a.ndim != 1 or code not in _TYPED:
+        return v
+    data = np.ascontiguousarray(a, a.dtype.newbyteorder('<')).tobytes()
+    return {'dtype': code, 'bdata': base64.b64encode(data).decode('ascii')}
+
+
+def _scatter(**properties: Any) -> Trace:
+    """A scatter trace; numeric arrays as typed arrays."""
+    return {
+        'type': 'scatter',
+        **{k: _typed_array(v) if isinstance(v, np.ndarray) else v for k, v in properties.items()},
+    }
+
+
+@cache
+def _template() -> dict[str, Any]:
+    """The ``plotly_white`` template, in full (plotly.js knows no template by name)."""
+    import plotly.io as pio
+
+    return pio.templates['plotly_white'].to_plotly_json()
+
+
+def _figure_of(traces: list[Trace], layout: dict[str, Any]) -> Figure:
+    return {'data': traces, 'layout': {**layout, 'template': _template()}}
+
+
 def _ms(t_ns: NDArray[np.int64] | int) -> Any:
     """UTC ns to plotly's date values (ms since 1970 UTC)."""
     return np.asarray(t_ns, np.float64) * 1e-6
@@ -50,9 +93,9 @@ def _y(v: NDArray[np.float64]) -> NDArray[np.float32]:
     return np.asarray(v, np.float32)
 
 
-def _line(x_ms, y, name: str, colour: str, **style: Any) -> go.Scattergl:
+def _line(x_ms, y, name: str, colour: str, **style: Any) -> Trace:
     x, v = plot_ready(x_ms, y)
-    return go.Scatter(
+    return _scatter(
         x=x, y=_y(v), name=name, mode='lines', line={'color': colour, 'width': 1.4, **style}
     )
 
@@ -69,7 +112,6 @@ def series_layout(fid: str, title: str, y_title: str, height: int = 270) -> dict
     return {
         'meta': {'id': fid, 'kind': 'series'},
         'title': {'text': title, 'x': 0.0, 'xanchor': 'left', 'font': {'size': 14}},
-        'template': 'plotly_white',
         'height': height,
         'margin': {'l': 78, 'r': 24, 't': 58, 'b': 48},
         'xaxis': {
@@ -114,10 +156,10 @@ def _spans(doc: dict[str, Any], legs: list[dict[str, Any]], end_ns: int) -> list
     return shapes
 
 
-def _event_markers(doc: dict[str, Any], yaxis: str = 'y2', y: Any = 0.97) -> go.Scatter:
+def _event_markers(doc: dict[str, Any], yaxis: str = 'y2', y: Any = 0.97) -> Trace:
     """One marker per event at the top of the plot, naming it on hover."""
     ev = doc['events']
-    return go.Scatter(
+    return _scatter(
         x=[e['start_ns'] * 1e-6 for e in ev],
         y=[y] * len(ev) if not isinstance(y, list) else y,
         yaxis=yaxis, mode='markers', name='events',
@@ -130,17 +172,13 @@ def _event_markers(doc: dict[str, Any], yaxis: str = 'y2', y: Any = 0.97) -> go.
     )  # fmt: skip
 
 
-def _figure(
-    layout: dict[str, Any], traces: list, doc: dict[str, Any], res: ReplayResult
-) -> go.Figure:
-    fig = go.Figure(traces, layout)
+def _figure(layout: dict[str, Any], traces: list, doc: dict[str, Any], res: ReplayResult) -> Figure:
     if doc['events']:
-        fig.add_trace(_event_markers(doc))
-    fig.update_layout(shapes=_spans(doc, res.legs, int(res.fi.t_ns[-1])))
-    return fig
+        traces = [*traces, _event_markers(doc)]
+    return _figure_of(traces, {**layout, 'shapes': _spans(doc, res.legs, int(res.fi.t_ns[-1]))})
 
 
-def attitude_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
+def attitude_figure(res: ReplayResult, doc: dict[str, Any]) -> Figure:
     """3-2-1 Cardan angles in LVLH, reconstructed (solid) and predicted (dashed), deg."""
     x = _ms(res.fi.t_ns)
     angles = np.degrees(lvlh_cardan_angles(res.inputs.orbit, res.fi.t_ns, res.smoothed.q))
@@ -157,7 +195,7 @@ def attitude_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
     return _figure(series_layout('attitude', title, 'angle (deg)'), traces, doc, res)
 
 
-def availability_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
+def availability_figure(res: ReplayResult, doc: dict[str, Any]) -> Figure:
     """Per sensor, when readings arrive; expected outages in grey; events on the last row.
 
     A stream is available between consecutive readings closer than three nominal periods.
@@ -168,7 +206,7 @@ def availability_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
         t, _ = res.inputs.values(name)
         xs, ys = thin(*with_breaks(_ms(t), np.full(t.size, float(row)), 3.0))
         traces.append(
-            go.Scatter(
+            _scatter(
                 x=xs, y=ys, mode='lines', name=name, showlegend=False,
                 line={'color': COLOURS[row % len(COLOURS)], 'width': 12},
                 hovertemplate=f'{name}: reading<extra></extra>',
@@ -187,7 +225,7 @@ def availability_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
         mid_ms.append(0.5 * (o['start_ns'] + o['end_ns']) * 1e-6)
         rows_of.append(row)
         hover.append(f'{o["channel"]}: expected outage, {o["reason"]} ({o["duration_s"]:.0f} s)')
-    outage_hover = go.Scatter(
+    outage_hover = _scatter(
         x=mid_ms, y=rows_of, text=hover, mode='markers',
         marker={'size': 1, 'color': 'rgba(0,0,0,0)'}, name='expected outages',
         hovertemplate='%{text}<extra></extra>', showlegend=False,
@@ -207,10 +245,10 @@ def availability_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
     layout['shapes'] = shapes + [
         s for s in _spans(doc, res.legs, int(res.fi.t_ns[-1])) if s['type'] == 'line'
     ]
-    return go.Figure([*traces, outage_hover], layout)
+    return _figure_of([*traces, outage_hover], layout)
 
 
-def error_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure]:
+def error_figures(res: ReplayResult, doc: dict[str, Any]) -> list[Figure]:
     """Per comparison, the error per body axis (deg) and what it is judged against.
 
     Against the truth, the smoother's ±3σ (its largest axis) as a band: a consistent smoother
@@ -231,7 +269,7 @@ def error_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure]:
             traces.append(_line(x, np.degrees(c.angle), 'total angle', '#222222'))
             span = [x[0], x[-1]] if x.size else []
             traces.append(
-                go.Scatter(
+                _scatter(
                     x=span, y=[limit] * len(span), mode='lines', name=f'requirement {limit:g}°',
                     line={'color': SEVERITY_COLOURS['alarm'], 'dash': 'dash', 'width': 1.2},
                 )
@@ -252,8 +290,8 @@ def _sigma_band(x: Any, c: Any, key: str) -> list:
     whose = 'smoother' if key == 'truth' else 'smoother + solutions'
     xb, up = plot_ready(x, np.degrees(3 * c.sigma.max(axis=1)))
     traces = [
-        go.Scatter(x=xb, y=_y(up), mode='lines', line={'width': 0}, showlegend=False, hoverinfo='skip'),
-        go.Scatter(
+        _scatter(x=xb, y=_y(up), mode='lines', line={'width': 0}, showlegend=False, hoverinfo='skip'),
+        _scatter(
             x=xb, y=_y(-up), mode='lines', line={'width': 0}, fill='tonexty',
             fillcolor='rgba(120,120,120,0.25)', name=f'±3σ ({whose}, largest axis)',
         ),
@@ -261,7 +299,7 @@ def _sigma_band(x: Any, c: Any, key: str) -> list:
     if key == 'three_setpoint':
         beyond = np.any(np.abs(c.error) > 3 * c.sigma, axis=1)
         traces.append(
-            go.Scatter(
+            _scatter(
                 x=x[beyond], y=_y(np.degrees(c.angle[beyond])), mode='markers',
                 name='beyond the combined 3σ', marker={'color': SEVERITY_COLOURS['alarm'], 'size': 5},
             )
@@ -269,7 +307,7 @@ def _sigma_band(x: Any, c: Any, key: str) -> list:
     return traces
 
 
-def sigma_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
+def sigma_figure(res: ReplayResult, doc: dict[str, Any]) -> Figure:
     """The smoother's 3σ per body axis, deg (dashes keep equal axes from hiding each other)."""
     x = _ms(res.fi.t_ns)
     s3 = np.degrees(3 * res.smoothed.attitude_sigma)
@@ -282,7 +320,7 @@ def sigma_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
     )
 
 
-def bias_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
+def bias_figure(res: ReplayResult, doc: dict[str, Any]) -> Figure:
     """The smoothed gyro bias per body axis, µrad/s."""
     x = _ms(res.fi.t_ns)
     b = res.smoothed.bias * 1e6
@@ -290,7 +328,7 @@ def bias_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure:
     return _figure(series_layout('bias', 'gyro bias (smoothed)', 'bias (µrad/s)'), traces, doc, res)
 
 
-def plan_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure | None:
+def plan_figure(res: ReplayResult, doc: dict[str, Any]) -> Figure | None:
     """The relative position flown less planned, target LVLH, m (with a plan)."""
     if res.plan is None:
         return None
@@ -301,7 +339,7 @@ def plan_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure | None:
     return _figure(series_layout('plan', title, 'deviation (m)'), traces, doc, res)
 
 
-def observability_figure(res: ReplayResult, doc: dict[str, Any]) -> go.Figure | None:
+def observability_figure(res: ReplayResult, doc: dict[str, Any]) -> Figure | None:
     """With ``[reconstruct]``: σ3 of the setpoints' rows (0 at a tangency) and the candidates."""
     if res.setpoints is None or res.setpoints.series.singular is None:
         return None
@@ -324,7 +362,7 @@ def _innovation_dof(res: ReplayResult) -> dict[str, int]:
     }
 
 
-def innovation_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure]:
+def innovation_figures(res: ReplayResult, doc: dict[str, Any]) -> list[Figure]:
     """Per sensor, √NIS (the innovation in units of its predicted σ) and the χ² gate on it."""
     x = _ms(res.fi.t_ns)
     p_gate = res.inputs.settings.gate_probability
@@ -351,10 +389,10 @@ def innovation_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure
                         'marker': {'color': colour, 'size': 6, 'symbol': symbol},
                     }
                 )
-                traces.append(go.Scatter(x=xs, y=_y(ys), name=label, **style))
+                traces.append(_scatter(x=xs, y=_y(ys), name=label, **style))
         gate = float(np.sqrt(chdtri(dof.get(name, 3), 1.0 - p_gate)))  # χ²(dof) quantile p_gate
         traces.append(
-            go.Scatter(
+            _scatter(
                 x=[x[0], x[-1]], y=[gate, gate], mode='lines',
                 name=f'gate √χ²({dof.get(name, 3)}, {p_gate:g}) = {gate:.2f}',
                 line={'color': SEVERITY_COLOURS['alarm'], 'dash': 'dash', 'width': 1.2},
@@ -366,7 +404,7 @@ def innovation_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure
     return figs
 
 
-def pass_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure]:
+def pass_figures(res: ReplayResult, doc: dict[str, Any]) -> list[Figure]:
     """Every figure of the pass, in page order (see the module)."""
     figs = [attitude_figure(res, doc), availability_figure(res, doc)]
     figs += error_figures(res, doc)
@@ -376,7 +414,7 @@ def pass_figures(res: ReplayResult, doc: dict[str, Any]) -> list[go.Figure]:
     return figs
 
 
-def figures_json(figs: list[go.Figure]) -> str:
+def figures_json(figs: list[Figure]) -> str:
     """The figures as one JSON array, safe inside an HTML ``<script>`` element."""
     import plotly.io as pio
 
