@@ -27,15 +27,16 @@ def _column(
     nbytes = leaf.itemsize * leaf.count
     dtype = np.dtype(order + leaf.dtype)
     n = starts.shape[0]
+    shape = (n, leaf.count) if leaf.is_array else (n,)
     if stride is not None and n:
-        first = int(starts[0])
-        rows = np.lib.stride_tricks.as_strided(
-            buf[first:], shape=(n, nbytes), strides=(stride, 1), writeable=False
-        )
-        raw = np.ascontiguousarray(rows)
+        # the field at a constant stride, viewed with its own dtype (unaligned where the stride
+        # says so) and copied as whole items, not byte by byte
+        strides = (stride, leaf.itemsize) if leaf.is_array else (stride,)
+        view = np.ndarray(shape, dtype, buffer=buf, offset=int(starts[0]), strides=strides)
+        values = view.copy()
     else:
         raw = buf[starts[:, None] + np.arange(nbytes, dtype=np.int64)]
-    values = raw.view(dtype).reshape((n, leaf.count) if leaf.is_array else (n,))
+        values = raw.view(dtype).reshape(shape)
     if dtype.byteorder == '>':
         values = values.astype(dtype.newbyteorder('='))
     return values

@@ -54,6 +54,9 @@ from ingest.mcap_walk import (
 )
 from ingest.raw_messages import ChannelInfo, RawBatch, RawMessage
 
+#: Threads reading and decompressing chunks ahead of the decoding (two were slower here:
+#: the decoding thread then waits for the GIL more than it gains).
+PREFETCH_THREADS = 1
 # Message record: opcode u8, length u64, channel_id u16, sequence u32, log_time u64,
 # publish_time u64, then the data.
 _MESSAGE_DATA_OFFSET = 1 + 8 + 2 + 4 + 8 + 8
@@ -318,32 +321,36 @@ class McapReader(LinearReading, LogReader):
             )
         ]
         # Read and decompress the next chunks in a thread (zstd, lz4 and crc32 release the GIL)
-        # while this one is decoded: on two cores that hides most of the decompression.
-        with ThreadPoolExecutor(max_workers=1) as pool:
-            ahead: deque[tuple[ChunkIndex, Future[bytes | None]]] = deque()
+        # while this one is decoded: on two cores that hides most of the decompression. The
+        # chunk's message indexes, which follow it, come in the same read.
+        with ThreadPoolExecutor(max_workers=PREFETCH_THREADS) as pool:
+            ahead: deque[tuple[ChunkIndex, Future]] = deque()
             todo = iter(selected)
             for ci in todo:
-                ahead.append(
-                    (ci, pool.submit(self._read_chunk_at, ci.chunk_start_offset, ci.chunk_length))
-                )
-                if len(ahead) >= 2:
+                ahead.append((ci, pool.submit(self._read_chunk_and_indexes, ci)))
+                if len(ahead) > PREFETCH_THREADS:
                     break
             while ahead:
                 ci, future = ahead.popleft()
                 nxt = next(todo, None)
                 if nxt is not None:
-                    ahead.append(
-                        (
-                            nxt,
-                            pool.submit(
-                                self._read_chunk_at, nxt.chunk_start_offset, nxt.chunk_length
-                            ),
-                        )
-                    )
-                data = future.result()
+                    ahead.append((nxt, pool.submit(self._read_chunk_and_indexes, nxt)))
+                data, indexes = future.result()
                 if data is None:
                     continue
-                yield from self._chunk_batches(ci, data, wanted, wanted_ids, start_ns, stop_ns)
+                yield from self._chunk_batches(
+                    ci, data, wanted, wanted_ids, start_ns, stop_ns, indexes
+                )
+
+    def _read_chunk_and_indexes(self, ci: ChunkIndex) -> tuple[bytes | None, bytes | None]:
+        """The chunk decompressed and, when they follow it, its message indexes' bytes."""
+        first = min(ci.message_index_offsets.values(), default=-1)
+        end = ci.chunk_start_offset + ci.chunk_length
+        if first != end or not ci.message_index_length:
+            return self._read_chunk_at(ci.chunk_start_offset, ci.chunk_length), None
+        raw = self._read_at(ci.chunk_start_offset, ci.chunk_length + ci.message_index_length)
+        indexes = raw[ci.chunk_length :]
+        return self._read_chunk_at(ci.chunk_start_offset, ci.chunk_length, raw), indexes
 
     def _chunk_batches(
         self,
@@ -353,12 +360,13 @@ class McapReader(LinearReading, LogReader):
         wanted_ids: set[int] | None,
         start_ns: int | None,
         stop_ns: int | None,
+        indexes: bytes | None = None,
     ) -> Iterator[RawBatch]:
         assert self.summary is not None
         inv = self._inventory
         offsets_by_channel: dict[int, NDArray[np.int64]] | None = None
         if ci.message_index_offsets and ci.message_index_length:
-            offsets_by_channel = self._read_message_indexes(ci, wanted_ids)
+            offsets_by_channel = self._read_message_indexes(ci, wanted_ids, indexes)
         if offsets_by_channel is None:
             yield from self._batches_from_walk(
                 data, ci.chunk_start_offset, wanted, start_ns, stop_ns
@@ -400,10 +408,15 @@ class McapReader(LinearReading, LogReader):
             yield from window(batch, start_ns, stop_ns)
 
     def _read_message_indexes(
-        self, ci: ChunkIndex, wanted_ids: set[int] | None
+        self, ci: ChunkIndex, wanted_ids: set[int] | None, region: bytes | None = None
     ) -> dict[int, NDArray[np.int64]] | None:
+        """Each wanted channel's message offsets in the chunk, from its MessageIndex records.
+
+        ``region``: those records' bytes when already read (else they are read here).
+        """
         first = min(ci.message_index_offsets.values())
-        region = self._read_at(first, ci.message_index_length)
+        if region is None:
+            region = self._read_at(first, ci.message_index_length)
         if len(region) != ci.message_index_length:
             return None
         out: dict[int, NDArray[np.int64]] = {}
@@ -423,8 +436,9 @@ class McapReader(LinearReading, LogReader):
             out[cid] = np.sort(pairs[1::2].astype(np.int64))
         return out
 
-    def _read_chunk_at(self, offset: int, length: int) -> bytes | None:
-        raw = self._read_at(offset, length)
+    def _read_chunk_at(self, offset: int, length: int, raw: bytes | None = None) -> bytes | None:
+        """The chunk record at ``offset`` decompressed (``raw``: its bytes, when already read)."""
+        raw = self._read_at(offset, length) if raw is None else raw[:length]
         if len(raw) < 9:
             self._damage(offset, 'file ends inside a Chunk record', 'the chunk')
             return None
