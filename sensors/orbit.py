@@ -14,7 +14,7 @@ Epochs are recorded UTC int64 ns. Positions are Earth-centred GCRF in metres.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
@@ -115,6 +115,10 @@ class KeplerJ2Orbit:
     r0_gcrf: NDArray[np.float64]
     v0_gcrf: NDArray[np.float64]
     j2: float = J2_EARTH
+    # Integrations done, by direction: (span end s, dense solution). A replay asks for the
+    # state at the pass's epochs some eight times (filter inputs, scenes, prediction,
+    # events); each asks the longest integration that covers it instead of integrating again.
+    _integrations: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def from_elements(
@@ -165,10 +169,14 @@ class KeplerJ2Orbit:
             if end == 0.0:
                 out[sel] = y0
                 continue
-            sol = solve_ivp(
-                rhs, (0.0, end), y0, method='DOP853', rtol=1e-11, atol=1e-6, dense_output=True
-            )
-            out[sel] = self._evaluate(sol, dt[sel])
+            done = self._integrations.get(sign)
+            if done is None or abs(done[0]) < abs(end):
+                sol = solve_ivp(
+                    rhs, (0.0, end), y0, method='DOP853', rtol=1e-11, atol=1e-6,
+                    dense_output=True,
+                )  # fmt: skip
+                self._integrations[sign] = done = (end, sol)
+            out[sel] = self._evaluate(done[1], dt[sel])
         return out[:, :3], out[:, 3:]
 
     @staticmethod

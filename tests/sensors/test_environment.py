@@ -73,6 +73,31 @@ def test_two_body_orbit_closes_after_one_period():
     assert np.linalg.norm(r[1] - r[0]) < 1e-3
 
 
+def test_an_integration_is_reused_for_the_epochs_it_covers(monkeypatch):
+    """A later request inside a span already integrated (either direction) does not integrate
+    again, and agrees with a fresh integration over its own span within the integrator's atol
+    (1e-6 m) plus its relative tolerance on 7,000 km (1e-11: 7e-5 m)."""
+    import sensors.orbit as orbit_module
+
+    calls = []
+    real = orbit_module.solve_ivp
+    monkeypatch.setattr(
+        orbit_module, 'solve_ivp', lambda *a, **k: calls.append(a[1]) or real(*a, **k)
+    )
+    hour = 3600 * 10**9
+    short = T0 + np.linspace(-0.5 * hour, 0.7 * hour, 2000).astype(np.int64)
+    fresh_r, fresh_v = _leo().state_gcrf(short)
+    assert len(calls) == 2  # forward and backward
+    orbit = _leo()
+    orbit.state_gcrf(T0 + np.array([-hour, 2 * hour]))
+    r, v = orbit.state_gcrf(short)
+    assert len(calls) == 4  # the second request was inside the first's spans
+    assert np.abs(r - fresh_r).max() < 1e-6 + 7e-5
+    assert np.abs(v - fresh_v).max() < 1e-6
+    orbit.state_gcrf(T0 + np.array([3 * hour]))  # beyond: integrated again, further
+    assert len(calls) == 5 and calls[-1][1] == pytest.approx(3 * 3600.0)
+
+
 def test_hermite_interpolation_of_telemetry_states():
     orbit = _leo()
     t = T0 + np.arange(0, 5400, 60) * 10**9
