@@ -226,7 +226,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
         res = run_replay(load_replay_inputs(Path(args.file), Path(args.config)), progress=step)
         written = write_outputs(res, Path(args.out), progress=step)
     if args.profile:
-        sys.stderr.write(_profile_text({'start-up (imports)': started, **step.durations}))
+        sys.stderr.write(
+            _profile_text({'start-up (imports)': started, **step.durations}, step.peak_mb)
+        )
     for w in res.inputs.recorded.warnings:  # salvaged data is said where it is seen, always
         sys.stderr.write(f'marmotte replay: warning: {w}\n')
     if not (args.quiet or args.json):
@@ -254,19 +256,21 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _profile_text(durations: dict[str, float]) -> str:
-    """``--profile``: each step's wall time and share, and the process's peak resident memory."""
-    import resource
+def _profile_text(durations: dict[str, float], peak_mb: dict[str, float] | None = None) -> str:
+    """``--profile``: each step's wall time and share, and the process's peak resident memory.
 
+    With ``peak_mb`` (per step, at its end), the peak as it grew: where the memory went.
+    """
+    from replay.step_progress import peak_resident_mb
+
+    peak_mb = peak_mb or {}
     total = sum(durations.values())
-    lines = ['marmotte replay: profile (wall time of each step)']
+    lines = ['marmotte replay: profile (wall time of each step; peak resident memory at its end)']
     for name, dt in durations.items():
-        lines.append(f'  {name:<42} {dt:7.3f} s  {100 * dt / total if total else 0:5.1f} %')
-    # ru_maxrss is in kB on Linux (bytes on macOS)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    peak_mb = peak / 1024**2 if sys.platform == 'darwin' else peak / 1024
+        peak = f'  {peak_mb[name]:6,.0f} MB' if name in peak_mb else ''
+        lines.append(f'  {name:<42} {dt:7.3f} s  {100 * dt / total if total else 0:5.1f} %{peak}')
     lines.append(f'  {"total":<42} {total:7.3f} s')
-    lines.append(f'  peak resident memory {peak_mb:,.0f} MB')
+    lines.append(f'  peak resident memory {peak_resident_mb():,.0f} MB')
     return '\n'.join(lines) + '\n'
 
 

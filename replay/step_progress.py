@@ -8,8 +8,19 @@ with no Python between epochs to report from, hence one tick per step rather tha
 
 from __future__ import annotations
 
+import sys
 import time
 from types import TracebackType
+
+
+def peak_resident_mb() -> float:
+    """The process's peak resident memory so far, MB (0 where the platform does not say)."""
+    try:
+        import resource
+    except ImportError:  # not on Windows
+        return 0.0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 1024**2 if sys.platform == 'darwin' else peak / 1024  # bytes there, kB here
 
 
 class StepProgress:
@@ -26,6 +37,7 @@ class StepProgress:
         self.total = total
         self.enabled = enabled
         self.durations: dict[str, float] = {}
+        self.peak_mb: dict[str, float] = {}  # the process's peak resident memory at each step's end
         self._current: str | None = None
         self._since = 0.0
         self._bar = None
@@ -79,6 +91,7 @@ class StepProgress:
             return
         dt = time.perf_counter() - self._since
         self.durations[self._current] = self.durations.get(self._current, 0.0) + dt
+        self.peak_mb[self._current] = peak_resident_mb()
         if self._console is not None:
             self._console.log(f'{self._current}: {dt:.2f} s')
         if self._bar is not None:

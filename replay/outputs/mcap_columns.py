@@ -196,17 +196,23 @@ def write_mcap_columns(
         records, offsets = _message_records(
             channel[a:b], log_time[a:b], sequence[a:b], payload, src[a:b], size[a:b]
         )
-        data = records.tobytes()
-        return data, zlib.crc32(data), zstandard.ZstdCompressor().compress(data), offsets
+        # the records themselves are not kept: the chunks compressed ahead of the writer hold
+        # only their compressed bytes
+        return (
+            records.size,
+            zlib.crc32(records),
+            zstandard.ZstdCompressor().compress(records),
+            offsets,
+        )
 
     chunk_indexes = []
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        for (a, b), (data, crc, packed, offsets) in zip(
+        for (a, b), (raw_size, crc, packed, offsets) in zip(
             ranges, pool.map(build, ranges), strict=True
         ):
             t0, t1 = int(log_time[a:b].min()), int(log_time[a:b].max())
             Chunk(
-                message_start_time=t0, message_end_time=t1, uncompressed_size=len(data),
+                message_start_time=t0, message_end_time=t1, uncompressed_size=raw_size,
                 uncompressed_crc=crc, compression='zstd', data=packed,
             ).write(out)  # fmt: skip
             chunk_start, chunk_length = written, out.count
@@ -221,7 +227,7 @@ def write_mcap_columns(
                     message_start_time=t0, message_end_time=t1, chunk_start_offset=chunk_start,
                     chunk_length=chunk_length, message_index_offsets=per_channel,
                     message_index_length=len(index), compression='zstd',
-                    compressed_size=len(packed), uncompressed_size=len(data),
+                    compressed_size=len(packed), uncompressed_size=raw_size,
                 )
             )  # fmt: skip
     DataEnd(data_section_crc=0).write(out)

@@ -71,4 +71,9 @@ def test_replay_profile_names_every_step_and_the_peak_memory(tmp_path, capsys):
         assert step in rows, err
     total = float(rows.pop('total'))
     assert abs(sum(map(float, rows.values())) - total) < 0.01  # each line is rounded to 1 ms
-    assert re.search(r'peak resident memory [0-9,]+ MB', err)
+    peak = re.search(r'peak resident memory ([0-9,]+) MB', err)
+    assert peak
+    # each step's line says the peak at its end: never decreasing, never above the final one
+    steps = [float(m.replace(',', '')) for m in re.findall(r' %\s+([0-9,]+) MB$', err, re.M)]
+    assert len(steps) == len(rows) - 1  # every step but the start-up
+    assert steps == sorted(steps) and steps[-1] <= float(peak.group(1).replace(',', ''))
