@@ -7,11 +7,13 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable, Mapping
+from typing import Any
+
+#: Each subcommand's function, by name.
+Commands = Mapping[str, Callable[[argparse.Namespace], int]]
 
 
-def command_parser(
-    commands: Mapping[str, Callable[[argparse.Namespace], int]],
-) -> argparse.ArgumentParser:
+def command_parser(commands: Commands) -> argparse.ArgumentParser:
     """The argument parser of every command, each bound to its function in ``commands``."""
     parser = argparse.ArgumentParser(
         prog='marmotte',
@@ -20,6 +22,23 @@ def command_parser(
     parser.add_argument('--version', action='version', version=f'marmotte {_version()}')
     sub = parser.add_subparsers(dest='command', required=True)
 
+    _inspect_arguments(sub, commands)
+    _export_arguments(sub, commands)
+    _convert_arguments(sub, commands)
+    _reconstruct_arguments(sub, commands)
+    _plan_arguments(sub, commands)
+    _simulate_arguments(sub, commands)
+    _replay_arguments(sub, commands)
+    _draft_mission_arguments(sub, commands)
+    _archive_arguments(sub, commands)
+    _serve_arguments(sub, commands)
+    _trend_arguments(sub, commands)
+    _demo_arguments(sub, commands)
+    return parser
+
+
+def _inspect_arguments(sub: Any, commands: Commands) -> None:
+    """The ``inspect`` subcommand."""
     p = sub.add_parser('inspect', help='format, span, channels, rates, gaps and warnings of a log')
     p.add_argument(
         'file', help='MCAP file, ROS 1 bag, ROS 2 bag (directory or .db3/.mcap), or CCSDS packets'
@@ -35,6 +54,9 @@ def command_parser(
     )  # fmt: skip
     p.set_defaults(func=commands['inspect'])
 
+
+def _export_arguments(sub: Any, commands: Commands) -> None:
+    """The ``export`` subcommand."""
     p = sub.add_parser('export', help='decoded columns of topics to Parquet, CSV or NPZ')
     p.add_argument('file')
     p.add_argument('--topic', action='append', required=True, help='topic to export (repeatable)')
@@ -64,6 +86,9 @@ def command_parser(
     )
     p.set_defaults(func=commands['export'])
 
+
+def _convert_arguments(sub: Any, commands: Commands) -> None:
+    """The ``convert`` subcommand."""
     p = sub.add_parser(
         'convert', help='a log into MCAP, a ROS 1 bag or a ROS 2 bag; packets and tables into MCAP'
     )
@@ -83,6 +108,9 @@ def command_parser(
     )  # fmt: skip
     p.set_defaults(func=commands['convert'])
 
+
+def _reconstruct_arguments(sub: Any, commands: Commands) -> None:
+    """The ``reconstruct`` subcommand."""
     p = sub.add_parser(
         'reconstruct', help='attitude over a pass: three-setpoint resolution, or --filter'
     )
@@ -99,6 +127,9 @@ def command_parser(
     p.add_argument('--smooth', action='store_true', help='RTS smoothing (with --filter ekf)')
     p.set_defaults(func=commands['reconstruct'])
 
+
+def _plan_arguments(sub: Any, commands: Commands) -> None:
+    """The ``plan`` subcommand."""
     p = sub.add_parser(
         'plan', help='rendezvous guidance: impulses of a transfer (RDV-DIR, RDV-IND2)'
     )
@@ -108,6 +139,9 @@ def command_parser(
     )
     p.set_defaults(func=commands['plan'])
 
+
+def _simulate_arguments(sub: Any, commands: Commands) -> None:
+    """The ``simulate`` subcommand."""
     p = sub.add_parser('simulate', help='write a realistic recorded pass with its mission file')
     p.add_argument('scenario', choices=('leo', 'hipparcos', 'rendezvous'))
     p.add_argument(
@@ -148,6 +182,9 @@ def command_parser(
     )
     p.set_defaults(func=commands['simulate'])
 
+
+def _replay_arguments(sub: Any, commands: Commands) -> None:
+    """The ``replay`` subcommand."""
     p = sub.add_parser('replay', help='filter, smooth, predict, compare and find events in a pass')
     p.add_argument('file', help='the recorded pass')
     p.add_argument('--config', required=True, help='mission file')
@@ -169,6 +206,9 @@ def command_parser(
     )  # fmt: skip
     p.set_defaults(func=commands['replay'])
 
+
+def _draft_mission_arguments(sub: Any, commands: Commands) -> None:
+    """The ``draft-mission`` subcommand."""
     p = sub.add_parser(
         'draft-mission',
         help='a mission file for a log, from the log alone (roles, conventions, noise, orbit)',
@@ -185,6 +225,9 @@ def command_parser(
     )  # fmt: skip
     p.set_defaults(func=commands['draft-mission'])
 
+
+def _archive_arguments(sub: Any, commands: Commands) -> None:
+    """The ``archive`` subcommand."""
     p = sub.add_parser('archive', help='replay every pass of a directory on Dask, into a catalog')
     p.add_argument('passes', help='directory of passes (MCAP, ROS 1 bags, ROS 2 bag directories)')
     p.add_argument('--config', required=True, help='mission file, for every pass')
@@ -194,6 +237,9 @@ def command_parser(
     p.add_argument('--quiet', action='store_true', help='no progress on stderr')
     p.set_defaults(func=commands['archive'])
 
+
+def _serve_arguments(sub: Any, commands: Commands) -> None:
+    """The ``serve`` subcommand."""
     p = sub.add_parser(
         'serve', help='play a replay to Foxglove WebSocket clients, with playback control'
     )
@@ -221,6 +267,9 @@ def command_parser(
     )  # fmt: skip
     p.set_defaults(func=commands['serve'])
 
+
+def _trend_arguments(sub: Any, commands: Commands) -> None:
+    """The ``trend`` subcommand."""
     p = sub.add_parser('trend', help='quantities across the passes of a catalog, as a page')
     p.add_argument('catalog', help='catalog directory (marmotte archive --out)')
     p.add_argument(
@@ -228,6 +277,9 @@ def command_parser(
     )
     p.set_defaults(func=commands['trend'])
 
+
+def _demo_arguments(sub: Any, commands: Commands) -> None:
+    """The ``demo`` subcommand."""
     p = sub.add_parser('demo', help='simulate a LEO pass with a gyro bias step, replay it, report')
     p.add_argument(
         '-o',
@@ -239,7 +291,6 @@ def command_parser(
     )
     p.add_argument('--quiet', action='store_true', help='no progress bar')
     p.set_defaults(func=commands['demo'])
-    return parser
 
 
 def _version() -> str:

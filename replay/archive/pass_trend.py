@@ -14,15 +14,20 @@ from typing import Any
 
 from ingest.atomic import atomic_output
 from replay.outputs.linked_plots import LINKED_PLOTS_JS, plotly_js
-from replay.outputs.pass_figures import COLOURS, SEVERITY_COLOURS, figures_json, series_layout
+from replay.outputs.pass_figures import (
+    COLOURS,
+    SEVERITY_COLOURS,
+    figure_of,
+    figures_json,
+    scatter_trace,
+    series_layout,
+)
 from replay.outputs.report_page import CSS
 from sensors.timescales import utc_text
 
 
 def _trend_figures(good: list[dict[str, Any]]) -> list[Any]:
     """Bias, residual RMS, error RMS and event counts against each pass's start (UTC)."""
-    import plotly.graph_objects as go
-
     x = [r['start_ns'] * 1e-6 for r in good]
 
     def col(name: str, scale: float = 1.0) -> list[float | None]:
@@ -30,12 +35,12 @@ def _trend_figures(good: list[dict[str, Any]]) -> list[Any]:
 
     def fig(fid: str, title: str, y_title: str, series: list[tuple[str, list, str]]) -> Any:
         traces = [
-            go.Scatter(x=x, y=y, name=n, mode='lines+markers', line={'color': c})
+            scatter_trace(x=x, y=y, name=n, mode='lines+markers', line={'color': c})
             for n, y, c in series
         ]
         layout = series_layout(fid, title, y_title)
         layout['xaxis']['title'] = {'text': 'pass start (UTC)'}
-        return go.Figure(traces, {**layout, 'template': 'plotly_white'})
+        return figure_of(traces, layout)
 
     keys = list(good[0])
     sensors = [

@@ -63,7 +63,7 @@ def _typed_array(v: NDArray) -> Any:
     return {'dtype': code, 'bdata': base64.b64encode(data).decode('ascii')}
 
 
-def _scatter(**properties: Any) -> Trace:
+def scatter_trace(**properties: Any) -> Trace:
     """A scatter trace; numeric arrays as typed arrays."""
     return {
         'type': 'scatter',
@@ -79,7 +79,8 @@ def _template() -> dict[str, Any]:
     return pio.templates['plotly_white'].to_plotly_json()
 
 
-def _figure_of(traces: list[Trace], layout: dict[str, Any]) -> Figure:
+def figure_of(traces: list[Trace], layout: dict[str, Any]) -> Figure:
+    """A figure of ``traces`` on ``layout`` (``series_layout``), with the pages' template."""
     return {'data': traces, 'layout': {**layout, 'template': _template()}}
 
 
@@ -95,7 +96,7 @@ def _y(v: NDArray[np.float64]) -> NDArray[np.float32]:
 
 def _line(x_ms, y, name: str, colour: str, **style: Any) -> Trace:
     x, v = plot_ready(x_ms, y)
-    return _scatter(
+    return scatter_trace(
         x=x, y=_y(v), name=name, mode='lines', line={'color': colour, 'width': 1.4, **style}
     )
 
@@ -159,7 +160,7 @@ def _spans(doc: dict[str, Any], legs: list[dict[str, Any]], end_ns: int) -> list
 def _event_markers(doc: dict[str, Any], yaxis: str = 'y2', y: Any = 0.97) -> Trace:
     """One marker per event at the top of the plot, naming it on hover."""
     ev = doc['events']
-    return _scatter(
+    return scatter_trace(
         x=[e['start_ns'] * 1e-6 for e in ev],
         y=[y] * len(ev) if not isinstance(y, list) else y,
         yaxis=yaxis, mode='markers', name='events',
@@ -175,7 +176,7 @@ def _event_markers(doc: dict[str, Any], yaxis: str = 'y2', y: Any = 0.97) -> Tra
 def _figure(layout: dict[str, Any], traces: list, doc: dict[str, Any], res: ReplayResult) -> Figure:
     if doc['events']:
         traces = [*traces, _event_markers(doc)]
-    return _figure_of(traces, {**layout, 'shapes': _spans(doc, res.legs, int(res.fi.t_ns[-1]))})
+    return figure_of(traces, {**layout, 'shapes': _spans(doc, res.legs, int(res.fi.t_ns[-1]))})
 
 
 def attitude_figure(res: ReplayResult, doc: dict[str, Any]) -> Figure:
@@ -206,7 +207,7 @@ def availability_figure(res: ReplayResult, doc: dict[str, Any]) -> Figure:
         t, _ = res.inputs.values(name)
         xs, ys = thin(*with_breaks(_ms(t), np.full(t.size, float(row)), 3.0))
         traces.append(
-            _scatter(
+            scatter_trace(
                 x=xs, y=ys, mode='lines', name=name, showlegend=False,
                 line={'color': COLOURS[row % len(COLOURS)], 'width': 12},
                 hovertemplate=f'{name}: reading<extra></extra>',
@@ -225,7 +226,7 @@ def availability_figure(res: ReplayResult, doc: dict[str, Any]) -> Figure:
         mid_ms.append(0.5 * (o['start_ns'] + o['end_ns']) * 1e-6)
         rows_of.append(row)
         hover.append(f'{o["channel"]}: expected outage, {o["reason"]} ({o["duration_s"]:.0f} s)')
-    outage_hover = _scatter(
+    outage_hover = scatter_trace(
         x=mid_ms, y=rows_of, text=hover, mode='markers',
         marker={'size': 1, 'color': 'rgba(0,0,0,0)'}, name='expected outages',
         hovertemplate='%{text}<extra></extra>', showlegend=False,
@@ -245,7 +246,7 @@ def availability_figure(res: ReplayResult, doc: dict[str, Any]) -> Figure:
     layout['shapes'] = shapes + [
         s for s in _spans(doc, res.legs, int(res.fi.t_ns[-1])) if s['type'] == 'line'
     ]
-    return _figure_of([*traces, outage_hover], layout)
+    return figure_of([*traces, outage_hover], layout)
 
 
 def error_figures(res: ReplayResult, doc: dict[str, Any]) -> list[Figure]:
@@ -269,7 +270,7 @@ def error_figures(res: ReplayResult, doc: dict[str, Any]) -> list[Figure]:
             traces.append(_line(x, np.degrees(c.angle), 'total angle', '#222222'))
             span = [x[0], x[-1]] if x.size else []
             traces.append(
-                _scatter(
+                scatter_trace(
                     x=span, y=[limit] * len(span), mode='lines', name=f'requirement {limit:g}°',
                     line={'color': SEVERITY_COLOURS['alarm'], 'dash': 'dash', 'width': 1.2},
                 )
@@ -290,8 +291,8 @@ def _sigma_band(x: Any, c: Any, key: str) -> list:
     whose = 'smoother' if key == 'truth' else 'smoother + solutions'
     xb, up = plot_ready(x, np.degrees(3 * c.sigma.max(axis=1)))
     traces = [
-        _scatter(x=xb, y=_y(up), mode='lines', line={'width': 0}, showlegend=False, hoverinfo='skip'),
-        _scatter(
+        scatter_trace(x=xb, y=_y(up), mode='lines', line={'width': 0}, showlegend=False, hoverinfo='skip'),
+        scatter_trace(
             x=xb, y=_y(-up), mode='lines', line={'width': 0}, fill='tonexty',
             fillcolor='rgba(120,120,120,0.25)', name=f'±3σ ({whose}, largest axis)',
         ),
@@ -299,7 +300,7 @@ def _sigma_band(x: Any, c: Any, key: str) -> list:
     if key == 'three_setpoint':
         beyond = np.any(np.abs(c.error) > 3 * c.sigma, axis=1)
         traces.append(
-            _scatter(
+            scatter_trace(
                 x=x[beyond], y=_y(np.degrees(c.angle[beyond])), mode='markers',
                 name='beyond the combined 3σ', marker={'color': SEVERITY_COLOURS['alarm'], 'size': 5},
             )
@@ -389,10 +390,10 @@ def innovation_figures(res: ReplayResult, doc: dict[str, Any]) -> list[Figure]:
                         'marker': {'color': colour, 'size': 6, 'symbol': symbol},
                     }
                 )
-                traces.append(_scatter(x=xs, y=_y(ys), name=label, **style))
+                traces.append(scatter_trace(x=xs, y=_y(ys), name=label, **style))
         gate = float(np.sqrt(chdtri(dof.get(name, 3), 1.0 - p_gate)))  # χ²(dof) quantile p_gate
         traces.append(
-            _scatter(
+            scatter_trace(
                 x=[x[0], x[-1]], y=[gate, gate], mode='lines',
                 name=f'gate √χ²({dof.get(name, 3)}, {p_gate:g}) = {gate:.2f}',
                 line={'color': SEVERITY_COLOURS['alarm'], 'dash': 'dash', 'width': 1.2},
@@ -422,4 +423,7 @@ def figures_json(figs: list[Figure]) -> str:
     return text.replace('<', '\\u003c')
 
 
-__all__ = ['COLOURS', 'SEVERITY_COLOURS', 'figures_json', 'pass_figures', 'series_layout']
+__all__ = [
+    'COLOURS', 'SEVERITY_COLOURS', 'figure_of', 'figures_json', 'pass_figures', 'scatter_trace',
+    'series_layout',
+]  # fmt: skip
