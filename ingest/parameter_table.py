@@ -36,13 +36,12 @@ from ingest.input_files import check_input_file
 from ingest.log_reader import LogReader
 from ingest.raw_messages import ChannelInfo, RawBatch, in_window
 from ingest.stream import Stream, StreamSource
-from ingest.table_layout import TableLayout
+from ingest.table_layout import PARQUET_MAGIC, TableLayout
 from ingest.time_codes import NS_PER_S, utc_ns_from_count
 
 #: Rows per record batch: small enough that one batch and its temporaries stay far below the
 #: result (a 10M-row table peaks at 460 MB, 240 MB of it the result).
 BATCH_ROWS = 1 << 17
-PARQUET_MAGIC = b'PAR1'
 ENCODING = 'table'
 
 

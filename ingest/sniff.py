@@ -11,11 +11,10 @@ from ingest.log_reader import LogReader
 from ingest.mcap_reader import McapReader
 from ingest.packet_layout import PacketLayouts
 from ingest.packet_reader import PacketReader
-from ingest.parameter_table import PARQUET_MAGIC, TableReader
 from ingest.rosbag1_reader import MAGIC as ROSBAG1_MAGIC
 from ingest.rosbag1_reader import Rosbag1Reader
 from ingest.rosbag2_reader import SQLITE_MAGIC, Rosbag2Reader
-from ingest.table_layout import TableLayout
+from ingest.table_layout import PARQUET_MAGIC, TableLayout
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 
@@ -83,6 +82,8 @@ def open_log(path: Path | str, *, strict: bool = False, layouts: Layout | None =
         if table or isinstance(layouts, TableLayout):
             if isinstance(layouts, PacketLayouts):
                 raise FormatError(path, 0, 'packets for a packet layout', 'a parameter table')
+            from ingest.parameter_table import TableReader  # pyarrow: only for a table
+
             return TableReader(path, layouts or TableLayout(), strict=strict)
         if isinstance(layouts, PacketLayouts) and not head.startswith(
             (MCAP_MAGIC, ROSBAG1_MAGIC, SQLITE_MAGIC)

@@ -27,6 +27,8 @@ from pathlib import Path
 from ingest.errors import MissionConfigError
 from ingest.time_codes import SCALES, count_ns_from_iso
 
+PARQUET_MAGIC = b'PAR1'  # a Parquet file's first (and last) bytes; anything else is read as CSV
+
 FORMS = ('long', 'wide')
 TIME_FORMATS = ('iso', 'seconds', 'ns')
 UNIX_EPOCH = '1970-01-01T00:00:00'
@@ -77,4 +79,4 @@ def table_layout_from_table(path: Path, key: str, table: object) -> TableLayout:
     return layout
 
 
-__all__ = ['FORMS', 'TIME_FORMATS', 'TableLayout', 'table_layout_from_table']
+__all__ = ['FORMS', 'PARQUET_MAGIC', 'TIME_FORMATS', 'TableLayout', 'table_layout_from_table']

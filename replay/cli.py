@@ -163,10 +163,14 @@ def _steps(args: argparse.Namespace, title: str, total: int):
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """Simulate the leo scenario with a planted bias step, replay it, and say where the report is."""
-    from replay.demo import DEMO_STEPS, run_demo
+    from replay.compile_ahead import begin
 
-    with _steps(args, 'demo', DEMO_STEPS) as step:
-        lines = run_demo(Path(args.out), progress=step)
+    # on a cold cache the kernels are compiled in a second process while this one simulates
+    with begin() as ahead:
+        from replay.demo import DEMO_STEPS, run_demo
+
+        with _steps(args, 'demo', DEMO_STEPS) as step:
+            lines = run_demo(Path(args.out), progress=ahead.gate(step))
     for line in lines:
         sys.stdout.write(line + '\n')
     return EXIT_OK
@@ -216,19 +220,29 @@ def _simulate_series(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a pass against its mission file and write summary, MCAP, AEM and report."""
-    from replay.analysis.pass_replay import REPLAY_STEPS, load_replay_inputs, run_replay
-    from replay.outputs.replay_outputs import OUTPUT_STEPS, write_outputs
-    from replay.shared.events import Severity
+    from replay.compile_ahead import begin
 
-    started = time.perf_counter() - _STARTED
-    with _steps(args, 'replay', 1 + REPLAY_STEPS + OUTPUT_STEPS) as step:
-        step('read the pass')
-        res = run_replay(load_replay_inputs(Path(args.file), Path(args.config)), progress=step)
-        written = write_outputs(res, Path(args.out), progress=step)
+    with begin() as ahead:  # on a cold cache, started before the imports below
+        from replay.analysis.pass_replay import REPLAY_STEPS, load_replay_inputs, run_replay
+        from replay.outputs.replay_outputs import OUTPUT_STEPS, write_outputs
+        from replay.shared.events import Severity
+
+        started = time.perf_counter() - _STARTED
+        with _steps(args, 'replay', 1 + REPLAY_STEPS + OUTPUT_STEPS) as step:
+            gate = ahead.gate(step)
+            step('read the pass')
+            inputs = load_replay_inputs(Path(args.file), Path(args.config))
+            res = run_replay(inputs, progress=gate)
+            written = write_outputs(res, Path(args.out), progress=gate)
     if args.profile:
         sys.stderr.write(
             _profile_text({'start-up (imports)': started, **step.durations}, step.peak_mb)
         )
+        if ahead.waited_s:  # a cold numba cache: the steps waited for the compiling children
+            sys.stderr.write(
+                f"  steps waiting for numba's first compilation (child processes): "
+                f'{ahead.waited_s:.3f} s\n'
+            )
     for w in res.inputs.recorded.warnings:  # salvaged data is said where it is seen, always
         sys.stderr.write(f'marmotte replay: warning: {w}\n')
     if not (args.quiet or args.json):

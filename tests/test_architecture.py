@@ -44,7 +44,7 @@ WINGS = {
     'console': {'shared', 'ccsds', 'outputs'},
     'archive': {'shared', 'analysis', 'outputs'},
 }
-TOP_MODULES = {'__init__', 'cli', 'cli_arguments', 'demo', 'step_progress'}
+TOP_MODULES = {'__init__', 'cli', 'cli_arguments', 'compile_ahead', 'demo', 'step_progress'}
 
 
 @dataclass(frozen=True)

@@ -132,11 +132,11 @@ def check_feed_filter(inputs: ReplayInputs) -> None:
         MissionConfigError: Naming ``[reconstruct] feed_filter`` and the gyro: the solutions'
             integrated rate would be the filter's own, counted twice.
     """
-    from replay.analysis.reconstruct_command import control_sensors
-
     table = inputs.config.get('reconstruct') or {}
     if not table.get('feed_filter', False):
         return
+    from replay.analysis.reconstruct_command import control_sensors  # with pyarrow: only here
+
     mission = inputs.mission
     names, sensors = control_sensors(mission)
     gyro_topics = _topics(mission, inputs.gyro)

@@ -40,11 +40,14 @@ CHUNK_BYTES = 1 << 20  # uncompressed records per chunk, as the mcap library's d
 
 @dataclass(frozen=True)
 class ChannelMessages:
-    """One channel's messages: log times (int64 ns) and payloads (one buffer, end offsets)."""
+    """One channel's messages: log times (int64 ns) and payloads (one buffer, end offsets).
+
+    ``payload`` is ``bytes`` or any contiguous buffer of bytes (a uint8 array).
+    """
 
     channel_id: int
     log_time: NDArray[np.int64]
-    payload: bytes
+    payload: bytes | NDArray[np.uint8]
     ends: NDArray[np.int64]
 
     @classmethod
@@ -70,17 +73,42 @@ def _message_records(
     record = fixed + size
     start = np.cumsum(record) - record
     out = np.empty(int(record.sum()), np.uint8)
-    is_head = np.zeros(out.size, bool)
-    where = (start[:, None] + np.arange(fixed)[None, :]).ravel()
-    out[where] = head.view(np.uint8)
-    is_head[where] = True
+    # which bytes are heads: each record is its head then its payload (masks fill in order)
+    spans = np.column_stack([np.full(len(size), fixed), size]).ravel()
+    is_head = np.repeat(np.tile(np.array([True, False]), len(size)), spans)
+    out[is_head] = head.view(np.uint8)
     # each payload byte's source: its message's start in the payload buffer plus its rank in
     # the message, that is its place among all payload bytes less the message's first place
-    src = np.repeat(src_start - (np.cumsum(size) - size), size)
-    src += np.arange(src.size)
+    # (int32 within a chunk: the index is the largest temporary here)
+    index = np.int32 if payload.size < 2**31 else np.int64
+    src = np.repeat((src_start - (np.cumsum(size) - size)).astype(index), size)
+    src += np.arange(src.size, dtype=index)
     np.logical_not(is_head, out=is_head)
     out[is_head] = payload[src]
     return out, start
+
+
+def _chunk_payloads(
+    payloads: Sequence[NDArray[np.uint8]], which: NDArray[np.int64], start: NDArray[np.int64],
+    size: NDArray[np.int64],
+) -> tuple[NDArray[np.uint8], NDArray[np.int64]]:  # fmt: skip
+    """The payload bytes one chunk's messages need, and each message's start in them.
+
+    Per channel the span from its first message's start to its last one's end, copied once:
+    a channel's messages in a chunk are consecutive in its payloads when its log times come in
+    order (the usual case: the span is exactly their bytes), and any span holds them anyway.
+    The payloads of the whole file are never joined into one buffer.
+    """
+    at = np.empty(len(which), np.int64)
+    pieces, filled = [], 0
+    for k in np.unique(which).tolist():
+        pick = which == k
+        lo, hi = int(start[pick].min()), int((start[pick] + size[pick]).max())
+        pieces.append(payloads[k][lo:hi])
+        at[pick] = start[pick] - lo + filled
+        filled += hi - lo
+    joined = np.concatenate(pieces) if pieces else np.zeros(0, np.uint8)
+    return joined, at
 
 
 def _message_indexes(channel, log_time, offsets) -> tuple[bytes, dict[int, int]]:
@@ -110,6 +138,143 @@ def _plan_chunks(record_bytes: NDArray[np.int64], chunk_bytes: int) -> list[tupl
     return list(itertools.pairwise(bounds))
 
 
+@dataclass(frozen=True)
+class _Sorted:
+    """Every message sorted by log time across channels (stable), as columns.
+
+    ``which`` is each message's place in the ``messages`` given, ``start`` its start in that
+    channel's payloads, ``size`` its payload's length.
+    """
+
+    log_time: NDArray[np.int64]
+    channel: NDArray[np.uint16]
+    sequence: NDArray[np.uint32]
+    which: NDArray[np.int64]
+    start: NDArray[np.int64]
+    size: NDArray[np.int64]
+
+
+def _sorted_messages(messages: Sequence[ChannelMessages]) -> _Sorted:
+    """The messages of every channel in one log-time order (messages of one time keep theirs)."""
+
+    def joined(per_channel, dtype) -> NDArray:
+        return np.concatenate(per_channel) if messages else np.zeros(0, dtype)
+
+    log_time = joined([m.log_time for m in messages], np.int64)
+    order = np.argsort(log_time, kind='stable')
+    columns = (
+        log_time,
+        joined([np.full(len(m.log_time), m.channel_id, np.uint16) for m in messages], np.uint16),
+        joined([np.arange(len(m.log_time), dtype=np.uint32) for m in messages], np.uint32),
+        joined([np.full(len(m.log_time), k, np.int64) for k, m in enumerate(messages)], np.int64),
+        joined([np.concatenate([[0], m.ends[:-1]]) for m in messages], np.int64),
+        joined([np.diff(np.concatenate([[0], m.ends])) for m in messages], np.int64),
+    )
+    return _Sorted(*(c[order] for c in columns))
+
+
+class _Output:
+    """The stream and the offset written so far; records built with the ``mcap`` library's builder."""
+
+    def __init__(self, stream: IO[bytes]) -> None:
+        from mcap.data_stream import RecordBuilder
+
+        self.stream, self.builder, self.written = stream, RecordBuilder(), 0
+
+    def raw(self, data: bytes) -> int:
+        """Write ``data`` as it is; returns its offset."""
+        at = self.written
+        self.stream.write(data)
+        self.written += len(data)
+        return at
+
+    def record(self, record) -> tuple[int, int]:
+        """Write one ``mcap.records`` record; returns its offset and length."""
+        record.write(self.builder)
+        length = self.builder.count
+        return self.raw(self.builder.end()), length
+
+
+def _write_chunks(
+    out: _Output, sorted_: _Sorted, payloads: Sequence[NDArray[np.uint8]], chunk_bytes: int,
+    workers: int,
+) -> list:  # fmt: skip
+    """The chunks, each followed by its message indexes; returns their ``ChunkIndex`` records."""
+    import zstandard
+    from mcap.records import Chunk, ChunkIndex
+
+    m = sorted_
+    ranges = _plan_chunks(_MESSAGE.itemsize + m.size, chunk_bytes)
+
+    def build(r: tuple[int, int]):
+        a, b = r
+        payload, at = _chunk_payloads(payloads, m.which[a:b], m.start[a:b], m.size[a:b])
+        records, offsets = _message_records(
+            m.channel[a:b], m.log_time[a:b], m.sequence[a:b], payload, at, m.size[a:b]
+        )
+        # the records themselves are not kept: the chunks compressed ahead of the writer hold
+        # only their compressed bytes
+        packed = zstandard.ZstdCompressor().compress(records)
+        return records.size, zlib.crc32(records), packed, offsets
+
+    chunk_indexes = []
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        for (a, b), (raw_size, crc, packed, offsets) in zip(
+            ranges, pool.map(build, ranges), strict=True
+        ):
+            t0, t1 = int(m.log_time[a:b].min()), int(m.log_time[a:b].max())
+            chunk_start, chunk_length = out.record(
+                Chunk(
+                    message_start_time=t0, message_end_time=t1, uncompressed_size=raw_size,
+                    uncompressed_crc=crc, compression='zstd', data=packed,
+                )
+            )  # fmt: skip
+            index, starts = _message_indexes(m.channel[a:b], m.log_time[a:b], offsets)
+            index_start = out.raw(index)
+            chunk_indexes.append(
+                ChunkIndex(
+                    message_start_time=t0, message_end_time=t1, chunk_start_offset=chunk_start,
+                    chunk_length=chunk_length,
+                    message_index_offsets={ch: index_start + at for ch, at in starts.items()},
+                    message_index_length=len(index), compression='zstd',
+                    compressed_size=len(packed), uncompressed_size=raw_size,
+                )
+            )  # fmt: skip
+    return chunk_indexes
+
+
+def _write_summary(out: _Output, groups: list[tuple[int, list]]) -> None:
+    """The summary section (the records of each group, then their offsets) and the footer."""
+    from mcap.data_stream import RecordBuilder
+    from mcap.opcode import Opcode
+    from mcap.records import Footer, SummaryOffset
+
+    summary_start = out.written
+    summary = RecordBuilder()
+    offsets = []
+    for opcode, records in groups:
+        if not records:
+            continue
+        start = summary.count
+        for record in records:
+            record.write(summary)
+        offsets.append(SummaryOffset(opcode, summary_start + start, summary.count - start))
+    summary_offset_start = summary_start + summary.count
+    for offset in offsets:
+        offset.write(summary)
+    summary_data = summary.end()
+    footer_fields = struct.pack('<BQQQ', Opcode.FOOTER, 20, summary_start, summary_offset_start)
+    crc = zlib.crc32(footer_fields, zlib.crc32(summary_data))
+    out.raw(summary_data)
+    out.record(
+        Footer(
+            summary_start=summary_start, summary_offset_start=summary_offset_start,
+            summary_crc=crc,
+        )
+    )  # fmt: skip
+    out.raw(MAGIC)
+
+
 def write_mcap_columns(
     stream: IO[bytes],
     schemas: Sequence[tuple[int, str, str, bytes]],
@@ -133,144 +298,44 @@ def write_mcap_columns(
         chunk_bytes: Uncompressed records per chunk, about.
         workers: Threads compressing chunks.
     """
-    import zstandard
-    from mcap.data_stream import RecordBuilder
     from mcap.opcode import Opcode
-    from mcap.records import (
-        Channel,
-        Chunk,
-        ChunkIndex,
-        DataEnd,
-        Footer,
-        Header,
-        Metadata,
-        MetadataIndex,
-        Schema,
-        Statistics,
-        SummaryOffset,
-    )
+    from mcap.records import Channel, DataEnd, Header, Metadata, MetadataIndex, Schema, Statistics
 
     schema_records = [Schema(id=i, name=n, encoding=e, data=d) for i, n, e, d in schemas]
     channel_records = [
         Channel(id=i, topic=t, message_encoding=enc, schema_id=s, metadata={})
         for i, t, s, enc in channels
     ]
-    out = RecordBuilder()
-    stream.write(MAGIC)
-    Header(profile='', library=library).write(out)
-    for record in (*schema_records, *channel_records):
-        record.write(out)
-    written = len(MAGIC) + out.count
-    stream.write(out.end())
-    metadata_indexes = []
-    for name, values in metadata:
-        Metadata(name=name, metadata=dict(values)).write(out)
-        metadata_indexes.append(MetadataIndex(offset=written, length=out.count, name=name))
-        written += out.count
-        stream.write(out.end())
-
-    # every message, sorted by log time across channels (stable)
-    log_time = np.concatenate([m.log_time for m in messages]) if messages else np.zeros(0, int)
-    channel = np.concatenate(
-        [np.full(len(m.log_time), m.channel_id, np.uint16) for m in messages]
-    ) if messages else np.zeros(0, np.uint16)  # fmt: skip
-    sequence = np.concatenate(
-        [np.arange(len(m.log_time), dtype=np.uint32) for m in messages]
-    ) if messages else np.zeros(0, np.uint32)  # fmt: skip
-    # each message's start in the joined payloads, and its size
-    base = np.cumsum([0, *(len(m.payload) for m in messages[:-1])])
-    starts = np.concatenate(
-        [np.concatenate([[0], m.ends[:-1]]) + b for m, b in zip(messages, base, strict=False)]
-    ) if messages else np.zeros(0, np.int64)  # fmt: skip
-    size = np.concatenate(
-        [np.diff(np.concatenate([[0], m.ends])) for m in messages]
-    ) if messages else np.zeros(0, np.int64)  # fmt: skip
-    payload = np.frombuffer(b''.join(m.payload for m in messages), np.uint8)
-    order = np.argsort(log_time, kind='stable')
-    log_time, channel, sequence = log_time[order], channel[order], sequence[order]
-    src, size = starts[order], size[order]
-    ranges = _plan_chunks(_MESSAGE.itemsize + size, chunk_bytes)
-
-    def build(r: tuple[int, int]):
-        a, b = r
-        records, offsets = _message_records(
-            channel[a:b], log_time[a:b], sequence[a:b], payload, src[a:b], size[a:b]
-        )
-        # the records themselves are not kept: the chunks compressed ahead of the writer hold
-        # only their compressed bytes
-        return (
-            records.size,
-            zlib.crc32(records),
-            zstandard.ZstdCompressor().compress(records),
-            offsets,
-        )
-
-    chunk_indexes = []
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        for (a, b), (raw_size, crc, packed, offsets) in zip(
-            ranges, pool.map(build, ranges), strict=True
-        ):
-            t0, t1 = int(log_time[a:b].min()), int(log_time[a:b].max())
-            Chunk(
-                message_start_time=t0, message_end_time=t1, uncompressed_size=raw_size,
-                uncompressed_crc=crc, compression='zstd', data=packed,
-            ).write(out)  # fmt: skip
-            chunk_start, chunk_length = written, out.count
-            written += out.count
-            stream.write(out.end())
-            index, starts = _message_indexes(channel[a:b], log_time[a:b], offsets)
-            per_channel = {ch: written + at for ch, at in starts.items()}
-            stream.write(index)
-            written += len(index)
-            chunk_indexes.append(
-                ChunkIndex(
-                    message_start_time=t0, message_end_time=t1, chunk_start_offset=chunk_start,
-                    chunk_length=chunk_length, message_index_offsets=per_channel,
-                    message_index_length=len(index), compression='zstd',
-                    compressed_size=len(packed), uncompressed_size=raw_size,
-                )
-            )  # fmt: skip
-    DataEnd(data_section_crc=0).write(out)
-    written += out.count
-    stream.write(out.end())
+    out = _Output(stream)
+    out.raw(MAGIC)
+    for record in (Header(profile='', library=library), *schema_records, *channel_records):
+        record.write(out.builder)  # one write, as the header's section
+    out.raw(out.builder.end())
+    metadata_indexes = [
+        MetadataIndex(*out.record(Metadata(name=name, metadata=dict(values))), name=name)
+        for name, values in metadata
+    ]
+    m = _sorted_messages(messages)
+    payloads = [np.frombuffer(c.payload, np.uint8) for c in messages]  # views, not copies
+    chunk_indexes = _write_chunks(out, m, payloads, chunk_bytes, workers)
+    out.record(DataEnd(data_section_crc=0))
 
     counts = {c.id: 0 for c in channel_records}
-    ids, n = np.unique(channel, return_counts=True)
+    ids, n = np.unique(m.channel, return_counts=True)
     counts.update(dict(zip(ids.tolist(), n.tolist(), strict=True)))
     statistics = Statistics(
-        message_count=len(log_time), schema_count=len(schema_records),
+        message_count=len(m.log_time), schema_count=len(schema_records),
         channel_count=len(channel_records), attachment_count=0,
         metadata_count=len(metadata_indexes), chunk_count=len(chunk_indexes),
-        message_start_time=int(log_time.min()) if len(log_time) else 0,
-        message_end_time=int(log_time.max()) if len(log_time) else 0,
+        message_start_time=int(m.log_time.min()) if len(m.log_time) else 0,
+        message_end_time=int(m.log_time.max()) if len(m.log_time) else 0,
         channel_message_counts=counts,
     )  # fmt: skip
-    summary_start = written
-    summary = RecordBuilder()
-    offsets = []
-    groups = [
+    _write_summary(out, [
         (Opcode.SCHEMA, schema_records), (Opcode.CHANNEL, channel_records),
         (Opcode.STATISTICS, [statistics]), (Opcode.CHUNK_INDEX, chunk_indexes),
         (Opcode.METADATA_INDEX, metadata_indexes),
-    ]  # fmt: skip
-    for opcode, records in groups:
-        if not records:
-            continue
-        start = summary.count
-        for record in records:
-            record.write(summary)
-        offsets.append(SummaryOffset(opcode, summary_start + start, summary.count - start))
-    summary_offset_start = summary_start + summary.count
-    for offset in offsets:
-        offset.write(summary)
-    summary_data = summary.end()
-    footer_fields = struct.pack('<BQQQ', Opcode.FOOTER, 20, summary_start, summary_offset_start)
-    crc = zlib.crc32(footer_fields, zlib.crc32(summary_data))
-    stream.write(summary_data)
-    Footer(summary_start=summary_start, summary_offset_start=summary_offset_start,
-           summary_crc=crc).write(out)  # fmt: skip
-    stream.write(out.end())
-    stream.write(MAGIC)
+    ])  # fmt: skip
     return counts
 
 

@@ -73,10 +73,21 @@ def scatter_trace(**properties: Any) -> Trace:
 
 @cache
 def _template() -> dict[str, Any]:
-    """The ``plotly_white`` template, in full (plotly.js knows no template by name)."""
-    import plotly.io as pio
+    """The ``plotly_white`` template, in full (plotly.js knows no template by name).
 
-    return pio.templates['plotly_white'].to_plotly_json()
+    Read from plotly's own package data, as ``plotly.io.templates`` reads it, without loading
+    plotly's figure classes and their validators (and PIL with them) for one dict.
+    """
+    import json
+    from importlib import resources
+
+    try:
+        data = resources.files('plotly') / 'package_data' / 'templates' / 'plotly_white.json'
+        return json.loads(data.read_text(encoding='utf-8'))
+    except OSError:  # stored elsewhere by another plotly: ask plotly
+        import plotly.io as pio
+
+        return pio.templates['plotly_white'].to_plotly_json()
 
 
 def figure_of(traces: list[Trace], layout: dict[str, Any]) -> Figure:

@@ -138,18 +138,46 @@ def _strings(number: int, values: Any, n: int) -> list[Part]:
     return _length_delimited(number, [body], None, len(index))
 
 
-def encode_columns(
-    descriptor: Any, columns: dict[str, Any], n: int
-) -> tuple[bytes, NDArray[np.int64]]:
-    """Every row's serialized message, concatenated, and each row's end offset in them."""
-    if n == 0:
-        return b'', np.zeros(0, np.int64)  # a channel with no message this pass
-    parts = _encode(descriptor, columns, n)
+# rows encoded at a time: the layout of a block (its parts, the (rows, W) bytes and their mask)
+# is several times the block's encoded bytes, so a channel of 54,000 wide rows is laid out in
+# pieces instead of all at once (varints are canonical: a block's bytes are the same rows'
+# bytes of the whole)
+BLOCK_ROWS = 8192
+
+
+def _cut(value: Any, a: int, b: int, n: int) -> Any:
+    """Rows [a, b) of one column: an array of ``n`` is sliced, a one-for-all value kept."""
+    if isinstance(value, (str, bytes)) or np.ndim(value) == 0:
+        return value
+    arr = np.asarray(value)
+    return arr[a:b] if len(arr) == n else value
+
+
+def _block(descriptor: Any, columns: dict[str, Any], a: int, b: int, n: int) -> dict[str, Any]:
+    """Rows [a, b) of a message's columns, nested and repeated messages alike."""
+    fields = {fd.name: fd for fd in descriptor.fields}
+    out: dict[str, Any] = {}
+    for name, value in columns.items():
+        fd = fields.get(name)  # an unknown name is kept: ``_encode`` says what it is
+        if fd is not None and fd.type == _MESSAGE and is_repeated(fd):
+            out[name] = [
+                (_cut(present, a, b, n), _block(fd.message_type, sub, a, b, n))
+                for present, sub in value
+            ]
+        elif fd is not None and fd.type == _MESSAGE:
+            out[name] = _block(fd.message_type, value, a, b, n)
+        else:
+            out[name] = _cut(value, a, b, n)
+    return out
+
+
+def _packed(parts: list[Part], n: int) -> NDArray[np.uint8]:
+    """The rows' bytes, each row's parts side by side, each part's bytes a prefix of its columns."""
     width = sum(d.shape[1] for d, _ in parts)
     data = np.empty((n, width), np.uint8)
     used = np.empty((n, width), bool)
     at = 0
-    for d, u in parts:  # laid out side by side, each part's bytes a prefix of its columns
+    for d, u in parts:
         w = d.shape[1]
         data[:, at : at + w] = d
         if isinstance(u, int):
@@ -157,13 +185,30 @@ def encode_columns(
         else:
             np.less(np.arange(w)[None, :], u[:, None], out=used[:, at : at + w])
         at += w
-    return data[used].tobytes(), np.cumsum(_row_bytes(parts, n), dtype=np.int64)
+    return data[used]
+
+
+def encode_columns(
+    descriptor: Any, columns: dict[str, Any], n: int
+) -> tuple[NDArray[np.uint8], NDArray[np.int64]]:
+    """Every row's serialized message, concatenated (uint8), and each row's end offset in them."""
+    if n == 0:
+        return np.zeros(0, np.uint8), np.zeros(0, np.int64)  # a channel with no message
+    flats, sizes = [], []
+    for a in range(0, n, BLOCK_ROWS):
+        b = min(n, a + BLOCK_ROWS)
+        block = columns if (a, b) == (0, n) else _block(descriptor, columns, a, b, n)
+        parts = _encode(descriptor, block, b - a)
+        flats.append(_packed(parts, b - a))
+        sizes.append(_row_bytes(parts, b - a))
+    flat = flats[0] if len(flats) == 1 else np.concatenate(flats)
+    return flat, np.cumsum(np.concatenate(sizes), dtype=np.int64)
 
 
 def encode_rows(descriptor: Any, columns: dict[str, Any], n: int) -> list[bytes]:
     """Each row's serialized message (see the module docstring for ``columns``)."""
-    flat, ends = encode_columns(descriptor, columns, n)
-    bounds = ends.tolist()
+    data, ends = encode_columns(descriptor, columns, n)
+    flat, bounds = data.tobytes(), ends.tolist()
     return [flat[a:b] for a, b in zip([0, *bounds[:-1]], bounds, strict=True)]
 
 

@@ -174,7 +174,7 @@ def _channel(topic: str, name: str) -> _Channel:
     return _Channel(topic, f'marmotte.{name}', 'protobuf', data)
 
 
-def _records(name: str, t_ns: NDArray[np.int64], **columns: Any) -> tuple[bytes, NDArray]:
+def _records(name: str, t_ns: NDArray[np.int64], **columns: Any) -> tuple[NDArray, NDArray]:
     """One encoded ``marmotte.<name>`` message per epoch; columns are arrays or one string."""
     _, pool = _marmotte_proto()
     return encode_columns(
@@ -201,7 +201,7 @@ class _Queue:
 
     def add(
         self, channel: _Channel, t_ns: NDArray[np.int64],
-        messages: list[bytes] | tuple[bytes, NDArray[np.int64]],
+        messages: list[bytes] | tuple[NDArray[np.uint8], NDArray[np.int64]],
     ) -> None:  # fmt: skip
         """A channel's messages: one ``bytes`` each, or all at once with their end offsets."""
         t = np.asarray(t_ns, dtype=np.int64)

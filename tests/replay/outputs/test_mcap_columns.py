@@ -115,3 +115,18 @@ def test_the_file_does_not_depend_on_the_compressing_threads(workers):
             workers=w,
         )  # fmt: skip
     assert one.getvalue() == two.getvalue()
+
+
+def test_a_channel_whose_times_go_back_keeps_each_message_s_bytes():
+    """Times out of order inside channels (a chunk's span of one channel then holds others)."""
+    rng = np.random.default_rng(5)
+    channels = []
+    for cid, n in ((1, 2000), (2, 1500)):
+        t = rng.integers(0, 10**6, n) * 1000  # not sorted
+        channels.append((cid, t, [rng.bytes(int(rng.integers(0, 60))) for _ in range(n)]))
+    reader = make_reader(io.BytesIO(_write(channels, chunk_bytes=8_000)), validate_crcs=True)
+    assert reader.get_summary().statistics.chunk_count > 4
+    got = {(ch.id, m.sequence): (m.log_time, m.data) for _, ch, m in reader.iter_messages()}
+    for cid, t, payloads in channels:
+        for k, (ti, p) in enumerate(zip(t.tolist(), payloads, strict=True)):
+            assert got[cid, k] == (ti, p)

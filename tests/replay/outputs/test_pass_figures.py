@@ -77,3 +77,9 @@ def test_outages_are_breaks_and_a_pass_without_gaps_has_none(planted):
 
 def test_the_report_stays_under_8_mb(planted):
     assert Path(planted[2]['report']).stat().st_size < 8e6
+
+
+def test_the_template_is_plotly_s_own():
+    from replay.outputs.pass_figures import _template
+
+    assert _template() == pio.templates['plotly_white'].to_plotly_json()

@@ -94,3 +94,34 @@ def test_what_it_does_not_encode_is_refused():
         encode_rows(desc, {'level': np.array([-1])}, 1)
     with pytest.raises(KeyError, match='nope'):
         encode_rows(desc, {'nope': np.array([1])}, 1)
+
+
+def test_rows_laid_out_in_blocks_are_the_rows_laid_out_at_once(monkeypatch):
+    """Blocks of 7 rows: varints narrow in one block and wide in the next, masks, one-for-all."""
+    from foxglove.messages import FrameTransforms
+
+    from replay.outputs import protobuf_rows
+
+    desc, cls = _pool(FrameTransforms.get_schema().data, 'foxglove.FrameTransforms')
+    n = 47  # six full blocks and a short one
+    rng = np.random.default_rng(2)
+    t = np.where(np.arange(n) < 20, np.arange(n), 2**40 + np.arange(n) * 10**9)  # varint widths
+    present = rng.random(n) < 0.5
+    rotation = {a: rng.normal(size=n) for a in 'xyzw'}
+    element = {
+        'timestamp': timestamp_columns(t), 'parent_frame_id': 'gcrf',
+        'child_frame_id': np.array(['a', 'bb', 'ccc'])[np.arange(n) % 3],
+        'translation': {'x': 0.0, 'y': 1.5, 'z': 0.0}, 'rotation': rotation,
+    }  # fmt: skip
+    columns = {'transforms': [(np.ones(n, bool), element), (present, element)]}
+    whole = encode_rows(desc, columns, n)
+    monkeypatch.setattr(protobuf_rows, 'BLOCK_ROWS', 7)
+    blocks = encode_rows(desc, columns, n)
+    assert blocks == whole
+    for i, raw in enumerate(blocks):
+        m = cls.FromString(raw)
+        assert len(m.transforms) == 1 + int(present[i])
+        tr = m.transforms[-1]
+        assert tr.timestamp.seconds * 10**9 + tr.timestamp.nanos == t[i]
+        assert tr.child_frame_id == 'abc'[i % 3] * (1 + i % 3)
+        assert tr.rotation.w == rotation['w'][i] and tr.translation.y == 1.5
