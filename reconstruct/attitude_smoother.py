@@ -51,24 +51,28 @@ def rts_smooth(rec: FilterRecord, *, backend: str = 'compiled') -> SmoothedPass:
     c_f = _parameters(rec.bias, rec.calibration)
     c_p = _parameters(rec.bias_pred, rec.calibration_pred)
     q_s, c_s, p_s = rec.q.copy(), c_f.copy(), rec.p.copy()
-    if n >= 2:
+    if n >= 2 and backend == 'compiled':  # the gain of each epoch in the loop
+        from reconstruct.mekf_kernel import rts_loop
+
+        q_s, c_s, p_s, singular = rts_loop(rec.q, c_f, rec.p, rec.q_pred, c_p, rec.p_pred, rec.phi)
+        if singular >= 0:
+            msg = (
+                f'the predicted covariance of filter epoch {singular} is singular: no smoother gain'
+            )
+            raise np.linalg.LinAlgError(msg)
+    elif n >= 2:
         # C_kᵀ = P_p(k+1)⁻¹ Φ_{k+1} P_f(k), all k at once
         gains = np.ascontiguousarray(
             np.transpose(np.linalg.solve(rec.p_pred[1:], rec.phi[1:] @ rec.p[:-1]), (0, 2, 1))
         )
-        if backend == 'compiled':
-            from reconstruct.mekf_kernel import rts_loop
-
-            q_s, c_s, p_s = rts_loop(rec.q, c_f, rec.p, rec.q_pred, c_p, rec.p_pred, gains)
-        else:
-            for k in range(n - 2, -1, -1):
-                g = gains[k]
-                dtheta = -rotvec_from_xyzw(compose_xyzw(q_s[k + 1], rec.q_pred[k + 1] * _CONJ))
-                dx = g @ np.concatenate([dtheta, c_s[k + 1] - c_p[k + 1]])
-                q = compose_xyzw(xyzw_from_rotvec(-dx[:3]), rec.q[k])
-                q_s[k] = q / np.linalg.norm(q)
-                c_s[k] = c_f[k] + dx[3:]
-                p_s[k] = rec.p[k] + g @ (p_s[k + 1] - rec.p_pred[k + 1]) @ g.T
+        for k in range(n - 2, -1, -1):
+            g = gains[k]
+            dtheta = -rotvec_from_xyzw(compose_xyzw(q_s[k + 1], rec.q_pred[k + 1] * _CONJ))
+            dx = g @ np.concatenate([dtheta, c_s[k + 1] - c_p[k + 1]])
+            q = compose_xyzw(xyzw_from_rotvec(-dx[:3]), rec.q[k])
+            q_s[k] = q / np.linalg.norm(q)
+            c_s[k] = c_f[k] + dx[3:]
+            p_s[k] = rec.p[k] + g @ (p_s[k + 1] - rec.p_pred[k + 1]) @ g.T
     return SmoothedPass(rec.t_ns, q_s, c_s[:, :3], p_s, c_s[:, 3:])
 
 

@@ -77,7 +77,7 @@ def _mekf_segment() -> tuple:
 def _rts_loop() -> tuple:
     """The arguments ``attitude_smoother.rts_smooth`` passes ``mekf_kernel.rts_loop``."""
     a, f8, *_ = _arrays()
-    return (a(f8, 2), a(f8, 2), a(f8, 3), a(f8, 2), a(f8, 2), a(f8, 3), a(f8, 3))
+    return (a(f8, 2), a(f8, 2), a(f8, 3), a(f8, 2), a(f8, 2), a(f8, 3), a(f8, 3))  # …, P_p, Φ
 
 
 def _slerp_eval() -> tuple:
@@ -102,18 +102,20 @@ def _dop853_dense() -> tuple:
 
 def _transition() -> tuple:
     a, f8, i8, *_ = _arrays()
-    return (a(f8, 1), a(f8, 1), a(f8, 1), f8, i8, a(f8, 2))
+    v, m = a(f8, 1), a(f8, 2)
+    return (v, v, v, f8, i8, m, m, v, v, v, m)  # q, c, gyro, dt, n_scale, Φ, I, scratch
 
 
 def _observation() -> tuple:
     a, f8, i8, _, b1, _ = _arrays()
-    return (i8, a(f8, 1), a(f8, 1), a(f8, 1), a(f8, 2), b1, a(f8, 1))
+    v, m = a(f8, 1), a(f8, 2)
+    return (i8, v, v, v, m, b1, v, v, m, m, m, v, v)  # kind … vertical, y, h, scratch
 
 
 def _update() -> tuple:
-    a, f8, *_ = _arrays()
+    a, f8, i8, *_ = _arrays()
     m, v = a(f8, 2), a(f8, 1)
-    return (m, m, v, m, f8, m, m, m, m, v)
+    return (m, m, v, i8, m, f8, m, m, m, m, v, m, m)  # P, h, y, rows, R, gate, scratch
 
 
 def _propagate_covariance() -> tuple:
@@ -123,7 +125,8 @@ def _propagate_covariance() -> tuple:
 
 def _corrected() -> tuple:
     a, f8, *_ = _arrays()
-    return (a(f8, 1), a(f8, 1), a(f8, 1))
+    v = a(f8, 1)
+    return (v, v, v, v, v)  # q, c, δx, scratch
 
 
 _MEKF = 'reconstruct.mekf_kernel'
