@@ -133,13 +133,20 @@ _MEKF = 'reconstruct.mekf_kernel'
 _ATTITUDE = 'replay.prediction.attitude_kernels'
 
 # Two children (lanes), each compiling its groups in the order the replay reaches them. The
-# filter's tree is most of the work: the first lane compiles the propagation and then the
-# segment, while the second compiles the segment's other callees, which the first then finds
-# in the cache (numba looks there before compiling a callee), then the later steps' kernels.
+# filter's tree is most of the work: the first lane compiles the update, the propagation and
+# then the segment, while the second compiles the segment's other callees, which the first
+# then finds in the cache (numba looks there before compiling a callee), then the later
+# steps' kernels. Balanced so that each callee is in the cache before the segment needs it
+# (measured here: the update 1.6 s, the observation 1.7 s, the propagation 1.7 s).
 KERNEL_LANES = (
     (
         KernelGroup(
-            'filter', ((_MEKF, '_transition', _transition), (_MEKF, 'mekf_segment', _mekf_segment))
+            'filter',
+            (
+                (_MEKF, '_update', _update),
+                (_MEKF, '_transition', _transition),
+                (_MEKF, 'mekf_segment', _mekf_segment),
+            ),
         ),
     ),
     (
@@ -147,7 +154,6 @@ KERNEL_LANES = (
             'filter updates',  # not a step: the first lane's segment waits on nothing
             (
                 (_MEKF, '_observation', _observation),
-                (_MEKF, '_update', _update),
                 (_MEKF, '_propagate_covariance', _propagate_covariance),
                 (_MEKF, '_corrected', _corrected),
             ),
