@@ -191,6 +191,21 @@ def filter_kernels_cached() -> bool:
         return False
 
 
+def _same_modules() -> dict[str, str]:
+    """The environment for a child that imports the very files this process imported.
+
+    numba keys its cache by a kernel's source file: a child importing another copy of the
+    package (a checkout in the working directory beside an installed one) would fill a cache
+    this process never reads.
+    """
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parents[1])  # the folder holding replay/, reconstruct/
+    env = os.environ.copy()
+    env['PYTHONPATH'] = os.pathsep.join([root, *filter(None, [env.get('PYTHONPATH')])])
+    return env
+
+
 class CompileAhead:
     """The children compiling ``KERNEL_LANES``, one per lane, and the steps they have done.
 
@@ -204,13 +219,15 @@ class CompileAhead:
         self._changed = threading.Condition()
         self.waited_s = 0.0  # how long the command's steps waited for the children, in all
         if commands is None:
+            # -P: not the working directory first (a checkout there would be another copy of
+            # these modules, cached apart); the folder this module was imported from instead
             commands = [
-                [sys.executable, '-m', 'replay.compile_ahead', str(i)]
+                [sys.executable, '-P', '-m', 'replay.compile_ahead', str(i)]
                 for i in range(len(KERNEL_LANES))
             ]
         quiet = {'stdin': subprocess.DEVNULL, 'stderr': subprocess.DEVNULL}
         self._children = [
-            subprocess.Popen(c, stdout=subprocess.PIPE, text=True, env=os.environ.copy(), **quiet)
+            subprocess.Popen(c, stdout=subprocess.PIPE, text=True, env=_same_modules(), **quiet)
             for c in commands
         ]
         self._readers = [

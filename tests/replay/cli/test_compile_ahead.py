@@ -151,3 +151,21 @@ def test_the_children_compile_what_the_replay_calls(tmp_path):
     missed = {name: hm for name, hm in report.items() if hm[1]}
     assert not missed, f'compiled again by the replay (hits, misses): {missed}'
     assert report['mekf_segment'][0] >= 1 and report['rts_loop'][0] >= 1  # loaded, and used
+
+
+def test_the_children_import_the_files_this_process_imported(tmp_path, monkeypatch):
+    """A copy of the package in the working directory (a checkout) is not the one compiled."""
+    decoy = tmp_path / 'replay'
+    decoy.mkdir()
+    (decoy / '__init__.py').write_text('')
+    marker = tmp_path / 'decoy-ran'
+    (decoy / 'compile_ahead.py').write_text(f'open({str(marker)!r}, "w").close()\n')
+    monkeypatch.chdir(tmp_path)
+    ahead = CompileAhead()
+    try:
+        for g in KERNEL_GROUPS:
+            ahead.wait(g.step)  # the kernels are in this checkout's cache: loaded, not compiled
+        assert {g.step for g in KERNEL_GROUPS} <= ahead._done
+    finally:
+        ahead.close()
+    assert not marker.exists()
