@@ -1,19 +1,21 @@
-"""The replay's numba kernels compiled in a second process while the command reads the pass.
+"""The replay's numba kernels compiled in two child processes while the command reads the pass.
 
 A fresh install has an empty numba cache, and the first replay used to compile the filter's
-tree of kernels (about 10 s on one core) only once it reached the filter, after reading and
-simulating on that same core while the machine's other cores idled. ``marmotte demo`` and
-``marmotte replay`` now start, when that cache is cold, a child process (``python -m
-replay.compile_ahead``) that compiles the kernels in the order the replay needs them and
-writes them to numba's cache: the same cache the command reads, ``NUMBA_CACHE_DIR`` being
-inherited. Before each step the command waits for that step's kernels, then loads them from
-the cache in milliseconds instead of compiling them itself.
+tree of kernels (about 10 s on one core, nearly all of it numba's own type inference and
+lowering: the LLVM optimization level changes nothing) only once it reached the filter, after
+reading and simulating on that same core while the machine's other core idled. ``marmotte
+demo`` and ``marmotte replay`` now start, when that cache is cold, two children (``python -P
+-m replay.compile_ahead 0`` and ``1``, importing the very files the command imported) that
+compile the kernels in the order the replay needs them and write them to numba's cache: the
+same cache the command reads, ``NUMBA_CACHE_DIR`` being inherited. Before each step the
+command waits for that step's kernels, then loads them from the cache in milliseconds
+instead of compiling them itself.
 
-The child says ``ready <step>`` (or ``failed <step>``) on its stdout as each group is done;
+A child says ``ready <step>`` (or ``failed <step>``) on its stdout as each group is done;
 anything it cannot do (a kernel that does not compile there, the child killed) only means the
-command compiles that kernel itself, as it would without the child. The signatures below are
-the argument types the replay passes; ``tests/replay/cli/test_compile_ahead.py`` runs a demo
-after the child and fails if the demo compiled any of these kernels again.
+command compiles that kernel itself, as it would without the children. The signatures below
+are the argument types the replay passes; ``tests/replay/cli/test_compile_ahead.py`` replays
+a pass after the children and fails if the replay compiled any of these kernels again.
 """
 
 from __future__ import annotations
@@ -317,10 +319,10 @@ class _Warm:
 
 
 def begin() -> CompileAhead | _Warm:
-    """A child compiling the replay's kernels when numba's cache is cold, to be closed after.
+    """Children compiling the replay's kernels when numba's cache is cold, to be closed after.
 
     With the cache warm (the usual case after the first run) no child is started and the
-    gate gives progress back unchanged.
+    gate gives progress back unchanged (``_Warm``).
     """
     return _Warm() if filter_kernels_cached() else CompileAhead()
 
