@@ -226,7 +226,11 @@ def test_the_player_listens_on_one_port_and_the_cap_is_enforced_there():
         listening = (_own_socket_inodes() & _listening_inodes()) - before
         assert len(listening) == 1
         url = f'ws://127.0.0.1:{player.port}'
-        with connect(url, subprotocols=['foxglove.sdk.v1'], open_timeout=5) as held:
+        # the held client reads nothing while the player keeps sending: a queue deep enough
+        # that its reader never pauses (websockets 14.0's sync client deadlocks closing a
+        # connection paused by its flow control: seen once, the oldest-versions run hung)
+        unread = {'subprotocols': ['foxglove.sdk.v1'], 'open_timeout': 5, 'max_queue': 4096}
+        with connect(url, **unread) as held:
             assert json.loads(held.recv(timeout=5))['op'] == 'serverInfo'
             for _ in range(100):
                 with pytest.raises(InvalidStatus) as err:
@@ -235,7 +239,7 @@ def test_the_player_listens_on_one_port_and_the_cap_is_enforced_there():
             assert ours.refused == 100
         for _ in range(100):  # the place held is freed once the server sees the close
             try:
-                with connect(url, subprotocols=['foxglove.sdk.v1'], open_timeout=5) as again:
+                with connect(url, **unread) as again:
                     assert json.loads(again.recv(timeout=5))['op'] == 'serverInfo'
                 break
             except InvalidStatus:
