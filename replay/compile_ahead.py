@@ -25,6 +25,7 @@ import os
 import subprocess
 import sys
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import TracebackType
@@ -256,8 +257,6 @@ class CompileAhead:
         Also returns once the child of that step's lane has exited, or after ``WAIT_LIMIT_S``:
         the command then compiles what is missing itself.
         """
-        import time
-
         if step not in {g.step for g in KERNEL_GROUPS}:
             return
         since = time.perf_counter()
